@@ -1,0 +1,25 @@
+"""railseat: load sharing ratio and rail seat loads under moving trains.
+
+Implements and extends Liu et al. (2021), "Multi-Factor Modeling Method of the Load
+Sharing Ratio under Moving Train Loads", Shock and Vibration, doi:10.1155/2021/5530474.
+All quantities are SI (m, kg, s, N, Pa) unless a name or docstring says otherwise; an
+LSR is a fraction of the load of one wheel.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from railseat.lsr.fit import LSRFit, fit_lsr, lsr_function
+from railseat.study.design import Factor, OrthogonalDesign, asterisk_arm, orthogonal_design
+from railseat.study.regression import ResponseSurface, fit_response_surface, relative_errors
+from railseat.study.sensitivity import coefficient_sensitivity, lsr_sensitivity, one_at_a_time
+
+try:
+    __version__ = version("railseat")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0+unknown"
+
+__all__ = [
+    "Factor", "LSRFit", "OrthogonalDesign", "ResponseSurface", "__version__", "asterisk_arm",
+    "coefficient_sensitivity", "fit_lsr", "fit_response_surface", "lsr_function",
+    "lsr_sensitivity", "one_at_a_time", "orthogonal_design", "relative_errors",
+]

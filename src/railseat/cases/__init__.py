@@ -1,0 +1,1 @@
+"""Case studies: published data and the recipes that reproduce them."""

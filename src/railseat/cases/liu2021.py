@@ -1,0 +1,145 @@
+"""The case study of Liu et al. (2021): Shijiazhuang Metro Line 1, A-type car, monolithic bed.
+
+This module holds the paper's published tables (as package data) and the recipe that
+rebuilds the prediction model from them:
+
+- :func:`table3`, :func:`table4`, :func:`table5`, :func:`published_eq7`,
+  :func:`published_eq8` — the paper's numbers as printed;
+- :func:`design` — the paper's orthogonal design rebuilt by railseat (k_f 20–50 MN/m,
+  a 0.50–0.65 m, m_0 = 2 → γ = 1.078, Table 4);
+- :func:`reproduce_from_table` — eq. (7) and eq. (8) and the error analysis from
+  Table 5's A and B alone.
+
+References
+----------
+Y. Liu, S. Zhang, Y. Jin, Y. Song, Shock and Vibration 2021, 5530474,
+doi:10.1155/2021/5530474, §4, Tables 3–5, eqs. (7)–(8), Fig. 11(a).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
+from railseat.study.regression import ResponseSurface, fit_response_surface, relative_errors
+
+__all__ = [
+    "CITATION", "FACTORS", "citation", "design", "published_eq7", "published_eq8",
+    "reproduce_from_table", "table3", "table4", "table5",
+]
+
+_DATA = files("railseat") / "data" / "liu2021"
+
+#: The two main factors of the paper's orthogonal test (§4.2), in the units of Table 4.
+FACTORS = (
+    Factor("fastening_stiffness", "MN/m", 20.0, 50.0, symbol="k_f"),
+    Factor("fastening_spacing", "m", 0.50, 0.65, symbol="a"),
+)
+
+
+def citation() -> dict:
+    """Bibliographic record of the paper (title, authors, DOI …)."""
+    return tomllib.loads((_DATA / "citation.toml").read_text(encoding="utf-8"))
+
+
+CITATION = "Liu, Zhang, Jin & Song (2021), Shock and Vibration 5530474, doi:10.1155/2021/5530474"
+
+
+def _csv(name: str, **kw) -> pd.DataFrame:
+    with (_DATA / name).open("r", encoding="utf-8") as fh:
+        return pd.read_csv(fh, **kw)
+
+
+def table3() -> pd.DataFrame:
+    """Table 3: the eight sensitivity conditions (units in the column names)."""
+    return _csv("table3.csv", index_col="condition")
+
+
+def table4() -> pd.DataFrame:
+    """Table 4: factor level coding, as printed."""
+    return _csv("table4.csv", index_col="factor")
+
+
+def table5() -> pd.DataFrame:
+    """Table 5: the design as printed (γ rounded to 1.078) with A, B, R² of each run."""
+    return _csv("table5.csv", index_col="run")
+
+
+def published_eq7() -> pd.DataFrame:
+    """Coefficients of eqs. (7a), (7b) as printed (coded variables)."""
+    return _csv("eq7.csv", index_col="response")
+
+
+def published_eq8() -> pd.DataFrame:
+    """Coefficients of eqs. (8a), (8b) as printed (k_f in MN/m, a in m)."""
+    return _csv("eq8.csv", index_col="response")
+
+
+def design() -> OrthogonalDesign:
+    """The paper's design: 2 factors, full 2² cube, 4 star runs, 2 centre runs (N = 10)."""
+    return orthogonal_design(FACTORS, center_runs=2)
+
+
+def reproduce_from_table(outdir: str | Path | None = None) -> dict:
+    """Rebuild eqs. (7)–(8) and the error analysis from the A and B of Table 5.
+
+    Parameters
+    ----------
+    outdir : path, optional
+        Where to write figures (response surfaces of A and B over k_f × a; regression
+        against the table) and CSV tables. Nothing is written when ``None``.
+
+    Returns
+    -------
+    dict
+        ``design``, ``coding`` (Table 4 DataFrame), ``surfaces`` ({"A", "B"} →
+        ResponseSurface), ``errors`` (DataFrame), ``published`` (eq. 7/8 DataFrames),
+        ``files`` (paths written).
+    """
+    d = design()
+    t5 = table5()
+    printed = t5[["z1", "z2"]].to_numpy()
+    # the printed design must be ours up to the authors' rounding of γ to 1.078
+    if not np.allclose(printed, d.coded, atol=5e-4):
+        raise RuntimeError("Table 5's coded levels do not match the rebuilt design")
+    surfaces: dict[str, ResponseSurface] = {
+        name: fit_response_surface(d, t5[name].to_numpy(), response=name) for name in ("A", "B")
+    }
+    errors = pd.concat(
+        {name: relative_errors(s) for name, s in surfaces.items()}, axis=1
+    )
+    out = {
+        "design": d, "coding": d.coding_table(), "surfaces": surfaces, "errors": errors,
+        "published": {"eq7": published_eq7(), "eq8": published_eq8()}, "files": [],
+    }
+    if outdir is not None:
+        from railseat import plots
+
+        outdir = Path(outdir)
+        outdir.mkdir(parents=True, exist_ok=True)
+        files_written = []
+        p = outdir / "table4_coding.csv"
+        d.coding_table().to_csv(p)
+        files_written.append(p)
+        p = outdir / "design.csv"
+        frame = d.to_dataframe()
+        frame["A"] = t5["A"].to_numpy()
+        frame["B"] = t5["B"].to_numpy()
+        frame.to_csv(p)
+        files_written.append(p)
+        p = outdir / "regression_errors.csv"
+        errors.to_csv(p)
+        files_written.append(p)
+        p = outdir / "response_surfaces.png"
+        plots.save(plots.response_surfaces(surfaces["A"], surfaces["B"]), p)
+        files_written.append(p)
+        p = outdir / "regression_vs_table.png"
+        plots.save(plots.regression_vs_observed(surfaces["A"], surfaces["B"]), p)
+        files_written.append(p)
+        out["files"] = files_written
+    return out

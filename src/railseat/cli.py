@@ -1,0 +1,127 @@
+"""The ``railseat`` command line (typer + rich). Every result-printing command has --json."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import numpy as np
+import typer
+from rich.console import Console
+from rich.table import Table
+
+app = typer.Typer(
+    help="railseat: load sharing ratio (LSR) and rail seat loads under moving trains. "
+    "SI units throughout; an LSR is a fraction of one wheel's load.",
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+)
+reproduce_app = typer.Typer(help="Reproduce published case studies.", no_args_is_help=True)
+app.add_typer(reproduce_app, name="reproduce")
+
+console = Console()
+err_console = Console(stderr=True)
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, float) and not np.isfinite(obj):
+        return None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def _df_table(df, title: str, fmt: str = "{:.4g}") -> Table:
+    t = Table(title=title)
+    t.add_column(str(df.index.name or ""))
+    for c in df.columns:
+        t.add_column(str(c), justify="right")
+    for idx, row in df.iterrows():
+        t.add_row(str(idx), *[fmt.format(v) if isinstance(v, float | int) else str(v)
+                              for v in row.to_numpy()])
+    return t
+
+
+@reproduce_app.command("liu2021")
+def reproduce_liu2021(
+    from_table: Annotated[bool, typer.Option(
+        "--from-table", help="Rebuild eqs. (7)-(8) and the error analysis from Table 5 alone "
+        "(no simulation).")] = False,
+    outdir: Annotated[Path, typer.Option("-o", "--outdir", help="Output directory for "
+                                         "figures and CSV tables.")] = Path("out/liu2021"),
+    as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
+) -> None:
+    """Reproduce Liu et al. (2021), Shock and Vibration 5530474 (Shijiazhuang Metro Line 1)."""
+    if not from_table:
+        err_console.print(
+            "[red]The simulated reproduction (moving loading method → Table 5) is not "
+            "available in this version of railseat; run with --from-table to rebuild the "
+            "prediction model from the paper's Table 5.[/red]"
+        )
+        raise typer.Exit(2)
+    from railseat.cases import liu2021
+
+    res = liu2021.reproduce_from_table(outdir)
+    surfaces = res["surfaces"]
+    if as_json:
+        out = {
+            "citation": liu2021.CITATION,
+            "gamma": res["design"].gamma,
+            "coding": json.loads(res["coding"].to_json(orient="index")),
+            "regressions": {k: s.summary() for k, s in surfaces.items()},
+            "actual_units": {
+                k: {"equation": s.to_actual_units().equation(),
+                    "terms": {"*".join(map(str, e)): c
+                              for e, c in s.to_actual_units().terms.items()}}
+                for k, s in surfaces.items()
+            },
+            "relative_errors": {
+                k: res["errors"][k]["relative_error"].tolist() for k in surfaces
+            },
+            "files": [str(p) for p in res["files"]],
+        }
+        typer.echo(json.dumps(_jsonable(out), indent=2))
+        return
+    console.print(f"[bold]Liu et al. 2021[/bold] — {liu2021.CITATION}")
+    d = res["design"]
+    console.print(f"Orthogonal design: m = {d.m}, m_c = {d.n_runs - 2 * d.m - d.center_runs}, "
+                  f"m_0 = {d.center_runs}, N = {d.n_runs}, star arm γ = {d.gamma:.4f} (eq. 5)")
+    console.print(_df_table(res["coding"], "Table 4 — factor level coding (rebuilt)"))
+    for name, s in surfaces.items():
+        console.print(f"[bold]eq. 7{'a' if name == 'A' else 'b'}[/bold]  {s.equation()}"
+                      f"  (adj. R² = {s.adj_r_squared:.3f})")
+    pub7 = res["published"]["eq7"]
+    for name in surfaces:
+        console.print(f"   paper: {name}^ = " + ", ".join(
+            f"{c}: {pub7.loc[name, c]:g}" for c in pub7.columns))
+    for name, s in surfaces.items():
+        console.print(f"[bold]eq. 8{'a' if name == 'A' else 'b'}[/bold]  "
+                      f"{s.to_actual_units().equation(digits=4)}")
+    err = res["errors"].xs("relative_error", axis=1, level=1) * 100
+    err.columns = [f"δ{c} [%]" for c in err.columns]
+    console.print(_df_table(err, "Relative error of the regression at each run (Fig. 11a)",
+                            "{:+.2f}"))
+    for name, s in surfaces.items():
+        lof = s.lack_of_fit
+        if lof:
+            console.print(f"lack of fit of {name}: F = {lof['F']:.3g} "
+                          f"(df {lof['df_lof']}, {lof['df_pe']}), p = {lof['p']:.3g}")
+    for p in res["files"]:
+        console.print(f"wrote {p}")
+
+
+def main() -> None:  # console-script entry point
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

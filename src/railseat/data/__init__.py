@@ -1,0 +1,1 @@
+"""Published data shipped with railseat (see each folder's citation.toml)."""

@@ -1,0 +1,113 @@
+"""Figures. matplotlib is imported inside each function (Agg backend, no screen needed);
+every function takes ``ax=None`` (or makes its own figure) and returns the figure."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+
+def _plt():
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def save(fig, path: str | Path, dpi: int = 150) -> Path:
+    """Write a figure atomically (temporary file, then rename) and close it."""
+    plt = _plt()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
+    fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
+    plt.close(fig)
+    tmp.replace(path)
+    return path
+
+
+def sensitivity_bars(sens, ax=None, labels=None):
+    """Bar chart of S^A and S^B per parameter (Fig. 10b)."""
+    plt = _plt()
+    fig = ax.figure if ax is not None else plt.figure(figsize=(7, 3.5))
+    ax = ax if ax is not None else fig.add_subplot()
+    t = sens.table
+    names = [labels.get(n, n) if labels else n for n in t.index]
+    i = np.arange(len(t))
+    ax.bar(i - 0.2, t["S_A"], 0.4, label="$S^A$")
+    ax.bar(i + 0.2, t["S_B"], 0.4, label="$S^B$")
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xticks(i, names, rotation=30, ha="right")
+    ax.set_ylabel("sensitivity [-]")
+    ax.legend()
+    ax.grid(axis="y", alpha=0.3)
+    return fig
+
+
+def response_surfaces(*surfaces, n: int = 60):
+    """Filled contours of each response surface over the first two factors (actual units)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(surfaces), figsize=(5 * len(surfaces), 4), squeeze=False)
+    for ax, s in zip(axes[0], surfaces, strict=True):
+        f1, f2 = s.factors[0], s.factors[1]
+        x1 = np.linspace(f1.lower, f1.upper, n)
+        x2 = np.linspace(f2.lower, f2.upper, n)
+        X1, X2 = np.meshgrid(x1, x2)
+        extra = {f.name: f.center for f in s.factors[2:]}
+        Z = s.predict(**{f1.name: X1, f2.name: X2}, **extra)
+        cs = ax.contourf(X1, X2, Z, levels=15, cmap="viridis")
+        ax.contour(X1, X2, Z, levels=15, colors="k", linewidths=0.3)
+        fig.colorbar(cs, ax=ax, label=s.response)
+        pts = s.design.actual
+        ax.plot(pts[:, 0], pts[:, 1], "wo", mec="k", ms=5, label="design points")
+        ax.set_xlabel(f1.label())
+        ax.set_ylabel(f2.label())
+        ax.set_title(f"{s.response}, R² = {s.r_squared:.3f}")
+    axes[0][0].legend(loc="lower right", fontsize=8)
+    return fig
+
+
+def regression_vs_observed(*surfaces):
+    """Regression estimate against the observed response of each run, and relative errors."""
+    plt = _plt()
+    fig, axes = plt.subplots(2, len(surfaces), figsize=(5 * len(surfaces), 7), squeeze=False)
+    for j, s in enumerate(surfaces):
+        ax = axes[0][j]
+        ax.plot(s.y, s.fitted, "o")
+        lo, hi = min(s.y.min(), s.fitted.min()), max(s.y.max(), s.fitted.max())
+        ax.plot([lo, hi], [lo, hi], "k--", lw=0.8)
+        ax.set_xlabel(f"{s.response} observed")
+        ax.set_ylabel(f"{s.response} regression")
+        ax.set_title(f"{s.response}: R² = {s.r_squared:.3f}")
+        ax = axes[1][j]
+        runs = np.arange(1, s.y.size + 1)
+        ax.bar(runs, 100 * (s.fitted - s.y) / s.y)
+        ax.set_xlabel("run")
+        ax.set_ylabel(f"relative error of {s.response} [%]")
+        ax.set_xticks(runs)
+        ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def lsr_curve(x, lsr, fit=None, ax=None, label="data", bands=None):
+    """LSR points against x = D/a, with the fitted eq. (1) curve and optional bands."""
+    plt = _plt()
+    fig = ax.figure if ax is not None else plt.figure(figsize=(6, 3.5))
+    ax = ax if ax is not None else fig.add_subplot()
+    if bands is not None:
+        xb, lo, hi = bands
+        ax.fill_between(xb, 100 * np.asarray(lo), 100 * np.asarray(hi), alpha=0.25,
+                        label="percentile band")
+    ax.plot(x, 100 * np.asarray(lsr), ".", ms=3, label=label)
+    if fit is not None:
+        xx = np.linspace(np.min(x), np.max(x), 400)
+        ax.plot(xx, 100 * fit(xx), "r-", label=f"fit A={fit.A:.3f}, B={fit.B:.3f}")
+    ax.set_xlabel("x = D/a [-]")
+    ax.set_ylabel("LSR [% of wheel load]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    return fig

@@ -1,0 +1,105 @@
+"""Response surfaces (eq. 6), the paper's eq. (7) from Table 5, actual units (eq. 8)."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+from railseat import Factor, fit_response_surface, orthogonal_design, relative_errors
+from railseat.cases import liu2021
+from railseat.study.regression import DomainWarning
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return liu2021.reproduce_from_table(None)
+
+
+@pytest.mark.parametrize("name", ["A", "B"])
+def test_eq7_reproduced_from_table5(paper, name):
+    s = paper["surfaces"][name]
+    pub = liu2021.published_eq7().loc[name]
+    for term in ["1", "z1", "z2", "z1*z2", "z1^2", "z2^2"]:
+        # printed to three decimals: our unrounded value must round-trip within one
+        # unit of the last printed digit (Table 5's A, B are themselves rounded)
+        assert s.coef(term) == pytest.approx(pub[term], abs=1e-3), term
+    assert s.r_squared == pytest.approx(pub["R2"], abs=1e-3)
+
+
+def test_ols_matches_normal_equations(paper):
+    # independent check of the statsmodels fit: solve the normal equations directly
+    s = paper["surfaces"]["A"]
+    X = s.design.model_matrix()
+    beta = np.linalg.solve(X.T @ X, X.T @ s.y)
+    assert np.allclose(s.coefficients["coef"].to_numpy(), beta, atol=1e-12)
+
+
+def test_lack_of_fit_with_replicated_centre(paper):
+    s = paper["surfaces"]["A"]
+    lof = s.lack_of_fit
+    # 9 distinct points − 6 coefficients = 3; 2 centre replicates → 1 df of pure error;
+    # pure error from the two centre runs 3.553, 3.562: SS = 2·(0.0045)² = 4.05e-5
+    assert lof["df_lof"] == 3 and lof["df_pe"] == 1
+    assert lof["ss_pe"] == pytest.approx(4.05e-5, rel=1e-9)
+    ssr = float(((s.y - s.fitted) ** 2).sum())
+    assert lof["ss_lof"] == pytest.approx(ssr - 4.05e-5, rel=1e-9)
+
+
+def test_coded_and_actual_forms_agree(paper, rng):
+    for s in paper["surfaces"].values():
+        poly = s.to_actual_units()
+        kf = rng.uniform(20, 50, 200)
+        a = rng.uniform(0.5, 0.65, 200)
+        assert np.allclose(poly(fastening_stiffness=kf, fastening_spacing=a),
+                           s.predict(fastening_stiffness=kf, fastening_spacing=a),
+                           rtol=0, atol=1e-9)
+
+
+def test_actual_form_of_a_known_polynomial():
+    # y = 1 + 2 z1 + 3 z1 z2 + 4 z2², with z1 = (x1 − 10)/2, z2 = (x2 − 1)/0.5 (γ = 1
+    # design: m0 = 1). Expanded by hand: 4 z2² = 16 (x2−1)² = 16x2² − 32x2 + 16;
+    # 3 z1 z2 = 3 (x1−10)(x2−1) = 3x1x2 − 3x1 − 30x2 + 30; 2 z1 = x1 − 10.
+    # Sum: 37 − 2x1 − 62x2 + 3x1x2 + 16x2².
+    d = orthogonal_design([Factor("x1", "m", 8, 12), Factor("x2", "s", 0.5, 1.5)], center_runs=1)
+    assert d.gamma == pytest.approx(1.0)
+    z = d.coded
+    y = 1 + 2 * z[:, 0] + 3 * z[:, 0] * z[:, 1] + 4 * z[:, 1] ** 2
+    poly = fit_response_surface(d, y, "y").to_actual_units()
+    expected = {(0, 0): 37, (1, 0): -2, (0, 1): -62, (1, 1): 3, (2, 0): 0, (0, 2): 16}
+    for e, c in expected.items():
+        assert poly.coefficient(*e) == pytest.approx(c, abs=1e-9)
+
+
+def test_predict_outside_domain_warns_with_factor_and_unit(paper):
+    s = paper["surfaces"]["A"]
+    with pytest.warns(DomainWarning, match=r"fastening_stiffness .* 20…50 MN/m"):
+        s.predict(fastening_stiffness=40.73e6, fastening_spacing=0.6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s.predict(fastening_stiffness=40.73, fastening_spacing=0.6)
+
+
+def test_predict_accepts_unit_strings(paper):
+    s = paper["surfaces"]["A"]
+    a = s.predict(fastening_stiffness="40730 kN/m", fastening_spacing="600 mm")
+    b = s.predict(fastening_stiffness=40.73, fastening_spacing=0.6)
+    assert a == pytest.approx(b)
+    with pytest.raises(ValueError, match="cannot convert"):
+        s.predict(fastening_stiffness="40 MPa", fastening_spacing=0.6)
+    with pytest.raises(TypeError, match="unknown factor"):
+        s.predict(kf=40, fastening_spacing=0.6)
+
+
+def test_relative_errors_definition(paper):
+    s = paper["surfaces"]["B"]
+    e = relative_errors(s)
+    assert np.allclose(e["relative_error"], (s.fitted - s.y) / s.y)
+    assert list(e.index) == list(range(1, 11))
+
+
+def test_too_few_runs():
+    d = orthogonal_design([Factor("x", "m", 0, 1)], center_runs=1)  # 5 runs, 3 coefficients
+    with pytest.raises(ValueError, match="responses"):
+        fit_response_surface(d, [1, 2, 3])
+    with pytest.raises(ValueError, match="NaN"):
+        fit_response_surface(d, [1, 2, 3, np.nan, 5])
