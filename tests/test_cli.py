@@ -23,3 +23,31 @@ def test_reproduce_from_table_text(tmp_path):
     r = runner.invoke(app, ["reproduce", "liu2021", "--from-table", "-o", str(tmp_path)])
     assert r.exit_code == 0, r.output
     assert "eq. 7a" in r.output and "eq. 8b" in r.output
+
+
+def test_static_json_and_plot(tmp_path):
+    p = tmp_path / "static.png"
+    r = runner.invoke(app, ["static", "--json", "--plot", str(p), "--position", "0.1"])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.output)
+    above, mid = out["cases"][0], out["cases"][1]
+    assert above["fastenings_over_1_percent"] == 5 and mid["fastenings_over_1_percent"] == 6
+    assert abs(above["sum"] - 1) < 1e-9
+    assert len(out["cases"]) == 3 and p.stat().st_size > 0
+
+
+def test_classical_json():
+    r = runner.invoke(app, ["classical", "bian2014-model-test", "--json"])
+    assert r.exit_code == 0, r.output
+    methods = {m["method"]: m["max_lsr"] for m in json.loads(r.output)["methods"]}
+    assert methods["three adjacent sleepers"] == 0.5
+    assert methods["AS 1085.14"] is None
+
+
+def test_bad_track_file_is_a_clear_error(tmp_path):
+    p = tmp_path / "bad.toml"
+    p.write_text('name = "bad"\n[fastening]\nstiffness = "-4 MN/m"\ndamping = 0\n'
+                 'spacing = 0.6\n', encoding="utf-8")
+    r = runner.invoke(app, ["static", str(p)])
+    assert r.exit_code == 2
+    assert "fastening.stiffness" in r.output

@@ -119,6 +119,117 @@ def reproduce_liu2021(
         console.print(f"wrote {p}")
 
 
+def _load_track_or_exit(track: str):
+    from railseat.params import ParameterError, load_track
+
+    try:
+        return load_track(track)
+    except ParameterError as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2) from None
+
+
+TrackArg = Annotated[str, typer.Argument(
+    help="Track parameter set: a TOML file or a built-in name "
+    "(shijiazhuang-line1-monolithic, bian2014-model-test).")]
+
+
+@app.command("static")
+def static_cmd(
+    track: TrackArg = "shijiazhuang-line1-monolithic",
+    position: Annotated[list[float] | None, typer.Option(
+        "--position", help="Extra load position(s) relative to a fastening [m]; "
+        "repeat for several.")] = None,
+    rigid: Annotated[bool, typer.Option("--rigid", help="Fastenings on a rigid base.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
+    plot: Annotated[Path | None, typer.Option("--plot", help="Write the static LSR curve "
+                                              "and the shares to this PNG file.")] = None,
+) -> None:
+    """Static loading method: fastening shares under a static wheel load."""
+    from railseat.lsr.static import static_curve, static_lsr
+
+    tr = _load_track_or_exit(track)
+    if rigid:
+        tr = tr.rigid()
+    a = tr.fastening.spacing
+    positions = [0.0, a / 2] + list(position or [])
+    try:
+        res = static_lsr(tr, positions)
+    except ValueError as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2) from None
+    labels = ["above a fastening", "mid-span"] + [f"D = {p:g} m" for p in positions[2:]]
+    data = []
+    for j, lab in enumerate(labels):
+        data.append({
+            "load_position": lab, "position_m": positions[j],
+            "shares": res.shares(j, threshold=1e-4),
+            "fastenings_over_1_percent": res.sharing_count(j, 0.01),
+            "sum": float(res.total()[j]),
+        })
+    if plot is not None:
+        from railseat import plots
+
+        D, g = static_curve(tr)
+        plots.save(plots.static_lsr_figure(D, g, res, labels), plot)
+    if as_json:
+        typer.echo(json.dumps(_jsonable({"track": tr.name, "base": tr.base,
+                                         "spacing_m": a, "cases": data}), indent=2))
+        return
+    console.print(f"[bold]Static loading method[/bold] — track {tr.name} ({tr.base} base), "
+                  f"k_f = {tr.fastening.stiffness / 1e6:g} MN/m, a = {a:g} m")
+    for d in data:
+        t = Table(title=f"load {d['load_position']}: {d['fastenings_over_1_percent']} "
+                  f"fastenings carry > 1 % (Σ = {d['sum']:.4f})")
+        t.add_column("fastening")
+        t.add_column("LSR [%]", justify="right")
+        for k, v in d["shares"].items():
+            if abs(v) >= 0.001:
+                t.add_row(f"{k:+d}", f"{100 * v:.2f}")
+        console.print(t)
+    if plot is not None:
+        console.print(f"wrote {plot}")
+
+
+@app.command("classical")
+def classical_cmd(
+    track: TrackArg = "shijiazhuang-line1-monolithic",
+    as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
+) -> None:
+    """Classical rail-seat-load methods beside the static FE answer for the same track."""
+    from railseat.lsr.classical import classical_table
+    from railseat.lsr.static import static_lsr
+
+    tr = _load_track_or_exit(track)
+    a = tr.fastening.spacing
+    rows = [{"method": r.method, "max_lsr": r.max_lsr, "note": r.note, "source": r.source}
+            for r in classical_table(tr.rail.bending_stiffness, tr.fastening.stiffness, a)]
+    fe_rows = []
+    for base in ("rigid", "trackbed"):
+        t = tr.rigid() if base == "rigid" else tr
+        if base == "trackbed" and tr.trackbed is None:
+            continue
+        for model in ("euler", "timoshenko"):
+            s = static_lsr(t, [0.0], rail_model=model)
+            fe_rows.append({"method": f"static FE ({model} rail, {base} base)",
+                            "max_lsr": float(s.ratio[0].max()), "note": "discrete supports",
+                            "source": "railseat"})
+    rows = fe_rows + rows
+    if as_json:
+        typer.echo(json.dumps(_jsonable({"track": tr.name, "spacing_m": a,
+                                         "fastening_stiffness_N_per_m": tr.fastening.stiffness,
+                                         "methods": rows}), indent=2))
+        return
+    t = Table(title=f"Maximum rail seat load / wheel load — {tr.name} "
+              f"(k_f = {tr.fastening.stiffness / 1e6:g} MN/m, a = {a:g} m)")
+    for c in ("method", "max LSR [%]", "note", "source"):
+        t.add_column(c, justify="right" if c.startswith("max") else "left")
+    for r in rows:
+        v = "n/a" if r["max_lsr"] is None else f"{100 * r['max_lsr']:.1f}"
+        t.add_row(r["method"], v, r["note"], r["source"])
+    console.print(t)
+
+
 def main() -> None:  # console-script entry point
     app()
 

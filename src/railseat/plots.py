@@ -111,3 +111,27 @@ def lsr_curve(x, lsr, fit=None, ax=None, label="data", bands=None):
     ax.grid(alpha=0.3)
     ax.legend()
     return fig
+
+
+def static_lsr_figure(D, gamma, res, labels):
+    """Static LSR curve γ(D) of one fastening and the fastening shares (Figs. 1–2)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8))
+    a = res.spacing
+    axes[0].plot(D / a, 100 * gamma, "-")
+    axes[0].set_xlabel("x = D/a [-]")
+    axes[0].set_ylabel("LSR [% of wheel load]")
+    axes[0].set_title("static LSR curve of one fastening")
+    axes[0].grid(alpha=0.3)
+    n = np.rint(res.fastening_offsets / a).astype(int)
+    sel = np.abs(n) <= 5
+    width = 0.8 / len(labels)
+    for j, lab in enumerate(labels):
+        axes[1].bar(n[sel] + (j - (len(labels) - 1) / 2) * width, 100 * res.ratio[j, sel],
+                    width, label=f"load {lab}")
+    axes[1].set_xlabel("fastening number")
+    axes[1].set_ylabel("LSR [%]")
+    axes[1].legend(fontsize=8)
+    axes[1].grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    return fig

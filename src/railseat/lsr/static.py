@@ -1,0 +1,123 @@
+"""The static loading method: fastening reactions under static point loads.
+
+A static load P at position s on the rail; the reaction R_i of every fastening divided by
+P is the static LSR γ_i(s). Sweeping s over one or more spans gives the complete static
+curve γ(D), D = x_load − x_fastening (Liu et al. 2021 §2.1, Figs. 1, 2 and 4).
+Several loads (a bogie) superpose linearly; :func:`static_reactions` solves them directly.
+
+Positions are measured from the **central fastening** of a model long enough that its
+ends do not matter (default 60 bays, load region in the middle).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from railseat.params import Track
+from railseat.track import TrackModel, build_track
+
+__all__ = ["StaticLSR", "static_lsr", "static_curve", "static_reactions"]
+
+
+def _model(track: Track | TrackModel, **build) -> TrackModel:
+    return track if isinstance(track, TrackModel) else build_track(track, **build)
+
+
+@dataclass(frozen=True)
+class StaticLSR:
+    """Static LSRs: ``ratio[j, i]`` = R_i / P for a load at ``positions[j]``.
+
+    Attributes
+    ----------
+    positions : numpy.ndarray
+        Load positions relative to the central fastening [m].
+    fastening_offsets : numpy.ndarray
+        Fastening positions relative to the central fastening [m].
+    ratio : numpy.ndarray
+        (n_positions, n_fastenings) LSR [-] (fraction of the load).
+    spacing : float
+        Fastening spacing a [m].
+    """
+
+    positions: np.ndarray
+    fastening_offsets: np.ndarray
+    ratio: np.ndarray
+    spacing: float
+
+    def shares(self, j: int = 0, threshold: float = 0.0) -> dict[int, float]:
+        """Fastening index (relative to the centre) → LSR for load position j."""
+        n = np.rint(self.fastening_offsets / self.spacing).astype(int)
+        r = self.ratio[j]
+        return {int(k): float(v) for k, v in zip(n, r, strict=True) if abs(v) > threshold}
+
+    def sharing_count(self, j: int = 0, level: float = 0.01) -> int:
+        """Number of fastenings that carry more than ``level`` of the load (default 1 %)."""
+        return int(np.count_nonzero(self.ratio[j] > level))
+
+    def total(self) -> np.ndarray:
+        """Σ_i R_i / P for every position (1 on a rigid base: equilibrium)."""
+        return self.ratio.sum(axis=1)
+
+    def curve(self) -> tuple[np.ndarray, np.ndarray]:
+        """Static LSR curve of the central fastening: (D [m], γ(D) [-]), D = x_load − x_f."""
+        i0 = int(np.argmin(np.abs(self.fastening_offsets)))
+        return self.positions.copy(), self.ratio[:, i0].copy()
+
+
+def static_lsr(track: Track | TrackModel, positions, **build) -> StaticLSR:
+    """Static LSR of every fastening for a unit load at each position.
+
+    Parameters
+    ----------
+    track : Track or TrackModel
+        Parameter set (a model is built with ``build`` options) or an assembled model.
+    positions : array_like
+        Load positions relative to the central fastening [m].
+    **build
+        Options of :func:`railseat.track.build_track` (``n_bays``, ``elements_per_bay``,
+        ``rail_model``).
+    """
+    model = _model(track, **build)
+    positions = np.atleast_1d(np.asarray(positions, dtype=float))
+    if not np.all(np.isfinite(positions)):
+        raise ValueError("static_lsr: positions must be finite numbers [m]")
+    centre = model.fastening_x[model.n_bays // 2]
+    half = 0.5 * model.length
+    if np.any(np.abs(positions) > half - 6 * model.spacing):
+        raise ValueError(
+            f"static_lsr: positions up to {np.abs(positions).max():g} m from the centre; this "
+            f"model ({model.n_bays} bays) allows ±{half - 6 * model.spacing:g} m — "
+            "pass a larger n_bays"
+        )
+    F = model.unit_load_matrix(centre + positions).toarray()
+    U = model.solve_static(F)
+    R = model.fastening_forces(U)  # (n_f, n_pos)
+    return StaticLSR(positions=positions, fastening_offsets=model.fastening_x - centre,
+                     ratio=R.T, spacing=model.spacing)
+
+
+def static_curve(track: Track | TrackModel, d_max: float | None = None,
+                 points_per_span: int = 40, **build) -> tuple[np.ndarray, np.ndarray]:
+    """The complete static LSR curve γ(D) for |D| ≤ d_max (default 3a).
+
+    Returns (D [m], γ [-]) for the central fastening.
+    """
+    model = _model(track, **build)
+    a = model.spacing
+    d_max = 3 * a if d_max is None else float(d_max)
+    n = int(round(2 * d_max / a * points_per_span)) + 1
+    return static_lsr(model, np.linspace(-d_max, d_max, n)).curve()
+
+
+def static_reactions(track: Track | TrackModel, positions, loads, **build) -> np.ndarray:
+    """Fastening reactions [N] under several simultaneous loads (direct solution).
+
+    ``positions`` [m] relative to the central fastening, ``loads`` [N]; returns the
+    reaction of every fastening (offsets as in :class:`StaticLSR`).
+    """
+    model = _model(track, **build)
+    centre = model.fastening_x[model.n_bays // 2]
+    F = model.load_vector(centre + np.asarray(positions, float), loads)
+    return model.fastening_forces(model.solve_static(F))

@@ -1,0 +1,355 @@
+"""Track finite-element model: a Timoshenko rail on discrete fastenings, trackbed, subsoil.
+
+One rail (vertical plane). Deflection w is positive **downwards** (the direction of the
+wheel load), θ = dw/dx in the Euler–Bernoulli limit; a fastening force (rail seat load) is
+positive in compression.
+
+- **Rail**: 2-node Timoshenko elements, DOFs [w₁, θ₁, w₂, θ₂], the shear-locking-free
+  element of Friedman & Kosmatka (1993) with interdependent interpolation; Φ = 12EI/(κGAL²).
+  Φ = 0 gives the Euler–Bernoulli element (option ``rail_model="euler"``).
+- **Fastenings**: Kelvin elements (k_f, c_f) at x_i = i·a between the rail node at x_i and
+  the trackbed node below it (or a fixed base when ``track.base == "rigid"``).
+- **Trackbed**: Euler–Bernoulli beam (E_t, ρ_t, b×h section) with one element per bay and
+  Rayleigh damping matched to ζ_t at two reference frequencies.
+- **Subsoil**: spring-dampers (k_s, c_s) under every trackbed node.
+
+References
+----------
+Z. Friedman, J.B. Kosmatka, "An improved two-node Timoshenko beam finite element",
+Computers & Structures 47(3):473–481, 1993.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from railseat.params import Track
+
+__all__ = [
+    "TrackModel", "build_track", "timoshenko_element", "timoshenko_shape", "euler_element",
+]
+
+
+def timoshenko_element(EI: float, kGA: float, rhoA: float, rhoI: float, L: float,
+                       euler: bool = False) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and consistent mass matrices of the Friedman–Kosmatka element.
+
+    Parameters
+    ----------
+    EI : float
+        Bending stiffness [N·m²].
+    kGA : float
+        Shear stiffness κGA [N] (ignored when ``euler``).
+    rhoA, rhoI : float
+        Mass per length [kg/m] and rotary inertia per length ρI [kg·m].
+    L : float
+        Element length [m].
+    euler : bool
+        Φ = 0 (Euler–Bernoulli); rotary inertia kept if ``rhoI`` > 0.
+
+    Returns
+    -------
+    K, M : numpy.ndarray
+        4×4 matrices for DOFs [w₁, θ₁, w₂, θ₂] (units N/m, N, N·m … consistent with SI).
+    """
+    P = 0.0 if euler else 12.0 * EI / (kGA * L * L)
+    c = EI / ((1.0 + P) * L**3)
+    K = c * np.array([
+        [12, 6 * L, -12, 6 * L],
+        [6 * L, (4 + P) * L * L, -6 * L, (2 - P) * L * L],
+        [-12, -6 * L, 12, -6 * L],
+        [6 * L, (2 - P) * L * L, -6 * L, (4 + P) * L * L],
+    ])
+    P2 = P * P
+    m11 = 70 * P2 + 147 * P + 78
+    m12 = (35 * P2 + 77 * P + 44) * L / 4
+    m13 = 35 * P2 + 63 * P + 27
+    m14 = -(35 * P2 + 63 * P + 26) * L / 4
+    m22 = (7 * P2 + 14 * P + 8) * L * L / 4
+    m24 = -(7 * P2 + 14 * P + 6) * L * L / 4
+    Mt = np.array([
+        [m11, m12, m13, m14],
+        [m12, m22, -m14, m24],
+        [m13, -m14, m11, -m12],
+        [m14, m24, -m12, m22],
+    ])
+    r12 = (3 - 15 * P) * L
+    r22 = (10 * P2 + 5 * P + 4) * L * L
+    r24 = (5 * P2 - 5 * P - 1) * L * L
+    Mr = np.array([
+        [36, r12, -36, r12],
+        [r12, r22, -r12, r24],
+        [-36, -r12, 36, -r12],
+        [r12, r24, -r12, r22],
+    ])
+    M = rhoA * L / (210 * (1 + P) ** 2) * Mt + rhoI / (30 * (1 + P) ** 2 * L) * Mr
+    return K, M
+
+
+def euler_element(EI: float, rhoA: float, L: float) -> tuple[np.ndarray, np.ndarray]:
+    """Euler–Bernoulli beam element (no rotary inertia): K and consistent M, 4×4."""
+    return timoshenko_element(EI, 1.0, rhoA, 0.0, L, euler=True)
+
+
+def timoshenko_shape(xi: np.ndarray, L: float, phi: float) -> np.ndarray:
+    """Deflection shape functions of the Friedman–Kosmatka element at ξ = s/L ∈ [0, 1].
+
+    Returns an array (..., 4) of N_w1…N_w4 so that w(ξ) = N·[w₁, θ₁, w₂, θ₂]. Φ = 0 gives
+    the cubic Hermite functions.
+    """
+    xi = np.asarray(xi, dtype=float)
+    a = 1.0 / (1.0 + phi)
+    x2, x3 = xi * xi, xi**3
+    return np.stack([
+        a * (2 * x3 - 3 * x2 - phi * xi + 1 + phi),
+        a * L * (x3 - (2 + phi / 2) * x2 + (1 + phi / 2) * xi),
+        a * (-2 * x3 + 3 * x2 + phi * xi),
+        a * L * (x3 - (1 - phi / 2) * x2 - (phi / 2) * xi),
+    ], axis=-1)
+
+
+@dataclass(frozen=True)
+class TrackModel:
+    """Assembled track: sparse K, C, M, node and fastening layout, shape functions.
+
+    DOF order: rail nodes (w, θ) left to right, then trackbed nodes (w, θ). The rail runs
+    from the first to the last fastening, x = 0 … n_bays·a.
+
+    Attributes
+    ----------
+    track : Track
+    n_bays, elements_per_bay : int
+    rail_x : numpy.ndarray
+        Rail node coordinates [m].
+    fastening_x : numpy.ndarray
+        Fastening coordinates [m].
+    K, C, M : scipy.sparse.csr_matrix
+        Stiffness [N/m], damping [N·s/m], mass [kg] (consistent), n_dof × n_dof.
+    fastening_rail_dof, fastening_base_dof : numpy.ndarray
+        Global index of the rail w-DOF above each fastening and of the trackbed w-DOF
+        below it (−1 on a rigid base).
+    phi : float
+        Shear parameter Φ of the rail elements (0 for Euler–Bernoulli).
+    """
+
+    track: Track
+    n_bays: int
+    elements_per_bay: int
+    rail_x: np.ndarray
+    fastening_x: np.ndarray
+    K: sp.csr_matrix
+    C: sp.csr_matrix
+    M: sp.csr_matrix
+    fastening_rail_dof: np.ndarray
+    fastening_base_dof: np.ndarray
+    phi: float
+    rail_model: str = "timoshenko"
+    _cache: dict = field(default_factory=dict, repr=False, compare=False)
+
+    @property
+    def n_dof(self) -> int:
+        return self.K.shape[0]
+
+    @property
+    def spacing(self) -> float:
+        return self.track.fastening.spacing
+
+    @property
+    def element_length(self) -> float:
+        return self.spacing / self.elements_per_bay
+
+    @property
+    def length(self) -> float:
+        return float(self.rail_x[-1] - self.rail_x[0])
+
+    @property
+    def rigid_base(self) -> bool:
+        return self.track.base == "rigid"
+
+    def rail_shape(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Rail DOF indices and shape-function weights for w at positions x.
+
+        Returns ``(dofs, weights)``, both shaped (len(x), 4), with w(x) = Σ weights·u[dofs].
+        Positions outside the rail raise ``ValueError``.
+        """
+        x = np.atleast_1d(np.asarray(x, dtype=float))
+        L = self.element_length
+        if np.any(x < self.rail_x[0] - 1e-12) or np.any(x > self.rail_x[-1] + 1e-12):
+            raise ValueError(
+                f"position(s) {x.min():g}…{x.max():g} m outside the rail "
+                f"{self.rail_x[0]:g}…{self.rail_x[-1]:g} m"
+            )
+        n_el = self.rail_x.size - 1
+        e = np.clip(np.floor((x - self.rail_x[0]) / L).astype(int), 0, n_el - 1)
+        xi = (x - self.rail_x[e]) / L
+        dofs = np.stack([2 * e, 2 * e + 1, 2 * e + 2, 2 * e + 3], axis=-1)
+        return dofs, timoshenko_shape(xi, L, self.phi)
+
+    def load_vector(self, positions, loads) -> np.ndarray:
+        """Consistent nodal load vector(s) of point loads on the rail [N].
+
+        ``positions`` [m] and ``loads`` [N] broadcast together; returns (n_dof,).
+        """
+        positions, loads = np.broadcast_arrays(np.asarray(positions, float),
+                                               np.asarray(loads, float))
+        F = np.zeros(self.n_dof)
+        dofs, w = self.rail_shape(positions.ravel())
+        np.add.at(F, dofs.ravel(), (w * loads.ravel()[:, None]).ravel())
+        return F
+
+    def unit_load_matrix(self, positions) -> sp.csc_matrix:
+        """Sparse (n_dof, n_pos) matrix whose column j is the load vector of 1 N at x_j."""
+        positions = np.atleast_1d(np.asarray(positions, float))
+        dofs, w = self.rail_shape(positions)
+        cols = np.repeat(np.arange(positions.size), 4)
+        return sp.csc_matrix((w.ravel(), (dofs.ravel(), cols)),
+                             shape=(self.n_dof, positions.size))
+
+    def rail_deflection(self, u: np.ndarray, x) -> np.ndarray:
+        """Rail deflection at x [m] from the DOF vector(s) u (n_dof,) or (n_dof, k)."""
+        dofs, w = self.rail_shape(x)
+        return np.einsum("pj,pj...->p...", w, u[dofs])
+
+    def fastening_forces(self, u: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
+        """Rail seat loads k_f(w_r − w_b) + c_f(ẇ_r − ẇ_b) [N], compression positive.
+
+        ``u`` (and ``v``) may be (n_dof,) or (n_dof, k); returns (n_fastening,) or (n_f, k).
+        """
+        f = self.track.fastening
+        rel = u[self.fastening_rail_dof]
+        if not self.rigid_base:
+            rel = rel - u[self.fastening_base_dof]
+        out = f.stiffness * rel
+        if v is not None and f.damping:
+            relv = v[self.fastening_rail_dof]
+            if not self.rigid_base:
+                relv = relv - v[self.fastening_base_dof]
+            out = out + f.damping * relv
+        return out
+
+    def factorized_stiffness(self):
+        """Sparse LU of K (cached)."""
+        if "lu" not in self._cache:
+            import scipy.sparse.linalg as spla
+
+            self._cache["lu"] = spla.splu(self.K.tocsc())
+        return self._cache["lu"]
+
+    def solve_static(self, F: np.ndarray) -> np.ndarray:
+        """Static displacements K u = F for one or several load vectors (columns)."""
+        F = np.asarray(F, dtype=float)
+        return self.factorized_stiffness().solve(F)
+
+
+def _rayleigh(zeta: float, f1: float, f2: float) -> tuple[float, float]:
+    """Rayleigh coefficients (α, β) giving damping ratio ζ at f1 and f2 [Hz]."""
+    w1, w2 = 2 * math.pi * f1, 2 * math.pi * f2
+    return 2 * zeta * w1 * w2 / (w1 + w2), 2 * zeta / (w1 + w2)
+
+
+def _assemble_beam(n_el: int, Ke: np.ndarray, Me: np.ndarray, offset: int):
+    rows, cols, kv, mv = [], [], [], []
+    loc = np.arange(4)
+    for e in range(n_el):
+        d = offset + 2 * e + loc
+        rr, cc = np.meshgrid(d, d, indexing="ij")
+        rows.append(rr.ravel())
+        cols.append(cc.ravel())
+        kv.append(Ke.ravel())
+        mv.append(Me.ravel())
+    return (np.concatenate(rows), np.concatenate(cols), np.concatenate(kv), np.concatenate(mv))
+
+
+def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = None,
+                rail_model: str = "timoshenko") -> TrackModel:
+    """Assemble the track model.
+
+    Parameters
+    ----------
+    track : Track
+        Parameter set (:func:`railseat.params.load_track`).
+    n_bays : int
+        Number of fastening bays; the rail spans n_bays·a with n_bays + 1 fastenings.
+        Default 60 (36 m at a = 0.6 m, ≫ 2× the rail's characteristic length ≈ 0.8 m).
+    elements_per_bay : int, optional
+        Rail elements between adjacent fastenings; default 4 (element length a/4).
+    rail_model : {"timoshenko", "euler"}
+    """
+    if rail_model not in ("timoshenko", "euler"):
+        raise ValueError(f"rail_model must be 'timoshenko' or 'euler', got {rail_model!r}")
+    if int(n_bays) != n_bays or n_bays < 2:
+        raise ValueError(f"n_bays must be an integer ≥ 2, got {n_bays}")
+    epb = 4 if elements_per_bay is None else elements_per_bay
+    if int(epb) != epb or epb < 1:
+        raise ValueError(f"elements_per_bay must be an integer ≥ 1, got {elements_per_bay}")
+    a = track.fastening.spacing
+    rail = track.rail
+    L = a / epb
+    n_el = n_bays * epb
+    n_rail_nodes = n_el + 1
+    euler = rail_model == "euler"
+    phi = 0.0 if euler else 12 * rail.bending_stiffness / (rail.shear_stiffness * L * L)
+    Ke, Me = timoshenko_element(rail.bending_stiffness, rail.shear_stiffness,
+                                rail.mass_per_length, rail.rotary_inertia, L, euler=euler)
+    r, c, kv, mv = _assemble_beam(n_el, Ke, Me, 0)
+    rows, cols, kvals, mvals = [r], [c], [kv], [mv]
+    cvals = [np.zeros_like(kv)]
+    n_rail_dof = 2 * n_rail_nodes
+    fast_rail = 2 * epb * np.arange(n_bays + 1)
+    f = track.fastening
+    rigid = track.base == "rigid"
+    if rigid:
+        n_dof = n_rail_dof
+        fast_base = np.full(n_bays + 1, -1)
+        rows.append(fast_rail)
+        cols.append(fast_rail)
+        kvals.append(np.full(n_bays + 1, f.stiffness))
+        cvals.append(np.full(n_bays + 1, f.damping))
+        mvals.append(np.zeros(n_bays + 1))
+    else:
+        if track.trackbed is None or track.subsoil is None:
+            raise ValueError(f"track {track.name!r}: base='trackbed' needs [trackbed] and "
+                             "[subsoil] tables (or use base='rigid')")
+        tb, ss = track.trackbed, track.subsoil
+        Kt, Mt = euler_element(tb.youngs_modulus * tb.second_moment, tb.mass_per_length, a)
+        al, be = _rayleigh(tb.damping_ratio, *tb.rayleigh_frequencies)
+        r, c, kv, mv = _assemble_beam(n_bays, Kt, Mt, n_rail_dof)
+        rows.append(r)
+        cols.append(c)
+        kvals.append(kv)
+        mvals.append(mv)
+        cvals.append(al * mv + be * kv)
+        n_dof = n_rail_dof + 2 * (n_bays + 1)
+        fast_base = n_rail_dof + 2 * np.arange(n_bays + 1)
+        # fastening Kelvin elements between rail and trackbed
+        for (i, j, s) in ((fast_rail, fast_rail, 1), (fast_base, fast_base, 1),
+                          (fast_rail, fast_base, -1), (fast_base, fast_rail, -1)):
+            rows.append(i)
+            cols.append(j)
+            kvals.append(np.full(n_bays + 1, s * f.stiffness))
+            cvals.append(np.full(n_bays + 1, s * f.damping))
+            mvals.append(np.zeros(n_bays + 1))
+        # subsoil springs under every trackbed node
+        rows.append(fast_base)
+        cols.append(fast_base)
+        kvals.append(np.full(n_bays + 1, ss.stiffness))
+        cvals.append(np.full(n_bays + 1, ss.damping))
+        mvals.append(np.zeros(n_bays + 1))
+    R, Cc = np.concatenate(rows), np.concatenate(cols)
+    shape = (n_dof, n_dof)
+    K = sp.csr_matrix((np.concatenate(kvals), (R, Cc)), shape=shape)
+    M = sp.csr_matrix((np.concatenate(mvals), (R, Cc)), shape=shape)
+    C = sp.csr_matrix((np.concatenate(cvals), (R, Cc)), shape=shape)
+    for A in (K, M, C):
+        A.sum_duplicates()
+        A.eliminate_zeros()
+    return TrackModel(
+        track=track, n_bays=int(n_bays), elements_per_bay=int(epb),
+        rail_x=np.linspace(0.0, n_bays * a, n_rail_nodes), fastening_x=a * np.arange(n_bays + 1),
+        K=K, C=C, M=M, fastening_rail_dof=fast_rail, fastening_base_dof=fast_base, phi=phi,
+        rail_model=rail_model,
+    )

@@ -1,0 +1,82 @@
+"""Parameter sets: every file loads; every bad-input class gives its specific error."""
+
+import pytest
+
+from railseat.params import ParameterError, available, load_rail, load_track
+from railseat.units import UnitError, to_si
+
+
+@pytest.mark.parametrize("name", available("rails"))
+def test_every_rail_loads(name):
+    r = load_rail(name)
+    assert r.bending_stiffness > 0 and r.shear_stiffness > 0
+
+
+@pytest.mark.parametrize("name", available("tracks"))
+def test_every_track_loads(name):
+    t = load_track(name)
+    assert t.fastening.spacing > 0 and t.rail.name
+
+
+def test_paper_values_in_si():
+    t = load_track("shijiazhuang-line1-monolithic")
+    # paper Tables 2–3, converted from their units to SI
+    assert t.fastening.stiffness == pytest.approx(40.73e6)
+    assert t.fastening.damping == pytest.approx(9.90e3)
+    assert t.fastening.spacing == pytest.approx(0.60)
+    assert t.trackbed.youngs_modulus == pytest.approx(3.55e10)
+    assert t.trackbed.density == pytest.approx(2500)
+    assert t.subsoil.stiffness == pytest.approx(862.11e6)
+    assert t.rail.mass_per_length == pytest.approx(60.64)
+    assert t.rail.bending_stiffness == pytest.approx(2.059e11 * 3.217e-5)
+    b = load_track("bian2014-model-test")
+    assert (b.fastening.stiffness, b.fastening.spacing) == (pytest.approx(28.5e6), 0.63)
+
+
+def test_units():
+    assert to_si("80 km/h", "speed") == pytest.approx(80 / 3.6)
+    assert to_si("9.90 kN·s/m", "damping") == pytest.approx(9900)
+    assert to_si("3217 cm^4", "second moment of area") == pytest.approx(3.217e-5)
+    assert to_si(5.0, "stiffness") == 5.0
+    with pytest.raises(UnitError, match="is a pressure"):
+        to_si("40 MPa", "stiffness", name="k_f")
+    with pytest.raises(UnitError, match="unknown unit"):
+        to_si("40 furlong", "length")
+    with pytest.raises(UnitError, match="cannot read"):
+        to_si("forty MN/m", "stiffness")
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"fastening": {"stiffness": -4e7}}, r"fastening\.stiffness = -40000000\.0.*\[N/m\].*> 0"),
+        ({"fastening": {"spacing": 0}}, r"fastening\.spacing = 0.*\[m\].*> 0\.1"),
+        ({"fastening": {"stifness": 4e7}}, r"fastening\.stifness: unknown key"),
+        ({"fastening": {"stiffness": "40 MPa"}}, r"is a pressure, but this field is a stiffness"),
+        ({"trackbed": {"damping_ratio": 1.5}}, r"trackbed\.damping_ratio = 1\.5.*< 1"),
+        ({"base": "floating"}, r"base = 'floating'"),
+    ],
+)
+def test_bad_values_name_key_value_unit_range(changes, match):
+    with pytest.raises(ParameterError, match=match):
+        load_track().with_(**changes)
+
+
+def test_missing_value_and_bad_files(tmp_path):
+    p = tmp_path / "t.toml"
+    p.write_text('name = "x"\nrail = "chn60"\n[fastening]\nstiffness = "40 MN/m"\n'
+                 'spacing = "0.6 m"\n', encoding="utf-8")
+    with pytest.raises(ParameterError, match=r"fastening\.damping: missing value .*N·s/m"):
+        load_track(p)
+    p.write_text("name = \n", encoding="utf-8")
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        load_track(p)
+    with pytest.raises(ParameterError, match="no track parameter set 'nowhere'"):
+        load_track("nowhere")
+
+
+def test_rigid_and_with():
+    t = load_track()
+    assert t.rigid().base == "rigid"
+    t2 = t.with_(fastening={"stiffness": "30 MN/m"})
+    assert t2.fastening.stiffness == 30e6 and t2.fastening.spacing == t.fastening.spacing

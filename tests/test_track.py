@@ -1,0 +1,151 @@
+"""Track FE model and the static loading method.
+
+Independent references: closed-form cantilever deflection (element check), the Winkler
+closed form (βa small), and an Euler–Bernoulli flexibility solution on discrete springs
+written separately in tests/_greens.py.
+"""
+
+import numpy as np
+import pytest
+from _greens import discrete_support_reactions
+
+from railseat.lsr.classical import winkler_beta, winkler_rail_seat_lsr
+from railseat.lsr.static import static_curve, static_lsr, static_reactions
+from railseat.params import load_track
+from railseat.track import build_track, timoshenko_element, timoshenko_shape
+
+
+@pytest.fixture(scope="module")
+def track():
+    return load_track("shijiazhuang-line1-monolithic")
+
+
+def test_timoshenko_element_cantilever():
+    # one element clamped at node 1, tip load P: w = PL³/(3EI) + PL/(κGA) (closed form)
+    EI, kGA, L, P = 6.6e6, 2.4e8, 0.8, 1e4
+    K, _ = timoshenko_element(EI, kGA, 60.0, 0.25, L)
+    w = np.linalg.solve(K[2:, 2:], [P, 0.0])
+    assert w[0] == pytest.approx(P * L**3 / (3 * EI) + P * L / kGA, rel=1e-12)
+    assert w[1] == pytest.approx(P * L**2 / (2 * EI), rel=1e-12)
+
+
+def test_element_mass_rigid_translation():
+    # uᵀMu for a unit rigid translation is the element mass ρAL (any Φ)
+    for kGA in (2.4e8, 1e6):
+        _, M = timoshenko_element(6.6e6, kGA, 60.64, 0.25, 0.15)
+        u = np.array([1.0, 0, 1.0, 0])
+        assert u @ M @ u == pytest.approx(60.64 * 0.15, rel=1e-12)
+
+
+def test_shape_functions():
+    xi = np.linspace(0, 1, 11)
+    N = timoshenko_shape(xi, 0.15, 0.3)
+    assert np.allclose(N[:, 0] + N[:, 2], 1.0)  # rigid translation reproduced
+    assert np.allclose(N[0], [1, 0, 0, 0]) and np.allclose(N[-1], [0, 0, 1, 0])
+
+
+def test_equilibrium_and_symmetry_rigid_base(track):
+    s = static_lsr(track.rigid(), [0.0, 0.3, 0.17])
+    assert np.allclose(s.total(), 1.0, atol=1e-9)
+    n = np.rint(s.fastening_offsets / 0.6).astype(int)
+    r0 = dict(zip(n, s.ratio[0], strict=True))
+    r_mid = dict(zip(n, s.ratio[1], strict=True))
+    for k in range(1, 6):
+        assert r0[k] == pytest.approx(r0[-k], abs=1e-12)
+        assert r_mid[k] == pytest.approx(r_mid[1 - k], abs=1e-12)
+
+
+def test_equilibrium_on_trackbed(track):
+    model = build_track(track)
+    s = static_lsr(model, [0.0, 0.21])
+    assert np.allclose(s.total(), 1.0, atol=1e-9)  # all load passes through the fastenings
+    centre = model.fastening_x[model.n_bays // 2]
+    u = model.solve_static(model.load_vector(centre, 1.0))
+    subsoil = track.subsoil.stiffness * u[model.fastening_base_dof]
+    assert subsoil.sum() == pytest.approx(1.0, abs=1e-9)
+
+
+def test_mesh_convergence(track):
+    # peak reaction of the default mesh (a/4) within 0.5 % of a twice-refined mesh (a/16)
+    ref = static_lsr(track, [0.0, 0.3], elements_per_bay=16).ratio.max(axis=1)
+    default = static_lsr(track, [0.0, 0.3]).ratio.max(axis=1)
+    assert np.allclose(default, ref, rtol=5e-3)
+    longer = static_lsr(track, [0.0, 0.3], n_bays=120).ratio.max(axis=1)
+    assert np.allclose(default, longer, rtol=1e-6)  # model ends do not matter
+
+
+def test_against_independent_flexibility_solution(track):
+    t = track.rigid()
+    EI, kf, a = t.rail.bending_stiffness, t.fastening.stiffness, t.fastening.spacing
+    for loads_at in ([0.0], [0.3], [0.0, 2.5], [0.13]):
+        xi, R = discrete_support_reactions(EI, kf, a, loads_at, 1.0)
+        ours = static_reactions(t, loads_at, 1.0, rail_model="euler")
+        c = len(ours) // 2
+        k = len(xi) // 2
+        assert np.allclose(ours[c - 8: c + 9], R[k - 8: k + 9], atol=2e-6), loads_at
+
+
+def test_published_discrete_support_values(track):
+    # shared/reference/formulas.md §2.11 [D] (an Euler–Bernoulli calculation made
+    # separately from railseat): R(0..2) = 0.3784, 0.2507, 0.0874 over a support,
+    # 0.3379, 0.1616, 0.0357 at mid-span; Bian (28.5 MN/m, 0.63 m) 0.3592, 0.2469, 0.0956.
+    s = static_lsr(track.rigid(), [0.0, 0.3], rail_model="euler")
+    sh0, shm = s.shares(0), s.shares(1)
+    assert [round(sh0[k], 4) for k in (0, 1, 2)] == [0.3784, 0.2507, 0.0874]
+    assert [round(shm[k], 4) for k in (0, -1, -2)] == [0.3379, 0.1616, 0.0357]
+    b = static_lsr(load_track("bian2014-model-test").rigid(), [0.0], rail_model="euler").shares(0)
+    assert [round(b[k], 4) for k in (0, 1, 2)] == [0.3592, 0.2469, 0.0956]
+
+
+@pytest.mark.parametrize(("kf", "a"), [(5e6, 0.3), (10e6, 0.6)])
+def test_euler_rigid_base_tends_to_winkler(track, kf, a):
+    # The discrete support differs from Zimmermann's smeared one by the beam's flexibility
+    # over one bay relative to the support: k_f a³/EI = 4(βa)⁴, so the relative error
+    # is O((βa)⁴). We allow (βa)⁴/20 (observed ≈ (βa)⁴/130).
+    t = track.rigid().with_(fastening={"stiffness": kf, "spacing": a})
+    EI = t.rail.bending_stiffness
+    ba = winkler_beta(EI, kf, a) * a
+    s = static_lsr(t, [0.0], rail_model="euler", n_bays=int(36 / a) // 2 * 2)
+    peak = s.ratio[0].max()
+    assert peak == pytest.approx(float(winkler_rail_seat_lsr(0.0, EI, kf, a)), rel=ba**4 / 20)
+
+
+def test_timoshenko_tends_to_euler(track):
+    stiff = track.rigid().with_(rail={**track.rail.model_dump(), "shear_modulus": 1e22})
+    e = static_lsr(track.rigid(), [0.0, 0.3], rail_model="euler").ratio
+    t = static_lsr(stiff, [0.0, 0.3], rail_model="timoshenko").ratio
+    assert np.allclose(t, e, atol=1e-9)
+    # with κ = 0.4 the shear flexibility concentrates the load: peak share rises
+    soft = static_lsr(track.rigid(), [0.0], rail_model="timoshenko").ratio.max()
+    assert soft > e[0].max()
+
+
+def test_bogie_superposition_equals_direct_solution(track):
+    pos = np.array([-1.25, 1.25])
+    loads = np.array([72.6e3, 70.1e3])
+    direct = static_reactions(track, pos, loads)
+    s = static_lsr(track, pos)
+    superposed = loads @ s.ratio
+    assert np.allclose(direct, superposed, rtol=1e-10, atol=1e-6)
+    assert direct.sum() == pytest.approx(loads.sum(), rel=1e-9)
+
+
+def test_static_curve_and_counts(track):
+    D, g = static_curve(track)
+    assert D.min() == pytest.approx(-1.8) and D.max() == pytest.approx(1.8)
+    assert g[np.argmin(np.abs(D))] == pytest.approx(g.max())
+    assert np.allclose(g, g[::-1], atol=1e-12)
+    s = static_lsr(track, [0.0, 0.3])
+    # paper §2.3: five fastenings above a fastening, six at mid-span
+    assert (s.sharing_count(0), s.sharing_count(1)) == (5, 6)
+
+
+def test_bad_positions(track):
+    with pytest.raises(ValueError, match="n_bays"):
+        static_lsr(track, [15.0])
+    with pytest.raises(ValueError, match="finite"):
+        static_lsr(track, [np.nan])
+    with pytest.raises(ValueError, match="rail_model"):
+        build_track(track, rail_model="beam")
+    with pytest.raises(ValueError, match="outside the rail"):
+        build_track(track).rail_shape([-1.0])
