@@ -230,6 +230,93 @@ def classical_cmd(
     console.print(t)
 
 
+def _run_with_progress(cfg, label: str):
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    from railseat.simulation import simulate
+
+    with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                  TextColumn("{task.percentage:>5.1f} %"), TimeRemainingColumn(),
+                  console=err_console, transient=True) as bar:
+        task = bar.add_task(label, total=1.0)
+        return simulate(cfg, progress=lambda f: bar.update(task, completed=f))
+
+
+@app.command("simulate")
+def simulate_cmd(
+    run_file: Annotated[Path | None, typer.Argument(help="Run file (TOML); every field "
+                                                    "defaults to the paper's reference case "
+                                                    "(one A-type car, 80 km/h).")] = None,
+    output: Annotated[Path, typer.Option("-o", "--output", help="netCDF result file.")] =
+    Path("run.nc"),
+    as_json: Annotated[bool, typer.Option("--json", help="Print a summary as JSON.")] = False,
+) -> None:
+    """Vertical vehicle–track coupled simulation (moving loading method) → netCDF."""
+    import time
+
+    from railseat.params import ParameterError
+    from railseat.simulation import load_run, write_netcdf
+    from railseat.solver import SimulationDiverged
+
+    try:
+        cfg = load_run(run_file)
+    except ParameterError as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2) from None
+    t0 = time.perf_counter()
+    try:
+        ds = _run_with_progress(cfg, "simulating")
+    except KeyboardInterrupt:
+        err_console.print("[yellow]interrupted: nothing written[/yellow]")
+        raise typer.Exit(130) from None
+    except (SimulationDiverged, ParameterError, ValueError) as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(1) from None
+    wall = time.perf_counter() - t0
+    write_netcdf(ds, output)
+    F = ds.fastening_force.where(ds.in_zone, drop=True)
+    summary = {
+        "output": str(output), "vehicle": cfg.vehicle, "track": cfg.track,
+        "speed_m_per_s": cfg.speed, "speed_km_per_h": cfg.speed * 3.6, "dt_s": cfg.dt,
+        "simulated_time_s": float(ds.time[-1]), "wall_time_s": wall,
+        "n_dof_track": int(ds.attrs["n_dof_track"]), "n_steps": int(ds.attrs["n_steps"]),
+        "static_wheel_load_N": float(ds.static_wheel_load.max()),
+        "peak_fastening_force_N": float(F.max()),
+        "peak_wheel_rail_force_N": float(ds.wheel_rail_force.max()),
+        "min_wheel_rail_force_N": float(ds.wheel_rail_force.min()),
+    }
+    if as_json:
+        typer.echo(json.dumps(_jsonable(summary), indent=2))
+        return
+    t = Table(title=f"railseat simulate → {output}")
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    for k, v in summary.items():
+        t.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
+    console.print(t)
+
+
+@app.command("bench")
+def bench_cmd(
+    as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
+) -> None:
+    """Benchmark the coupled simulation (one car and the 6-car train at 80 km/h)."""
+    from railseat.bench import run_benchmarks
+
+    res = run_benchmarks()
+    if as_json:
+        typer.echo(json.dumps(_jsonable(res), indent=2))
+        return
+    t = Table(title="railseat bench (one process per case, compile excluded)")
+    t.add_column("quantity")
+    for name in res:
+        t.add_column(name, justify="right")
+    for key in next(iter(res.values())):
+        t.add_row(key, *[f"{r[key]:.4g}" if isinstance(r[key], float) else str(r[key])
+                         for r in res.values()])
+    console.print(t)
+
+
 def main() -> None:  # console-script entry point
     app()
 

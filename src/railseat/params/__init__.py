@@ -6,7 +6,8 @@ non-physical values raise :class:`ParameterError`, which names the key, the valu
 unit and the allowed range.
 
 Built-in sets: rails ``chn60`` (default), ``60e1``; tracks
-``shijiazhuang-line1-monolithic`` (default), ``bian2014-model-test``.
+``shijiazhuang-line1-monolithic`` (default), ``bian2014-model-test``; vehicles
+``a-type-metro``; consists ``a-type-1car`` (default), ``a-type-6car``.
 """
 
 from __future__ import annotations
@@ -21,8 +22,8 @@ from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationEr
 from railseat.units import to_si
 
 __all__ = [
-    "Fastening", "ParameterError", "RailSection", "Subsoil", "Track", "Trackbed",
-    "available", "load_rail", "load_track",
+    "Consist", "Fastening", "ParameterError", "RailSection", "Subsoil", "Track", "Trackbed",
+    "Vehicle", "available", "load_consist", "load_rail", "load_track", "load_vehicle",
 ]
 
 _ROOT = files("railseat") / "params"
@@ -159,6 +160,61 @@ class Track(_Model):
         return self.with_(base="rigid")
 
 
+class Vehicle(_Model):
+    """A rail vehicle for the vertical 10-DOF model (whole-car values)."""
+
+    name: str
+    description: str = ""
+    source: str = ""
+    carbody_mass: Q("mass", "kg", "carbody mass M_c", gt=0)
+    carbody_pitch_inertia: Q("mass moment of inertia", "kg·m²", "carbody pitch inertia J_c",
+                             gt=0)
+    bogie_mass: Q("mass", "kg", "bogie frame mass M_t", gt=0)
+    bogie_pitch_inertia: Q("mass moment of inertia", "kg·m²", "bogie pitch inertia J_t", gt=0)
+    wheelset_mass: Q("mass", "kg", "wheelset mass M_w", gt=0)
+    axle_box_mass: Q("mass", "kg", "mass of one axle box M_b (two per wheelset)", ge=0)
+    primary_stiffness: Q("stiffness", "N/m", "primary vertical stiffness k_1 per axle box",
+                         gt=0)
+    primary_damping: Q("damping", "N·s/m", "primary vertical damping c_1 per axle box", ge=0)
+    secondary_stiffness: Q("stiffness", "N/m", "secondary vertical stiffness k_2 per bogie "
+                           "side", gt=0)
+    secondary_damping: Q("damping", "N·s/m", "secondary vertical damping c_2 per bogie side",
+                         ge=0)
+    bogie_centre_distance: Q("length", "m", "distance between bogie centres 2l_c", gt=0)
+    wheelbase: Q("length", "m", "bogie wheelbase 2l_t", gt=0)
+    car_length: Q("length", "m", "car length over couplers", gt=0)
+    wheel_radius: Q("length", "m", "nominal wheel radius R", gt=0.1, lt=1.0)
+
+    @property
+    def total_mass(self) -> float:
+        """M_c + 2M_t + 4(M_w + 2M_b) [kg]."""
+        return (self.carbody_mass + 2 * self.bogie_mass
+                + 4 * (self.wheelset_mass + 2 * self.axle_box_mass))
+
+    @property
+    def axle_load(self) -> float:
+        """Static axle load as a mass, total mass / 4 [kg] (14.80 t for the A-type car)."""
+        return self.total_mass / 4
+
+    def scaled_masses(self, factor: float) -> Vehicle:
+        """Every rigid-body mass and inertia × factor (the paper's condition 3: +10 %)."""
+        d = self.model_dump()
+        for k in ("carbody_mass", "carbody_pitch_inertia", "bogie_mass", "bogie_pitch_inertia",
+                  "wheelset_mass", "axle_box_mass"):
+            d[k] *= factor
+        return _validate(Vehicle, d, f"vehicle {self.name!r}")
+
+
+class Consist(_Model):
+    """A train: a list of vehicles, front first, coupled at their car lengths."""
+
+    name: str
+    description: str = ""
+    source: str = ""
+    cars: list[Vehicle] = Field(min_length=1)
+    roles: list[str] = []
+
+
 def _describe(model: type[BaseModel], loc: tuple) -> str:
     """Description (with unit) of the field at ``loc`` in ``model``, if any."""
     cur: Any = model
@@ -207,7 +263,7 @@ def _validate(model: type[BaseModel], data: dict, where: str):
         raise ParameterError(f"invalid {where}:\n  " + "\n  ".join(lines)) from None
 
 
-def available(kind: Literal["rails", "tracks"]) -> list[str]:
+def available(kind: Literal["rails", "tracks", "vehicles", "consists"]) -> list[str]:
     """Names of the built-in parameter sets of a kind."""
     return sorted(p.name.removesuffix(".toml") for p in (_ROOT / kind).iterdir()
                   if p.name.endswith(".toml"))
@@ -229,6 +285,28 @@ def _read(kind: str, name_or_path: str | Path) -> tuple[dict, str]:
         return tomllib.loads(text), where
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(f"{where}: not valid TOML: {exc}") from None
+
+
+def load_vehicle(name_or_path: str | Path = "a-type-metro") -> Vehicle:
+    """Load a vehicle parameter set by built-in name or from a TOML file."""
+    data, where = _read("vehicles", name_or_path)
+    return _validate(Vehicle, data, where)
+
+
+def load_consist(name_or_path: str | Path = "a-type-1car") -> Consist:
+    """Load a consist (train) by built-in name or from a TOML file.
+
+    ``cars`` lists vehicle set names (or inline tables). A single vehicle name is also
+    accepted and gives a one-car consist.
+    """
+    try:
+        data, where = _read("consists", name_or_path)
+    except ParameterError:
+        v = load_vehicle(name_or_path)
+        return Consist(name=v.name, cars=[v], roles=[""])
+    data["cars"] = [load_vehicle(c).model_dump() if isinstance(c, str) else c
+                    for c in data.get("cars", [])]
+    return _validate(Consist, data, where)
 
 
 def load_rail(name_or_path: str | Path = "chn60") -> RailSection:

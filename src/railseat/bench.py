@@ -1,0 +1,53 @@
+"""Speed and memory benchmark of the coupled simulation (``railseat bench``).
+
+Each case runs in a fresh spawned process (so its peak resident memory is its own and the
+numba compile of the first call is excluded by a warm-up run inside that process). Run on
+demand; targets live here and in the README, never in unit tests.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import resource
+import time
+
+__all__ = ["CASES", "run_case", "run_benchmarks"]
+
+#: name -> RunConfig overrides
+CASES = {
+    "one A-type car, 80 km/h, irregularities": {},
+    "6-car A-type train, 80 km/h, irregularities": {"vehicle": "a-type-6car"},
+}
+
+
+def _child(overrides: dict, queue) -> None:
+    from railseat.simulation import RunConfig, simulate
+
+    simulate(RunConfig(n_measured=1, margin=3.0, irregularity=()))  # compile / warm caches
+    cfg = RunConfig(**overrides)
+    t0 = time.perf_counter()
+    ds = simulate(cfg)
+    wall = time.perf_counter() - t0
+    sim_t = float(ds.time[-1])
+    queue.put({
+        "wall_time_s": wall, "simulated_time_s": sim_t, "real_time_factor": sim_t / wall,
+        "steps": int(ds.attrs["n_steps"]), "steps_per_s": ds.attrs["n_steps"] / wall,
+        "dt_s": cfg.dt, "track_dofs": int(ds.attrs["n_dof_track"]),
+        "vehicle_dofs": int(ds.attrs["n_dof_vehicle"]), "wheels": int(ds.sizes["wheel"]),
+        "peak_memory_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    })
+
+
+def run_case(overrides: dict) -> dict:
+    """Run one benchmark case in a spawned process and return its figures."""
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    p = ctx.Process(target=_child, args=(overrides, q))
+    p.start()
+    res = q.get()
+    p.join()
+    return res
+
+
+def run_benchmarks(cases: dict | None = None) -> dict[str, dict]:
+    return {name: run_case(ov) for name, ov in (cases or CASES).items()}

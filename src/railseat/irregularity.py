@@ -1,0 +1,286 @@
+"""Vertical track irregularity: spectra and random profile samples.
+
+Conventions: spatial frequency f [cycle/m], angular spatial frequency Ω = 2πf [rad/m];
+all PSDs are **one-sided**. Each spectrum function returns the PSD in the units its
+source uses (stated in its docstring); :class:`Spectrum` converts every one of them to
+S_f(f) in m²/(cycle/m) (S_f = 2π·S_Ω), which is what the generator uses.
+
+The profile η(x) is positive for a **dip** of the rail surface (downward, like every
+displacement in railseat).
+
+Samples are drawn by the spectral representation method on a uniform grid (IFFT form):
+N points at Δx, L = NΔx, f_k = k/L, C_k = sqrt(2 S_f(f_k)/L)·e^{iφ_k} with φ_k ~ U(0, 2π)
+inside the band, z = N·Re(ifft(C)) — exactly the trigonometric series
+z(x) = Σ_k sqrt(2 S_f(f_k) Δf) cos(2π f_k x + φ_k) on the grid, with variance Σ S_f Δf.
+
+References
+----------
+A. Hamid, K. Rasmussen, M. Baluja, T.-L. Yang, *Analytical descriptions of track geometry
+variations*, DOT/FRA/ORD-83/03.1, 1983 (FRA classes). W. Zhai, *Vehicle–Track Coupled
+Dynamics*, 2020 (German spectra, Sato form). TB/T 3352-2014 (China high-speed
+ballastless). Y. Sato, RTRI Quarterly Reports 18(3):22–27, 1977. M. Shinozuka, G. Deodatis,
+"Simulation of stochastic processes by spectral representation", Appl. Mech. Rev.
+44(4):191–204, 1991.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+from pydantic import BaseModel, ConfigDict, Field, model_validator
+
+__all__ = [
+    "FRA_AV", "IrregularityComponent", "Profile", "Spectrum", "china_ballastless_vertical",
+    "fitted7", "fra_vertical", "generate_profile", "german_vertical", "read_profile_csv",
+    "sato",
+]
+
+TWO_PI = 2 * np.pi
+
+#: FRA vertical roughness parameter A_v [cm²·rad/m] for classes 1–6 (Hamid et al. 1983).
+FRA_AV = {1: 1.2107, 2: 1.0181, 3: 0.6816, 4: 0.5376, 5: 0.2095, 6: 0.0339}
+FRA_OMEGA_C = 0.8245  # rad/m
+FRA_K = 0.25
+
+
+def fra_vertical(omega: ArrayLike, track_class: int = 6) -> np.ndarray:
+    """US FRA vertical profile PSD S_v(Ω) = k·A_v·Ω_c²/(Ω²(Ω² + Ω_c²)) [cm²/(rad/m)].
+
+    k = 0.25, Ω_c = 0.8245 rad/m, A_v from :data:`FRA_AV`; valid for wavelengths
+    1.524–304.8 m (Hamid et al. 1983). Ω in rad/m.
+    """
+    if track_class not in FRA_AV:
+        raise ValueError(f"FRA track_class must be 1…6, got {track_class}")
+    w = np.asarray(omega, dtype=float)
+    return FRA_K * FRA_AV[track_class] * FRA_OMEGA_C**2 / (w**2 * (w**2 + FRA_OMEGA_C**2))
+
+
+GERMAN = {"low": 4.032e-7, "high": 10.80e-7}  # A_v [m²·rad/m]
+
+
+def german_vertical(omega: ArrayLike, level: str = "low") -> np.ndarray:
+    """German high-speed vertical PSD S_v(Ω) = A_v Ω_c²/((Ω² + Ω_r²)(Ω² + Ω_c²)) [m²/(rad/m)].
+
+    Ω_c = 0.8246, Ω_r = 0.0206 rad/m; A_v = 4.032e-7 (low interference) or 10.80e-7
+    (high interference) m²·rad/m (Zhai 2020).
+    """
+    if level not in GERMAN:
+        raise ValueError(f"German spectrum level must be 'low' or 'high', got {level!r}")
+    w = np.asarray(omega, dtype=float)
+    wc, wr = 0.8246, 0.0206
+    return GERMAN[level] * wc**2 / ((w**2 + wr**2) * (w**2 + wc**2))
+
+
+_CHINA_V = ((0.0187, 0.0474, 0.1533),
+            (1.0544e-5, 3.5588e-3, 1.9784e-2, 3.9488e-4),
+            (3.3891, 1.9271, 1.3643, 3.4516))
+
+
+def china_ballastless_vertical(f: ArrayLike) -> np.ndarray:
+    """China high-speed ballastless vertical PSD S(f) = A/f^n [mm²/(cycle/m)], f in 1/m.
+
+    Piecewise power law of TB/T 3352-2014 with breaks at 0.0187, 0.0474, 0.1533 1/m;
+    valid 0.005–0.5 1/m (wavelengths 2–200 m).
+    """
+    f = np.asarray(f, dtype=float)
+    brk, A, n = _CHINA_V
+    seg = np.searchsorted(np.asarray(brk), f)
+    return np.asarray(A)[seg] / f ** np.asarray(n)[seg]
+
+
+def sato(omega: ArrayLike, A: float) -> np.ndarray:
+    """Sato short-wave (wheel–rail combined roughness) PSD S(Ω) = A/Ω³ [m²/(rad/m)].
+
+    Ω in rad/m, A in m²·(rad/m)² (Zhai quotes A = 4.15e-8 … 5.0e-7); used for
+    wavelengths below about 1 m. With this reading the RMS over 0.1–1 m is 23 µm
+    (A = 4.15e-8) to 79 µm (5e-7), a physically plausible roughness.
+    """
+    return A / np.asarray(omega, dtype=float) ** 3
+
+
+def fitted7(f: ArrayLike, coefficients: ArrayLike) -> np.ndarray:
+    """User-fitted rational spectrum S(f) = A(f² + Bf + C)/(f⁴ + Df³ + Ef² + Ff + G).
+
+    f in 1/m, S in mm²/(cycle/m); coefficients (A, B, C, D, E, F, G) from the run file
+    (the form of the Chinese conventional-line spectra; metro spectra such as the
+    Shanghai one of He et al. 2014 can be entered this way once their coefficients are
+    known — railseat does not ship them because they could not be sourced).
+    """
+    A, B, C, D, E, F, G = np.asarray(coefficients, dtype=float)
+    f = np.asarray(f, dtype=float)
+    return A * (f**2 + B * f + C) / (f**4 + D * f**3 + E * f**2 + F * f + G)
+
+
+class IrregularityComponent(BaseModel):
+    """One component of the irregularity, as written in a run file.
+
+    ``spectrum`` selects the PSD; band limits are wavelengths [m]; ``scale`` multiplies
+    the PSD (1 = as published).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    spectrum: Literal["fra", "german", "china-ballastless", "sato", "fitted7", "csv"]
+    track_class: int | None = Field(None, ge=1, le=6, description="FRA class 1–6 [-]")
+    level: Literal["low", "high"] | None = Field(None, description="German spectrum level")
+    A: float | None = Field(None, gt=0, description="Sato coefficient [m²·(rad/m)²]")
+    coefficients: tuple[float, float, float, float, float, float, float] | None = Field(
+        None, description="fitted7 coefficients A…G (mm², 1/m)")
+    file: str | None = Field(None, description="CSV file with columns x [m], z [m] (csv)")
+    wavelength_min: float | None = Field(None, gt=0, description="shortest wavelength [m]")
+    wavelength_max: float | None = Field(None, gt=0, description="longest wavelength [m]")
+    scale: float = Field(1.0, gt=0, description="PSD multiplier [-]")
+
+    @model_validator(mode="after")
+    def _check(self):
+        need = {"fra": "track_class", "german": "level", "sato": "A",
+                "fitted7": "coefficients", "csv": "file"}.get(self.spectrum)
+        if need and getattr(self, need) is None:
+            raise ValueError(f"irregularity spectrum {self.spectrum!r} needs {need!r}")
+        lo, hi = self.band()
+        if self.spectrum != "csv" and not lo < hi:
+            raise ValueError(f"wavelength_min {lo} m must be < wavelength_max {hi} m")
+        return self
+
+    def band(self) -> tuple[float, float]:
+        """(shortest, longest) wavelength [m], with the spectrum's defaults."""
+        default = {"fra": (1.524, 304.8), "german": (1.0, 80.0),
+                   "china-ballastless": (2.0, 200.0), "sato": (0.1, 1.0),
+                   "fitted7": (1.0, 100.0), "csv": (0.0, np.inf)}[self.spectrum]
+        return (self.wavelength_min or default[0], self.wavelength_max or default[1])
+
+    def spectrum_object(self) -> Spectrum:
+        return Spectrum.from_component(self)
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """A one-sided PSD as S_f(f) [m²/(cycle/m)] with a wavelength band."""
+
+    name: str
+    psd_f_fn: object
+    wavelength_min: float
+    wavelength_max: float
+
+    def psd_f(self, f: ArrayLike) -> np.ndarray:
+        """S_f(f) [m²/(cycle/m)], zero outside the band."""
+        f = np.asarray(f, dtype=float)
+        inside = (f >= 1 / self.wavelength_max) & (f <= 1 / self.wavelength_min) & (f > 0)
+        out = np.zeros_like(f)
+        out[inside] = self.psd_f_fn(f[inside])
+        return out
+
+    def variance(self, n: int = 200001) -> float:
+        """∫ S_f df over the band [m²] (log-spaced trapezoid)."""
+        f = np.geomspace(1 / self.wavelength_max, 1 / self.wavelength_min, n)
+        return float(np.trapezoid(self.psd_f_fn(f), f))
+
+    @classmethod
+    def from_component(cls, c: IrregularityComponent) -> Spectrum:
+        lo, hi = c.band()
+        s = c.scale
+        if c.spectrum == "fra":
+            fn = lambda f: s * TWO_PI * 1e-4 * fra_vertical(TWO_PI * f, c.track_class)  # noqa: E731
+        elif c.spectrum == "german":
+            fn = lambda f: s * TWO_PI * german_vertical(TWO_PI * f, c.level)  # noqa: E731
+        elif c.spectrum == "china-ballastless":
+            fn = lambda f: s * 1e-6 * china_ballastless_vertical(f)  # noqa: E731
+        elif c.spectrum == "sato":
+            fn = lambda f: s * TWO_PI * sato(TWO_PI * f, c.A)  # noqa: E731
+        elif c.spectrum == "fitted7":
+            fn = lambda f: s * 1e-6 * fitted7(f, c.coefficients)  # noqa: E731
+        else:
+            raise ValueError("a measured (csv) profile has no spectrum")
+        return cls(c.spectrum, fn, lo, hi)
+
+
+@dataclass(frozen=True)
+class Profile:
+    """A vertical profile on a uniform grid: η(x) [m] at x = x0 + i·dx."""
+
+    x0: float
+    dx: float
+    z: np.ndarray
+    info: dict = field(default_factory=dict)
+
+    @property
+    def x(self) -> np.ndarray:
+        return self.x0 + self.dx * np.arange(self.z.size)
+
+    def __call__(self, x: ArrayLike) -> np.ndarray:
+        """Linear interpolation of η at x [m] (0 outside the grid)."""
+        return np.interp(np.asarray(x, float), self.x, self.z, left=0.0, right=0.0)
+
+
+def read_profile_csv(path: str | Path, dx: float | None = None) -> Profile:
+    """Read a measured profile: CSV with header columns ``x`` [m] and ``z`` [m].
+
+    Resampled to a uniform grid (``dx`` or the median spacing).
+    """
+    import pandas as pd
+
+    df = pd.read_csv(path)
+    missing = {"x", "z"} - set(df.columns)
+    if missing:
+        raise ValueError(f"{path}: profile CSV needs columns x [m] and z [m]; missing {missing}")
+    x, z = df["x"].to_numpy(float), df["z"].to_numpy(float)
+    if x.size < 2 or not np.all(np.diff(x) > 0) or not np.all(np.isfinite(z)):
+        raise ValueError(f"{path}: x must increase strictly and z must be finite")
+    dx = float(np.median(np.diff(x))) if dx is None else dx
+    grid = np.arange(x[0], x[-1] + 0.5 * dx, dx)
+    return Profile(float(x[0]), dx, np.interp(grid, x, z), {"source": str(path)})
+
+
+def generate_profile(components: list[IrregularityComponent] | tuple, length: float,
+                     dx: float = 0.01, seed: int | np.random.SeedSequence = 0,
+                     x0: float = 0.0) -> Profile:
+    """Random profile over [x0, x0 + length] from the superposed components.
+
+    Parameters
+    ----------
+    components
+        Spectra (and measured CSV profiles, added as they are).
+    length : float
+        Length of the sample [m]; the IFFT period is the grid length.
+    dx : float
+        Grid spacing [m]; must resolve the shortest wavelength (dx ≤ λ_min/4).
+    seed : int or numpy.random.SeedSequence
+        Root seed; each component draws from its own spawned child.
+    """
+    if not length > 0 or not dx > 0:
+        raise ValueError(f"generate_profile: length ({length} m) and dx ({dx} m) must be > 0")
+    n = int(np.ceil(length / dx)) + 1
+    n += n % 2
+    L = n * dx
+    z = np.zeros(n)
+    ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    children = ss.spawn(len(components))
+    k = np.arange(n // 2)
+    f = k / L
+    for comp, child in zip(components, children, strict=True):
+        if comp.spectrum == "csv":
+            prof = read_profile_csv(comp.file)
+            z += comp.scale**0.5 * prof(x0 + dx * np.arange(n))
+            continue
+        spec = comp.spectrum_object()
+        if spec.wavelength_min < 4 * dx:
+            raise ValueError(f"generate_profile: dx = {dx} m does not resolve the shortest "
+                             f"wavelength {spec.wavelength_min} m of {comp.spectrum!r} "
+                             "(need dx ≤ λ_min/4)")
+        if spec.wavelength_max > L:
+            raise ValueError(f"generate_profile: sample length {L:g} m is shorter than the "
+                             f"longest wavelength {spec.wavelength_max} m of {comp.spectrum!r}; "
+                             "lower wavelength_max or lengthen the sample")
+        rng = np.random.default_rng(child)
+        phase = rng.uniform(0, TWO_PI, k.size)
+        amp = np.sqrt(2 * spec.psd_f(f) / L)
+        C = np.zeros(n, dtype=complex)
+        C[: k.size] = amp * np.exp(1j * phase)
+        z += n * np.fft.ifft(C).real
+    info = {"root_entropy": str(ss.entropy), "spawn_key": list(ss.spawn_key),
+            "components": [c.model_dump() for c in components]}
+    return Profile(float(x0), float(dx), z, info)

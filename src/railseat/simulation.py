@@ -1,0 +1,321 @@
+"""Run configuration and the vertical vehicle–track simulation (moving loading method).
+
+``simulate(config) -> xarray.Dataset``; ``RunConfig`` is a pydantic model read from a TOML
+run file in which every field has a default taken from the paper's reference case
+(Liu et al. 2021, Table 3 condition 1: one A-type car at 80 km/h on the Shijiazhuang
+monolithic track). Geometry of a run (x along the rail from its left end, the vehicle
+travels towards +x):
+
+    | margin | vehicle at rest | ramp-in | 3a | measured fastenings | 3a + … | margin |
+
+The vehicle starts in static equilibrium with its rear wheel ``margin`` from the left end;
+irregularities are ramped in over the first ``ramp_length`` of travel; the run stops when
+the rear wheel is 3.5a past the last measured fastening. The self-weight of rail and bed
+is not applied: fastening forces are those caused by the vehicle.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import uuid
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+import xarray as xr
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+
+from railseat.irregularity import IrregularityComponent, generate_profile
+from railseat.params import ParameterError, _validate, load_consist, load_track
+from railseat.solver import CoupledSystem, SimulationDiverged
+from railseat.track import build_track
+from railseat.units import to_si
+from railseat.vehicle import MovingLoads, build_vehicle
+
+__all__ = ["PreparedRun", "RunConfig", "SimulationResult", "load_run", "prepare_run",
+           "simulate", "write_netcdf",
+           "DEFAULT_IRREGULARITY"]
+
+SimulationResult = xr.Dataset
+
+DEFAULT_IRREGULARITY = (
+    IrregularityComponent(spectrum="fra", track_class=6),
+    IrregularityComponent(spectrum="sato", A=4.15e-8, wavelength_min=0.1, wavelength_max=1.0),
+)
+
+
+def _speed(v: Any) -> Any:
+    return to_si(v, "speed", name="speed") if isinstance(v, str) else v
+
+
+class RunConfig(BaseModel):
+    """One simulation run. SI units; strings with units are accepted (``"80 km/h"``)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    vehicle: str = Field("a-type-1car", description="consist or vehicle set (name or TOML "
+                         "file), or 'moving-loads'")
+    moving_loads: tuple[float, ...] = Field((72.6e3,), description="moving-loads: force of "
+                                            "each load [N]")
+    moving_load_offsets: tuple[float, ...] = Field((0.0,), description="moving-loads: offsets "
+                                                   "behind the first load (≤ 0) [m]")
+    mass_factor: float = Field(1.0, gt=0, description="every rigid-body mass × factor [-]")
+    track: str = Field("shijiazhuang-line1-monolithic", description="track set (name or TOML)")
+    track_overrides: dict[str, Any] = Field(default_factory=dict,
+                                            description="nested changes of the track set")
+    speed: Annotated[float, BeforeValidator(_speed)] = Field(
+        80 / 3.6, gt=0, lt=150, description="train speed [m/s]")
+    dt: float = Field(2.5e-4, gt=0, le=1e-3, description="time step [s]; the default "
+                      "passes the halving test (peak fastening force changes < 0.1 % at "
+                      "80 km/h with irregularities)")
+    alpha: float = Field(-0.05, ge=-1 / 3, le=0, description="HHT-α parameter [-]")
+    irregularity: tuple[IrregularityComponent, ...] = Field(
+        DEFAULT_IRREGULARITY, description="irregularity components; empty = smooth track")
+    seed: int = Field(0, ge=0, description="root seed of the irregularity")
+    ramp_length: float = Field(5.0, ge=0, description="irregularity ramp-in length [m]")
+    n_measured: int = Field(10, ge=1, le=400, description="number of measured fastenings")
+    measure_all: bool = Field(False, description="store every fastening of the model, not "
+                              "only the measurement zone")
+    margin: float = Field(10.0, ge=3, description="rail beyond the vehicle at each end [m]")
+    elements_per_bay: int = Field(4, ge=1, le=32, description="rail elements per bay")
+    rail_model: Literal["timoshenko", "euler"] = "timoshenko"
+    contact_profile: Literal["conical", "worn"] = "conical"
+    output_every: int = Field(1, ge=1, description="store every n-th step")
+    chunk_steps: int = Field(2000, ge=1, description="steps between progress updates")
+
+    def to_json(self) -> str:
+        return self.model_dump_json()
+
+
+def load_run(path: str | Path | None = None, **overrides) -> RunConfig:
+    """Read a run file (TOML); missing fields take the paper's reference-case defaults."""
+    import tomllib
+
+    data: dict = {}
+    if path is not None:
+        try:
+            data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            raise ParameterError(f"run file {path}: {exc}") from None
+    data.update(overrides)
+    return _validate(RunConfig, data, f"run file {path}" if path else "run configuration")
+
+
+def _vehicle(cfg: RunConfig):
+    if cfg.vehicle == "moving-loads":
+        return MovingLoads(tuple(cfg.moving_loads), tuple(cfg.moving_load_offsets))
+    consist = load_consist(cfg.vehicle)
+    if cfg.mass_factor != 1.0:
+        consist = consist.model_copy(update={"cars": [c.scaled_masses(cfg.mass_factor)
+                                                      for c in consist.cars]})
+    return build_vehicle(consist)
+
+
+@dataclass
+class PreparedRun:
+    """A run set up at t = 0 (static equilibrium): models, kernel system and geometry."""
+
+    config: RunConfig
+    track: Any
+    model: Any
+    vehicle: Any
+    system: CoupledSystem
+    profile: Any
+    measured: np.ndarray
+    stored: np.ndarray
+    x_wheel0: np.ndarray
+    offsets: np.ndarray
+    p0: np.ndarray
+    n_steps: int
+    state0: tuple
+
+
+def prepare_run(cfg: RunConfig) -> PreparedRun:
+    """Build the track, vehicle, irregularity and kernel system of a run, at equilibrium."""
+    track = load_track(cfg.track, **cfg.track_overrides) if cfg.track_overrides \
+        else load_track(cfg.track)
+    a = track.fastening.spacing
+    veh = _vehicle(cfg)
+    offsets = np.asarray(veh.wheel_offsets, float)
+    if np.any(offsets > 1e-12):
+        raise ParameterError("moving_load_offsets must be ≤ 0 (behind the first load) [m]")
+    span = float(-offsets.min())
+    x_lead0 = cfg.margin + span
+    zone_start = math.ceil((x_lead0 + cfg.ramp_length + 3 * a) / a - 1e-9)
+    measured = zone_start + np.arange(cfg.n_measured)
+    zone_end_x = measured[-1] * a
+    travel = zone_end_x + 3.5 * a - cfg.margin
+    length = x_lead0 + travel + cfg.margin
+    n_bays = math.ceil(length / a)
+    model = build_track(track, n_bays=n_bays, elements_per_bay=cfg.elements_per_bay,
+                        rail_model=cfg.rail_model)
+    per = cfg.output_every
+    n_steps = int(math.ceil(travel / cfg.speed / cfg.dt / per)) * per
+    x_wheel0 = x_lead0 + offsets
+
+    profile = None
+    if cfg.irregularity:
+        spectral = [c for c in cfg.irregularity if c.spectrum != "csv"]
+        lam_min = min((c.band()[0] for c in spectral), default=0.2)
+        dx = min(lam_min / 10, 0.02)
+        comps = [c if c.spectrum == "csv" or c.band()[1] <= model.length
+                 else c.model_copy(update={"wavelength_max": model.length})
+                 for c in cfg.irregularity]
+        profile = generate_profile(comps, max(model.length, 1.0), dx=dx,
+                                   seed=np.random.SeedSequence(cfg.seed))
+        profile.info["requested_wavelength_max"] = max((c.band()[1] for c in spectral),
+                                                       default=0.0)
+
+    p0 = veh.static_wheel_loads()
+    u0 = model.solve_static(model.load_vector(x_wheel0, p0))
+    dofs, N = model.rail_shape(x_wheel0)
+    stored = np.arange(model.fastening_x.size) if cfg.measure_all else measured
+    system = CoupledSystem.prepare(
+        model, veh, dt=cfg.dt, speed=cfg.speed, x_wheel0=x_wheel0, alpha=cfg.alpha,
+        profile=profile, ramp=cfg.ramp_length, measured=stored,
+        contact_profile=cfg.contact_profile)
+    if isinstance(veh, MovingLoads):
+        uv0 = np.zeros(0)
+    else:
+        w0 = model.rail_deflection(u0, x_wheel0)
+        eta0 = np.zeros_like(w0) if (profile is None or cfg.ramp_length > 0) \
+            else profile(x_wheel0)
+        uv0 = veh.static_state(w0 + system.G * p0 ** (2 / 3) + eta0)
+    zeros = np.zeros(model.n_dof)
+    state0 = (u0, zeros, zeros, uv0, np.zeros_like(uv0), np.zeros_like(uv0), p0, dofs, N)
+    system.set_state(*state0)
+    return PreparedRun(cfg, track, model, veh, system, profile, measured, stored, x_wheel0,
+                       offsets, p0, n_steps, state0)
+
+
+def simulate(config: RunConfig | None = None, progress: Callable[[float], None] | None = None,
+             ) -> xr.Dataset:
+    """Run the coupled simulation and return its result as an xarray Dataset.
+
+    Parameters
+    ----------
+    config : RunConfig, optional
+        Defaults to the paper's reference case.
+    progress : callable, optional
+        Called with the completed fraction (0–1) between chunks.
+
+    Raises
+    ------
+    SimulationDiverged
+        NaN/inf or a runaway response; the message states dt and the highest natural
+        frequency of the track model.
+    """
+    from railseat import __version__
+
+    cfg = config or RunConfig()
+    run = prepare_run(cfg)
+    model, veh, system = run.model, run.vehicle, run.system
+    n_steps, stored, measured = run.n_steps, run.stored, run.measured
+    x_wheel0, offsets, p0, profile, track = run.x_wheel0, run.offsets, run.p0, run.profile, \
+        run.track
+    a = track.fastening.spacing
+    n_out = n_steps // cfg.output_every
+    nw = offsets.size
+    nv = system.u_v.size
+    out = {"F": np.zeros((n_out, stored.size)), "P": np.zeros((n_out, nw)),
+           "wr": np.zeros((n_out, stored.size)), "zv": np.zeros((n_out, nv)),
+           "eta": np.zeros((n_out, nw))}
+    done = 0
+    k = 0
+    peak_static = float(np.max(p0))
+    chunk = max(1, cfg.chunk_steps // cfg.output_every) * cfg.output_every
+    while done < n_steps:
+        m = min(chunk, n_steps - done)  # both multiples of output_every
+        k = system.run(m, cfg.output_every, out, k)
+        done += m
+        u = system.u
+        bad = not (np.all(np.isfinite(u)) and np.all(np.isfinite(system.p)))
+        bad = bad or not np.all(np.isfinite(system.u_v))
+        runaway = bad or np.max(np.abs(u)) > 0.05 or np.max(system.p) > 50 * peak_static
+        if system.u_v.size and not bad:
+            runaway = runaway or np.max(np.abs(system.u_v)) > 1.0
+        if runaway:
+            raise SimulationDiverged(_divergence_message(model, cfg, done))
+        if progress is not None:
+            progress(done / n_steps)
+    n_out = k
+    t = cfg.dt * cfg.output_every * np.arange(1, n_out + 1)
+    x_w = x_wheel0[None, :] + cfg.speed * t[:, None]
+    ds = xr.Dataset(
+        data_vars={
+            "fastening_force": (("time", "fastening"), out["F"][:n_out],
+                                {"units": "N", "long_name": "rail seat load (compression +)"}),
+            "rail_displacement": (("time", "fastening"), out["wr"][:n_out],
+                                  {"units": "m", "long_name": "rail deflection at fastening "
+                                   "(downward +)"}),
+            "wheel_rail_force": (("time", "wheel"), out["P"][:n_out],
+                                 {"units": "N", "long_name": "wheel-rail contact force"}),
+            "wheel_position": (("time", "wheel"), x_w, {"units": "m"}),
+            "irregularity": (("time", "wheel"), out["eta"][:n_out],
+                             {"units": "m", "long_name": "irregularity under wheel (dip +)"}),
+            "static_wheel_load": (("wheel",), p0, {"units": "N"}),
+        },
+        coords={
+            "time": ("time", t, {"units": "s"}),
+            "fastening": ("fastening", stored),
+            "fastening_x": ("fastening", stored * a, {"units": "m"}),
+            "in_zone": ("fastening", np.isin(stored, measured)),
+            "wheel": ("wheel", np.arange(nw)),
+            "wheel_offset": ("wheel", offsets, {"units": "m"}),
+        },
+        attrs={
+            "title": "railseat vertical vehicle-track simulation",
+            "config": cfg.to_json(),
+            "track_parameters": json.dumps(track.model_dump()),
+            "seed": cfg.seed,
+            "irregularity_info": json.dumps(profile.info if profile else {}),
+            "railseat_version": __version__,
+            "scheme": f"HHT-alpha (alpha={cfg.alpha}), banded Cholesky, implicit Hertz",
+            "dt": cfg.dt, "speed": cfg.speed, "fastening_spacing": a,
+            "n_dof_track": model.n_dof, "n_dof_vehicle": nv, "n_steps": n_steps,
+            "newton_iterations_per_step": float(system.stats[0] / max(done, 1)),
+            "zone_first_fastening": int(measured[0]), "zone_last_fastening": int(measured[-1]),
+            "vehicle": cfg.vehicle,
+        },
+    )
+    if nv:
+        ds["vehicle_dof"] = (("time", "dof"), out["zv"][:n_out], {"units": "m or rad"})
+        ds = ds.assign_coords(dof=("dof", list(veh.names)))
+    return ds
+
+
+def _divergence_message(model, cfg: RunConfig, step: int) -> str:
+    import scipy.sparse.linalg as spla
+
+    try:
+        lam = spla.eigsh(model.K.tocsc(), k=1, M=model.M.tocsc(), which="LM",
+                         return_eigenvectors=False)[0]
+        fmax = math.sqrt(max(lam, 0)) / (2 * math.pi)
+        fmax_s = f"{fmax:.4g} Hz"
+    except Exception:  # pragma: no cover - eigen solver failure is itself diagnostic
+        fmax_s = "unknown"
+    return (f"simulation diverged after step {step} (t = {step * cfg.dt:.4g} s): NaN/inf or "
+            f"runaway response with dt = {cfg.dt:g} s; highest natural frequency of the "
+            f"track model {fmax_s}. Reduce dt or check the parameters (e.g. an "
+            "irregularity that lifts the wheel far off the rail).")
+
+
+def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
+    """Write a result atomically (temporary file in the same folder, then rename)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf", mode="w")
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+

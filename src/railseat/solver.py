@@ -1,0 +1,668 @@
+"""Time integration of the vehicle–track system: HHT-α with one factorisation, Hertz contact.
+
+Scheme. The track (rail + trackbed + subsoil) and the vehicle are linear with constant
+matrices; only the wheel–rail contact is nonlinear. Both are integrated by the HHT-α
+method (Hilber, Hughes & Taylor 1977), unconditionally stable and second-order accurate,
+with numerical damping of the highest (mesh) frequencies for α < 0 (α = 0 is Newmark's
+average acceleration). In acceleration form,
+
+    S a_{n+1} = (1+α)F_{n+1} − αF_n − K((1+α)ũ − αu_n) − C((1+α)ṽ − αv_n),
+    S = M + (1+α)(γΔt C + βΔt² K),  β = (1−α)²/4, γ = (1−2α)/2,
+    ũ = u_n + Δt v_n + Δt²(½−β) a_n,  ṽ = v_n + Δt(1−γ) a_n,
+
+so S is factorised once (envelope Cholesky with the DOFs ordered along the track). The
+contact forces p_{n+1} enter F_{n+1} linearly through the shape functions B (rail) and the
+wheel DOFs E (vehicle); their effect on the compressions is δ = δ* − Φ p with the
+contact flexibility Φ = (1+α)βΔt² (Bᵀ S⁻¹ B + Eᵀ S_v⁻¹ E), built each step from a
+precomputed rail block of S⁻¹. The Hertz law p = (max(δ, 0)/G)^{3/2} is then solved by a
+few Newton iterations on the n_w unknowns only — the contact is implicit (no contact
+stiffness stability limit), the structure needs no refactorisation.
+
+Why hand-written: no library integrates a banded linear system with a small nonlinear
+contact block this way at O(DOF) cost per step; the kernel is compiled with numba and
+called in chunks so that progress bars, Ctrl-C and divergence checks run between chunks.
+
+A reference implementation of the same scheme in plain numpy/scipy
+(:func:`integrate_reference`) is kept to test the compiled kernel.
+
+References
+----------
+H.M. Hilber, T.J.R. Hughes, R.L. Taylor, "Improved numerical dissipation for time
+integration algorithms in structural dynamics", Earthquake Eng. Struct. Dyn. 5:283–292,
+1977.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+
+__all__ = ["SimulationDiverged", "CoupledSystem", "hht_parameters", "integrate_reference"]
+
+
+class SimulationDiverged(RuntimeError):
+    """The integration produced NaN/inf or a runaway response."""
+
+
+def hht_parameters(alpha: float) -> tuple[float, float]:
+    """(β, γ) of the HHT-α method for −1/3 ≤ α ≤ 0."""
+    if not -1 / 3 <= alpha <= 0:
+        raise ValueError(f"HHT alpha must be in [-1/3, 0], got {alpha}")
+    return (1 - alpha) ** 2 / 4, (1 - 2 * alpha) / 2
+
+
+# --------------------------------------------------------------------------- kernels
+@numba.njit(cache=True, fastmath=True)
+def _csr_matvec2(Kd, Cd, indices, indptr, x, y, out):
+    """out = K x + C y for two matrices stored on the same CSR pattern."""
+    n = indptr.size - 1
+    for i in range(n):
+        s = 0.0
+        s2 = 0.0
+        for k in range(indptr[i], indptr[i + 1]):
+            j = indices[k]
+            s += Kd[k] * x[j]
+            s2 += Cd[k] * y[j]
+        out[i] = s + s2
+
+
+@numba.njit(cache=True, fastmath=True)
+def _env_solve(cval, cptr, cfirst, rval, rptr, rlast, b, x):
+    """Solve UᵀU x = b with U upper triangular in envelope (skyline) storage.
+
+    Column j of U holds rows cfirst[j] … j in cval[cptr[j]:cptr[j+1]] (diagonal last);
+    row i holds columns i … rlast[i] in rval[rptr[i]:rptr[i+1]] (diagonal first). The
+    diagonal entries are stored as their reciprocals (a multiply instead of a divide on
+    the sweeps' critical path).
+    Forward and backward sweeps read contiguous memory and only the envelope.
+    """
+    n = b.size
+    for j in range(n):
+        s = b[j]
+        base = cptr[j] - cfirst[j]
+        for i in range(cfirst[j], j):
+            s -= cval[base + i] * x[i]
+        x[j] = s * cval[cptr[j + 1] - 1]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        base = rptr[i] - i
+        for k in range(i + 1, rlast[i] + 1):
+            s -= rval[base + k] * x[k]
+        x[i] = s * rval[rptr[i]]
+
+
+def envelope_arrays(ab: np.ndarray):
+    """Envelope layouts (column- and row-wise) of an upper banded Cholesky factor.
+
+    ``ab`` is scipy's upper banded storage, ab[u + i − j, j] = U[i, j]. Entries above the
+    first non-zero of each column are structural zeros (no fill outside the profile) and
+    are dropped.
+    """
+    u, n = ab.shape[0] - 1, ab.shape[1]
+    nz = ab != 0
+    cfirst = np.empty(n, dtype=np.int64)
+    for j in range(n):
+        k0 = int(np.argmax(nz[:, j])) if nz[:, j].any() else u
+        cfirst[j] = max(j - u + k0, 0)
+    cptr = np.zeros(n + 1, dtype=np.int64)
+    cptr[1:] = np.cumsum(np.arange(n) - cfirst + 1)
+    cval = np.empty(cptr[-1])
+    for j in range(n):
+        rows = np.arange(cfirst[j], j + 1)
+        cval[cptr[j]:cptr[j + 1]] = ab[u + rows - j, j]
+    # row i spans columns i … rlast[i], rlast[i] = max{j : cfirst[j] ≤ i}
+    rlast = np.arange(n, dtype=np.int64)
+    for j in range(n):
+        seg = rlast[cfirst[j]: j + 1]
+        np.maximum(seg, j, out=seg)
+    rptr = np.zeros(n + 1, dtype=np.int64)
+    rptr[1:] = np.cumsum(rlast - np.arange(n) + 1)
+    rval = np.zeros(rptr[-1])
+    for i in range(n):
+        cols = np.arange(i, rlast[i] + 1)
+        k = u + i - cols
+        ok = k >= 0
+        vals = np.zeros(cols.size)
+        vals[ok] = ab[k[ok], cols[ok]]
+        vals[cfirst[cols] > i] = 0.0
+        rval[rptr[i]:rptr[i + 1]] = vals
+    cval[cptr[1:] - 1] = 1.0 / cval[cptr[1:] - 1]
+    rval[rptr[:-1]] = 1.0 / rval[rptr[:-1]]
+    return cval, cptr, cfirst, rval, rptr, rlast
+
+
+@numba.njit(cache=True)
+def _small_solve(A, b, x):
+    """Solve A x = b in place (Gaussian elimination, partial pivoting; A, b overwritten)."""
+    n = b.size
+    for c in range(n):
+        piv = c
+        big = abs(A[c, c])
+        for r in range(c + 1, n):
+            if abs(A[r, c]) > big:
+                big = abs(A[r, c])
+                piv = r
+        if piv != c:
+            for k in range(n):
+                A[c, k], A[piv, k] = A[piv, k], A[c, k]
+            b[c], b[piv] = b[piv], b[c]
+        for r in range(c + 1, n):
+            f = A[r, c] / A[c, c]
+            if f != 0.0:
+                for k in range(c, n):
+                    A[r, k] -= f * A[c, k]
+                b[r] -= f * b[c]
+    for r in range(n - 1, -1, -1):
+        s = b[r]
+        for k in range(r + 1, n):
+            s -= A[r, k] * x[k]
+        x[r] = s / A[r, r]
+
+
+@numba.njit(cache=True)
+def _shape(x, x_start, L, phi):
+    """Rail element index and the 4 Timoshenko shape functions at x."""
+    e = int(np.floor((x - x_start) / L))
+    xi = (x - x_start) / L - e
+    a = 1.0 / (1.0 + phi)
+    x2 = xi * xi
+    x3 = x2 * xi
+    N = np.empty(4)
+    N[0] = a * (2 * x3 - 3 * x2 - phi * xi + 1 + phi)
+    N[1] = a * L * (x3 - (2 + phi / 2) * x2 + (1 + phi / 2) * xi)
+    N[2] = a * (-2 * x3 + 3 * x2 + phi * xi)
+    N[3] = a * L * (x3 - (1 - phi / 2) * x2 - (phi / 2) * xi)
+    return e, N
+
+
+@numba.njit(cache=True)
+def _irr(x, s_travel, x0g, dxg, zg, ramp):
+    if zg.size == 0:
+        return 0.0
+    t = (x - x0g) / dxg
+    i = int(np.floor(t))
+    if i < 0 or i >= zg.size - 1:
+        return 0.0
+    f = t - i
+    z = (1 - f) * zg[i] + f * zg[i + 1]
+    if ramp > 0 and s_travel < ramp:
+        z *= 0.5 * (1 - np.cos(np.pi * s_travel / ramp))
+    return z
+
+
+@numba.njit(cache=True)
+def _run_chunk(
+    n_steps, t0, dt, alpha, beta, gamma,
+    # track (permuted ordering)
+    Kd, Cd, Ki, Kp, cval, cptr, cfirst, rval, rptr, rlast, perm_inv, Xw, W,
+    rail_x0, L, phi,
+    u, v, a,
+    # vehicle
+    Kv, Cv, Sv_inv, gv, wheel_dof, u_v, v_v, a_v,
+    # contact
+    x_wheel0, speed, Gc, moving_loads, p, p_prev_dofs, p_prev_N,
+    # irregularity
+    x0g, dxg, zg, ramp,
+    # output
+    out_every, f_rail, f_base, kf, cf, meas_rail, meas_base,
+    out_F, out_P, out_wr, out_zv, out_eta, out_i0, stats,
+):
+    n = u.size
+    nw = x_wheel0.size
+    nv = u_v.size
+    ut = np.empty(n)
+    vt = np.empty(n)
+    rhs = np.empty(n)
+    tmp = np.empty(n)
+    tmp2 = np.empty(n)
+    a0 = np.empty(n)
+    dofs = np.empty((nw, 4), dtype=np.int64)
+    rdofs = np.empty((nw, 4), dtype=np.int64)
+    Ns = np.empty((nw, 4))
+    Phi = np.empty((nw, nw))
+    dstar = np.empty(nw)
+    eta = np.empty(nw)
+    uvt = np.empty(nv)
+    vvt = np.empty(nv)
+    rv = np.empty(nv)
+    av0 = np.empty(nv)
+    J = np.empty((nw, nw))
+    res = np.empty(nw)
+    dp = np.empty(nw)
+    nm = meas_rail.size
+    k_out = out_i0
+    c1 = (1 + alpha) * beta * dt * dt
+    for step in range(n_steps):
+        t1 = t0 + (step + 1) * dt
+        s_travel = speed * t1
+        # ---- track predictor
+        for i in range(n):
+            ut[i] = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
+            vt[i] = v[i] + dt * (1 - gamma) * a[i]
+            tmp[i] = (1 + alpha) * ut[i] - alpha * u[i]
+            tmp2[i] = (1 + alpha) * vt[i] - alpha * v[i]
+        _csr_matvec2(Kd, Cd, Ki, Kp, tmp, tmp2, rhs)
+        for i in range(n):
+            rhs[i] = -rhs[i]
+        # −α F_n (previous contact forces on the rail)
+        for j in range(nw):
+            for q in range(4):
+                rhs[p_prev_dofs[j, q]] -= alpha * p[j] * p_prev_N[j, q]
+        _env_solve(cval, cptr, cfirst, rval, rptr, rlast, rhs, a0)
+        # ---- contact geometry at n+1
+        for j in range(nw):
+            xj = x_wheel0[j] + s_travel
+            e, N = _shape(xj, rail_x0, L, phi)
+            for q in range(4):
+                dofs[j, q] = perm_inv[2 * e + q]
+                rdofs[j, q] = 2 * e + q
+                Ns[j, q] = N[q]
+            eta[j] = _irr(xj, s_travel, x0g, dxg, zg, ramp)
+        if not moving_loads:
+            # vehicle predictor
+            for i in range(nv):
+                uvt[i] = u_v[i] + dt * v_v[i] + dt * dt * (0.5 - beta) * a_v[i]
+                vvt[i] = v_v[i] + dt * (1 - gamma) * a_v[i]
+            for i in range(nv):
+                s = gv[i]
+                for k in range(nv):
+                    s -= Kv[i, k] * ((1 + alpha) * uvt[k] - alpha * u_v[k])
+                    s -= Cv[i, k] * ((1 + alpha) * vvt[k] - alpha * v_v[k])
+                rv[i] = s
+            for j in range(nw):
+                rv[wheel_dof[j]] += alpha * p[j]  # −α F_n with F_n = −p on wheels
+            for i in range(nv):
+                s = 0.0
+                for k in range(nv):
+                    s += Sv_inv[i, k] * rv[k]
+                av0[i] = s
+            # predicted compressions and contact flexibility
+            for j in range(nw):
+                wr = 0.0
+                for q in range(4):
+                    d = dofs[j, q]
+                    wr += Ns[j, q] * (ut[d] + beta * dt * dt * a0[d])
+                wd = wheel_dof[j]
+                zw = uvt[wd] + beta * dt * dt * av0[wd]
+                dstar[j] = zw - wr - eta[j]
+                for k in range(nw):
+                    fr = 0.0
+                    for q in range(4):
+                        for r in range(4):
+                            # S⁻¹ between rail DOFs rq and rdofs[k, r] from the
+                            # windowed column of rdofs[k, r]
+                            off = dofs[j, q] - dofs[k, r] + W
+                            if 0 <= off <= 2 * W:
+                                fr += Ns[j, q] * Xw[rdofs[k, r], off] * Ns[k, r]
+                    Phi[j, k] = c1 * (fr + Sv_inv[wd, wheel_dof[k]])
+            # Newton on p − P(δ* − Φp) = 0
+            for _it in range(50):
+                for j in range(nw):
+                    for k in range(nw):
+                        J[j, k] = 1.0 if j == k else 0.0
+                for j in range(nw):
+                    dj = dstar[j]
+                    for k in range(nw):
+                        dj -= Phi[j, k] * p[k]
+                    if dj > 0:
+                        Pj = (dj / Gc[j]) ** 1.5
+                        dP = 1.5 * np.sqrt(dj) / Gc[j] ** 1.5
+                    else:
+                        Pj = 0.0
+                        dP = 0.0
+                    res[j] = p[j] - Pj
+                    for k in range(nw):
+                        J[j, k] += dP * Phi[j, k]
+                _small_solve(J, res, dp)
+                err = 0.0
+                scale = 1.0
+                for j in range(nw):
+                    p[j] -= dp[j]
+                    if p[j] < 0:
+                        p[j] = 0.0
+                    err = max(err, abs(dp[j]))
+                    scale = max(scale, abs(p[j]))
+                stats[0] += 1.0
+                if err < 1e-10 * scale:
+                    break
+            # vehicle update
+            for j in range(nw):
+                rv[wheel_dof[j]] -= (1 + alpha) * p[j]
+            for i in range(nv):
+                s = 0.0
+                for k in range(nv):
+                    s += Sv_inv[i, k] * rv[k]
+                a_v[i] = s
+                u_v[i] = uvt[i] + beta * dt * dt * s
+                v_v[i] = vvt[i] + gamma * dt * s
+        # ---- track update with contact forces: a = a0 + (1+α) S⁻¹ B p, from the windowed
+        # influence columns of the rail DOFs (exact to the window tolerance)
+        for j in range(nw):
+            for q in range(4):
+                c = rdofs[j, q]
+                f = (1 + alpha) * p[j] * Ns[j, q]
+                i0 = dofs[j, q] - W
+                for k in range(2 * W + 1):
+                    i = i0 + k
+                    if 0 <= i < n:
+                        a0[i] += f * Xw[c, k]
+        for i in range(n):
+            ai = a0[i]
+            a[i] = ai
+            u[i] = ut[i] + beta * dt * dt * ai
+            v[i] = vt[i] + gamma * dt * ai
+        for j in range(nw):
+            for q in range(4):
+                p_prev_dofs[j, q] = dofs[j, q]
+                p_prev_N[j, q] = Ns[j, q]
+        # ---- output
+        if (step + 1) % out_every == 0:
+            for m in range(nm):
+                rel = u[meas_rail[m]]
+                relv = v[meas_rail[m]]
+                if meas_base[m] >= 0:
+                    rel -= u[meas_base[m]]
+                    relv -= v[meas_base[m]]
+                out_F[k_out, m] = kf * rel + cf * relv
+                out_wr[k_out, m] = u[meas_rail[m]]
+            for j in range(nw):
+                out_P[k_out, j] = p[j]
+                out_eta[k_out, j] = eta[j]
+            for i in range(nv):
+                out_zv[k_out, i] = u_v[i]
+            k_out += 1
+    return k_out
+
+
+# --------------------------------------------------------------------------- system
+#: Influence columns of S⁻¹ are kept where |S⁻¹| exceeds this fraction of the column's
+#: largest entry (S⁻¹ of the effective matrix decays exponentially along the track).
+WINDOW_TOL = 1e-13
+
+
+@numba.njit(cache=True)
+def _fill_windows(cval, cptr, cfirst, rval, rptr, rlast, rail_perm, W, Xw):
+    """Xw[c, k] = S⁻¹[rail_perm[c] − W + k, rail_perm[c]]; returns the largest dropped
+    entry relative to its column maximum."""
+    n = cptr.size - 1
+    e = np.zeros(n)
+    x = np.empty(n)
+    worst = 0.0
+    for c in range(rail_perm.size):
+        r = rail_perm[c]
+        e[r] = 1.0
+        _env_solve(cval, cptr, cfirst, rval, rptr, rlast, e, x)
+        e[r] = 0.0
+        cmax = 0.0
+        for i in range(n):
+            cmax = max(cmax, abs(x[i]))
+        for i in range(n):
+            k = i - r + W
+            if 0 <= k <= 2 * W:
+                Xw[c, k] = x[i]
+            else:
+                worst = max(worst, abs(x[i]) / cmax)
+    return worst
+
+
+def track_dof_order(track_model) -> np.ndarray:
+    """DOF ordering along the track: by position, the trackbed node before the rail node
+    above it. For this chain-like structure it gives about half the Cholesky envelope of a
+    reverse Cuthill–McKee ordering (6.5 k against 12.1 k entries for a 71 m track)."""
+    n_rail = 2 * track_model.rail_x.size
+    x = np.repeat(track_model.rail_x, 2)
+    kind = np.ones(n_rail)
+    if not track_model.rigid_base:
+        x = np.r_[x, np.repeat(track_model.fastening_x, 2)]
+        kind = np.r_[kind, np.zeros(x.size - n_rail)]
+    return np.lexsort((np.arange(x.size), kind, x)).astype(np.int64)
+
+
+def _influence_windows(env, rail_perm, n):
+    """Columns of S⁻¹ for every rail DOF, truncated to a window of ±W permuted indices.
+
+    Returns (Xw, W) with Xw[c, k] = S⁻¹[rail_perm[c] − W + k, rail_perm[c]]; W is grown
+    until every dropped entry is below WINDOW_TOL × its column maximum.
+    """
+    # first guess from the decay of a few interior columns (the track is nearly periodic)
+    mid = rail_perm.size // 2
+    probe = rail_perm[mid - 8: mid + 8].astype(np.int64)
+    Xp = np.zeros((probe.size, 2 * n + 1))
+    _fill_windows(*env, probe, n, Xp)
+    radius = 0
+    for row in Xp:
+        big = np.flatnonzero(np.abs(row) > WINDOW_TOL * np.abs(row).max())
+        radius = max(radius, int(np.max(np.abs(big - n))))
+    W = min(int(1.2 * radius) + 4, n)
+    while True:
+        Xw = np.zeros((rail_perm.size, 2 * W + 1))
+        worst = _fill_windows(*env, rail_perm.astype(np.int64), W, Xw)
+        if worst <= WINDOW_TOL or 2 * W + 1 >= n:
+            return Xw, W
+        W = int(W * 1.5)
+
+
+@dataclass
+class CoupledSystem:
+    """Everything the kernel needs, prepared once from the track and vehicle models.
+
+    Build with :meth:`prepare`; advance with :meth:`run` (chunks) after :meth:`set_state`.
+    """
+
+    dt: float
+    alpha: float
+    beta: float
+    gamma: float
+    K: sp.csr_matrix
+    C: sp.csr_matrix
+    M: sp.csr_matrix
+    ab: np.ndarray
+    perm: np.ndarray
+    perm_inv: np.ndarray
+    Xw: np.ndarray
+    W: int
+    rail_x0: float
+    L: float
+    phi: float
+    n_rail_dof: int
+    # vehicle (empty arrays for moving loads)
+    Kv: np.ndarray
+    Cv: np.ndarray
+    Mv: np.ndarray
+    Sv_inv: np.ndarray
+    gv: np.ndarray
+    wheel_dof: np.ndarray
+    moving_loads: bool
+    G: np.ndarray
+    x_wheel0: np.ndarray
+    speed: float
+    profile_x0: float
+    profile_dx: float
+    profile_z: np.ndarray
+    ramp: float
+    kf: float
+    cf: float
+    meas_rail: np.ndarray
+    meas_base: np.ndarray
+
+    @classmethod
+    def prepare(cls, track_model, vehicle, *, dt: float, speed: float, x_wheel0, alpha=-0.05,
+                profile=None, ramp: float = 0.0, measured: np.ndarray | None = None,
+                contact_profile: str = "conical") -> CoupledSystem:
+        from railseat.contact import hertz_constant
+        from railseat.vehicle import MovingLoads
+
+        beta, gamma = hht_parameters(alpha)
+        K, C, M = track_model.K, track_model.C, track_model.M
+        S = (M + (1 + alpha) * (gamma * dt * C + beta * dt * dt * K)).tocsr()
+        perm = track_dof_order(track_model)
+        perm_inv = np.empty_like(perm)
+        perm_inv[perm] = np.arange(perm.size)
+        Sp = S[perm][:, perm].tocsr()
+        Kp, Cp, Mp = (A[perm][:, perm].tocsr() for A in (K, C, M))
+        coo = Sp.tocoo()
+        u = int(np.max(np.abs(coo.row - coo.col)))
+        n = Sp.shape[0]
+        ab_full = np.zeros((u + 1, n))
+        mask = coo.col >= coo.row
+        ab_full[u + coo.row[mask] - coo.col[mask], coo.col[mask]] = coo.data[mask]
+        ab = sla.cholesky_banded(ab_full, lower=False)
+        n_rail = 2 * track_model.rail_x.size
+        env = envelope_arrays(ab)
+        Xw, W = _influence_windows(env, perm_inv[:n_rail], n)
+        moving = isinstance(vehicle, MovingLoads)
+        if moving:
+            z0 = np.zeros((0, 0))
+            Kv = Cv = Mv = Sv_inv = z0
+            gv = np.zeros(0)
+            wheel_dof = np.zeros(vehicle.n_wheels, dtype=np.int64)
+            G = np.ones(vehicle.n_wheels)
+        else:
+            Kv, Cv, Mv = vehicle.K, vehicle.C, vehicle.M
+            Sv = Mv + (1 + alpha) * (gamma * dt * Cv + beta * dt * dt * Kv)
+            Sv_inv = np.linalg.inv(Sv)
+            gv = vehicle.gravity_force.copy()
+            wheel_dof = vehicle.wheel_dofs.astype(np.int64)
+            G = np.array([hertz_constant(r, contact_profile) for r in vehicle.wheel_radius])
+        if measured is None:
+            measured = np.arange(track_model.fastening_x.size)
+        meas_rail = perm_inv[track_model.fastening_rail_dof[measured]]
+        if track_model.rigid_base:
+            meas_base = np.full(measured.size, -1, dtype=np.int64)
+        else:
+            meas_base = perm_inv[track_model.fastening_base_dof[measured]]
+        f = track_model.track.fastening
+        prof_z = np.zeros(0) if profile is None else np.asarray(profile.z, float)
+        return cls(
+            dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=Kp, C=Cp, M=Mp, ab=ab, perm=perm,
+            perm_inv=perm_inv, Xw=Xw, W=W, rail_x0=float(track_model.rail_x[0]),
+            L=track_model.element_length, phi=track_model.phi, n_rail_dof=n_rail,
+            Kv=Kv, Cv=Cv, Mv=Mv, Sv_inv=Sv_inv, gv=gv, wheel_dof=wheel_dof, moving_loads=moving,
+            G=G, x_wheel0=np.asarray(x_wheel0, float), speed=float(speed),
+            profile_x0=0.0 if profile is None else profile.x0,
+            profile_dx=1.0 if profile is None else profile.dx, profile_z=prof_z,
+            ramp=float(ramp), kf=f.stiffness, cf=f.damping,
+            meas_rail=meas_rail.astype(np.int64), meas_base=meas_base.astype(np.int64),
+        )
+
+    # ------------------------------------------------------------------ state
+    def set_state(self, u, v, a, u_v, v_v, a_v, p, p_dofs, p_N) -> None:
+        """Initial state in the *original* track DOF order (converted to the permuted one)."""
+        self.u = np.asarray(u, float)[self.perm].copy()
+        self.v = np.asarray(v, float)[self.perm].copy()
+        self.a = np.asarray(a, float)[self.perm].copy()
+        self.u_v, self.v_v, self.a_v = (np.asarray(z, float).copy() for z in (u_v, v_v, a_v))
+        self.p = np.asarray(p, float).copy()
+        self.p_dofs = self.perm_inv[np.asarray(p_dofs, np.int64)].copy()
+        self.p_N = np.asarray(p_N, float).copy()
+        self.t = 0.0
+        self.stats = np.zeros(2)  # [Newton iterations, -]
+        # kernel layouts: K and C on one CSR pattern (pattern of K + C), banded factor
+        pattern = (abs(self.K) + abs(self.C)).tocsr()
+        pattern.sort_indices()
+        rows = np.repeat(np.arange(pattern.shape[0]), np.diff(pattern.indptr))
+        cols = pattern.indices
+        self._Kd = np.asarray(self.K[rows, cols]).ravel()
+        self._Cd = np.asarray(self.C[rows, cols]).ravel()
+        self._Ki, self._Kp = cols.astype(np.int64), pattern.indptr.astype(np.int64)
+        self._env = envelope_arrays(self.ab) if not hasattr(self, '_env') else self._env
+
+    def track_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(u, v, a) in the original DOF order."""
+        return self.u[self.perm_inv], self.v[self.perm_inv], self.a[self.perm_inv]
+
+    def run(self, n_steps: int, out_every: int, outputs: dict, i0: int) -> int:
+        """Advance n_steps; write every out_every-th step into ``outputs`` from row i0."""
+        k = _run_chunk(
+            int(n_steps), self.t, self.dt, self.alpha, self.beta, self.gamma,
+            self._Kd, self._Cd, self._Ki, self._Kp, *self._env, self.perm_inv, self.Xw, self.W,
+            self.rail_x0, self.L, self.phi,
+            self.u, self.v, self.a,
+            self.Kv, self.Cv, self.Sv_inv, self.gv, self.wheel_dof,
+            self.u_v, self.v_v, self.a_v,
+            self.x_wheel0, self.speed, self.G, self.moving_loads, self.p, self.p_dofs, self.p_N,
+            self.profile_x0, self.profile_dx, self.profile_z, self.ramp,
+            int(out_every), 0, 0, self.kf, self.cf, self.meas_rail, self.meas_base,
+            outputs["F"], outputs["P"], outputs["wr"], outputs["zv"], outputs["eta"],
+            int(i0), self.stats,
+        )
+        self.t += n_steps * self.dt
+        return k
+
+
+def integrate_reference(track_model, vehicle, *, dt, speed, x_wheel0, n_steps, alpha=-0.05,
+                        state0, profile=None, ramp=0.0, contact_profile="conical"):
+    """The same HHT-α scheme in plain numpy/scipy (slow), for testing the kernel.
+
+    Solves the coupled system monolithically at each step: the contact forces by
+    ``scipy.optimize.fsolve`` on the full track and vehicle equations. Returns the
+    arrays (t, fastening forces of all fastenings, wheel forces).
+    """
+    import scipy.sparse.linalg as spla
+    from scipy.optimize import fsolve
+
+    from railseat.contact import hertz_constant
+
+    beta, gamma = hht_parameters(alpha)
+    K, C, M = track_model.K.tocsc(), track_model.C.tocsc(), track_model.M.tocsc()
+    S = (M + (1 + alpha) * (gamma * dt * C + beta * dt * dt * K)).tocsc()
+    lu = spla.splu(S)
+    Kv, Cv, Mv = vehicle.K, vehicle.C, vehicle.M
+    Sv = Mv + (1 + alpha) * (gamma * dt * Cv + beta * dt * dt * Kv)
+    G = np.array([hertz_constant(r, contact_profile) for r in vehicle.wheel_radius])
+    u, v, a, uv, vv, av, p = (np.array(z, float) for z in state0)
+    x_wheel0 = np.asarray(x_wheel0, float)
+
+    def B_of(t):
+        return track_model.unit_load_matrix(x_wheel0 + speed * t)
+
+    def eta_of(t):
+        if profile is None:
+            return np.zeros(x_wheel0.size)
+        s = speed * t
+        r = 0.5 * (1 - np.cos(np.pi * s / ramp)) if (ramp > 0 and s < ramp) else 1.0
+        return r * profile(x_wheel0 + s)
+
+    B_prev = B_of(0.0)
+    ts, Fs, Ps = [], [], []
+    for n in range(n_steps):
+        t1 = (n + 1) * dt
+        ut = u + dt * v + dt * dt * (0.5 - beta) * a
+        vt = v + dt * (1 - gamma) * a
+        r0 = -(K @ ((1 + alpha) * ut - alpha * u)) - (C @ ((1 + alpha) * vt - alpha * v))
+        r0 -= alpha * (B_prev @ p)
+        uvt = uv + dt * vv + dt * dt * (0.5 - beta) * av
+        vvt = vv + dt * (1 - gamma) * av
+        rv0 = vehicle.gravity_force - Kv @ ((1 + alpha) * uvt - alpha * uv) \
+            - Cv @ ((1 + alpha) * vvt - alpha * vv)
+        rv0[vehicle.wheel_dofs] += alpha * p
+        B1 = B_of(t1)
+        eta = eta_of(t1)
+
+        def parts(pp, r0=r0, B1=B1, rv0=rv0):
+            a1 = lu.solve(r0 + (1 + alpha) * (B1 @ pp))
+            rv = rv0.copy()
+            rv[vehicle.wheel_dofs] -= (1 + alpha) * pp
+            av1 = np.linalg.solve(Sv, rv)
+            return a1, av1
+
+        def resid(pp, B1=B1, ut=ut, uvt=uvt, eta=eta, parts=parts):
+            a1, av1 = parts(pp)
+            wr = B1.T @ (ut + beta * dt * dt * a1)
+            zw = (uvt + beta * dt * dt * av1)[vehicle.wheel_dofs]
+            d = zw - wr - eta
+            return pp - np.where(d > 0, (np.clip(d, 0, None) / G) ** 1.5, 0.0)
+
+        p = fsolve(resid, p, xtol=1e-13)
+        a1, av1 = parts(p)
+        u, v, a = ut + beta * dt * dt * a1, vt + gamma * dt * a1, a1
+        uv, vv, av = uvt + beta * dt * dt * av1, vvt + gamma * dt * av1, av1
+        B_prev = B1
+        ts.append(t1)
+        Fs.append(track_model.fastening_forces(u, v))
+        Ps.append(p.copy())
+    return np.array(ts), np.array(Fs), np.array(Ps)

@@ -1,0 +1,112 @@
+"""Irregularity spectra and samples: PSD, variance, seeds."""
+
+import numpy as np
+import pytest
+from scipy.signal import welch
+
+from railseat.irregularity import (
+    IrregularityComponent,
+    Spectrum,
+    fra_vertical,
+    generate_profile,
+    read_profile_csv,
+)
+
+
+def _comp(**kw):
+    return IrregularityComponent(**kw)
+
+
+@pytest.mark.parametrize(
+    "comp",
+    [
+        {"spectrum": "fra", "track_class": 6, "wavelength_min": 1.524, "wavelength_max": 100},
+        {"spectrum": "german", "level": "low", "wavelength_min": 1.0, "wavelength_max": 80},
+        {"spectrum": "china-ballastless", "wavelength_min": 2.0, "wavelength_max": 100},
+        {"spectrum": "sato", "A": 4.15e-8, "wavelength_min": 0.1, "wavelength_max": 1.0},
+    ],
+)
+def test_welch_psd_matches_target(comp):
+    c = _comp(**comp)
+    spec = c.spectrum_object()
+    lo, hi = c.band()
+    dx = lo / 10
+    length = 40 * hi
+    prof = generate_profile([c], length, dx=dx, seed=7)
+    nper = int(round(4 * hi / dx))
+    f, S = welch(prof.z, fs=1 / dx, nperseg=nper, noverlap=nper // 2, detrend=False)
+    # compare inside the band, away from its edges (window leakage), in octave-wide
+    # averages: the Welch estimate of ~20 segments has ≈ 20 % scatter per bin, the
+    # octave average well under 10 %; we allow 25 %.
+    fb = np.geomspace(2 / hi, 0.5 / lo, 6)
+    for f1, f2 in zip(fb[:-1], fb[1:], strict=True):
+        m = (f >= f1) & (f < f2)
+        if m.sum() < 3:
+            continue
+        ratio = S[m].mean() / spec.psd_f(f[m]).mean()
+        assert ratio == pytest.approx(1.0, rel=0.25), (f1, f2, ratio)
+
+
+def test_variance_equals_integral_of_psd():
+    c = _comp(spectrum="fra", track_class=6, wavelength_max=100)
+    L, dx = 20000.0, 0.3
+    prof = generate_profile([c], L, dx=dx, seed=3)
+    n = prof.z.size
+    fk = np.arange(n // 2) / (n * dx)
+    discrete = np.sum(c.spectrum_object().psd_f(fk)) / (n * dx)  # Σ S_f Δf, Δf = 1/L
+    assert np.var(prof.z) + np.mean(prof.z) ** 2 == pytest.approx(discrete, rel=1e-9)
+    # and the discrete sum (Δf = 5e-5 1/m) approximates the band integral ∫S df; the
+    # rectangle rule on this ∝ f⁻⁴ spectrum errs by about Δf/f_low ≈ 0.5 %
+    assert discrete == pytest.approx(c.spectrum_object().variance(), rel=0.01)
+
+
+def test_fra_class6_rms():
+    # formulas.md §4.1 [D]: RMS over 1.524–304.8 m for class 6 = 6.3 mm
+    spec = _comp(spectrum="fra", track_class=6).spectrum_object()
+    assert np.sqrt(spec.variance()) == pytest.approx(6.3e-3, rel=0.02)
+    # units: the rad/m form in cm² converted to m²/(cycle/m): S_f = 2π·1e-4·S_Ω
+    assert spec.psd_f(0.1) == pytest.approx(2 * np.pi * 1e-4 * fra_vertical(2 * np.pi * 0.1))
+
+
+def test_sato_rms():
+    # formulas.md §4.5 [D]: RMS over 0.1–1 m = sqrt(A/2 (1/Ω_l² − 1/Ω_u²)) = 23 µm (A 4.15e-8)
+    spec = _comp(spectrum="sato", A=4.15e-8).spectrum_object()
+    wl, wu = 2 * np.pi / 1.0, 2 * np.pi / 0.1
+    assert np.sqrt(spec.variance()) == pytest.approx(np.sqrt(4.15e-8 / 2 * (1 / wl**2 - 1 / wu**2)),
+                                                     rel=1e-4)
+
+
+def test_seeds():
+    c = [_comp(spectrum="sato", A=5e-7)]
+    a = generate_profile(c, 50, 0.01, seed=1).z
+    b = generate_profile(c, 50, 0.01, seed=1).z
+    d = generate_profile(c, 50, 0.01, seed=2).z
+    assert np.array_equal(a, b)
+    assert not np.allclose(a, d)
+
+
+def test_superposition_and_csv(tmp_path):
+    p = tmp_path / "m.csv"
+    x = np.linspace(0, 10, 101)
+    p.write_text("x,z\n" + "\n".join(f"{xi},{1e-3 * np.sin(xi)}" for xi in x), encoding="utf-8")
+    prof = read_profile_csv(p)
+    assert prof(5.0) == pytest.approx(1e-3 * np.sin(5.0), abs=1e-6)
+    both = generate_profile([_comp(spectrum="csv", file=str(p))], 10, 0.01, seed=0)
+    assert both(2.0) == pytest.approx(1e-3 * np.sin(2.0), abs=1e-6)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("pos,height\n0,0\n1,0\n", encoding="utf-8")
+    with pytest.raises(ValueError, match="columns x"):
+        read_profile_csv(bad)
+
+
+def test_bad_components():
+    with pytest.raises(ValueError, match="needs 'track_class'"):
+        _comp(spectrum="fra")
+    with pytest.raises(ValueError, match="wavelength_min"):
+        _comp(spectrum="sato", A=1e-7, wavelength_min=2.0, wavelength_max=1.0)
+    with pytest.raises(ValueError, match="resolve"):
+        generate_profile([_comp(spectrum="sato", A=1e-7)], 10, dx=0.05)
+    with pytest.raises(ValueError, match="longest wavelength"):
+        generate_profile([_comp(spectrum="fra", track_class=6)], 100, dx=0.1)
+    assert isinstance(_comp(spectrum="fitted7", coefficients=(1, 1, 1, 1, 1, 1, 1))
+                      .spectrum_object(), Spectrum)

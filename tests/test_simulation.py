@@ -1,0 +1,156 @@
+"""Coupled vehicle–track simulation: limits, convergence, kernel vs reference, results."""
+
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from railseat.irregularity import IrregularityComponent
+from railseat.lsr.static import static_reactions
+from railseat.simulation import RunConfig, load_run, prepare_run, simulate, write_netcdf
+from railseat.solver import SimulationDiverged, integrate_reference
+
+
+def _static_forces(ds, track_model_like_run):
+    """Static loading method at every stored time: reactions of the stored fastenings."""
+    run = track_model_like_run
+    model = run.model
+    centre = model.fastening_x[model.n_bays // 2]
+    out = []
+    for xw in ds.wheel_position.values:
+        R = static_reactions(model, xw - centre, run.p0)
+        out.append(R[ds.fastening.values])
+    return np.array(out)
+
+
+@pytest.fixture(scope="module")
+def quasi_static():
+    # 1 km/h, smooth track, every fastening stored; dt = 1 ms is ample at this speed
+    cfg = RunConfig(speed="1 km/h", irregularity=(), dt=1e-3, n_measured=2, margin=4.0,
+                    measure_all=True, output_every=50, ramp_length=0.0)
+    return cfg, simulate(cfg), prepare_run(cfg)
+
+
+def test_quasi_static_equals_static_method(quasi_static):
+    cfg, ds, run = quasi_static
+    F = ds.fastening_force.values
+    Fs = _static_forces(ds, run)
+    P = run.p0[0]
+    # every fastening force within 0.5 % of the static wheel load of the static answer
+    assert np.max(np.abs(F - Fs)) < 5e-3 * P
+    zone = ds.in_zone.values
+    peak = F[:, zone].max()
+    assert peak == pytest.approx(Fs[:, zone].max(), rel=5e-3)
+
+
+def test_quasi_static_sum_equals_wheel_loads(quasi_static):
+    cfg, ds, run = quasi_static
+    total = ds.fastening_force.sum("fastening").values
+    assert np.allclose(total, run.p0.sum(), rtol=5e-3)
+    # and the wheel–rail forces stay at the static wheel loads
+    assert np.allclose(ds.wheel_rail_force.values, run.p0, rtol=5e-3)
+
+
+def test_moving_load_slow_equals_static():
+    cfg = RunConfig(vehicle="moving-loads", moving_loads=(50e3, 50e3),
+                    moving_load_offsets=(0.0, -2.5), speed="2 km/h", irregularity=(),
+                    dt=1e-3, n_measured=3, output_every=10)
+    ds = simulate(cfg)
+    run = prepare_run(cfg)
+    Fs = _static_forces(ds, run)
+    assert np.max(np.abs(ds.fastening_force.values - Fs)) < 5e-3 * 50e3
+
+
+def test_time_step_halving_at_80_kmh_with_irregularities():
+    base = RunConfig(n_measured=6)
+    coarse = simulate(base)
+    fine = simulate(base.model_copy(update={"dt": base.dt / 2}))
+    pc = coarse.fastening_force.max("time").values
+    pf = fine.fastening_force.max("time").values
+    assert np.max(np.abs(pc - pf) / pf) < 0.01
+    assert abs(coarse.fastening_force.max() - fine.fastening_force.max()) \
+        < 0.01 * fine.fastening_force.max()
+
+
+def test_kernel_agrees_with_reference_integration():
+    # the compiled kernel and a plain numpy/scipy implementation of the same scheme
+    # (monolithic fsolve per step) agree to 1e-7 of the static wheel load
+    cfg = RunConfig(n_measured=2, margin=4.0, measure_all=True, ramp_length=0.5,
+                    irregularity=(IrregularityComponent(spectrum="sato", A=5e-7),))
+    run = prepare_run(cfg)
+    n = 240
+    out = {"F": np.zeros((n, run.stored.size)), "P": np.zeros((n, 4)),
+           "wr": np.zeros((n, run.stored.size)), "zv": np.zeros((n, 10)),
+           "eta": np.zeros((n, 4))}
+    run.system.run(n, 1, out, 0)
+    u0, v0, a0, uv0, vv0, av0, p0, _, _ = run.state0
+    t, F, P = integrate_reference(run.model, run.vehicle, dt=cfg.dt, speed=cfg.speed,
+                                  x_wheel0=run.x_wheel0, n_steps=n, alpha=cfg.alpha,
+                                  state0=(u0, v0, a0, uv0, vv0, av0, p0),
+                                  profile=run.profile, ramp=cfg.ramp_length)
+    scale = run.p0.max()
+    assert np.max(np.abs(out["P"] - P)) < 1e-7 * scale
+    assert np.max(np.abs(out["F"] - F[:, run.stored])) < 1e-7 * scale
+    assert np.ptp(P) > 1e-3 * scale  # the irregularity really excited the contact
+
+
+def test_loss_of_contact_over_a_deep_dip(tmp_path):
+    # a 3 mm deep, 0.3 m long dip with steep flanks: the wheel leaves the rail
+    x = np.arange(0, 80, 0.01)
+    z = np.where((x > 40.0) & (x < 40.3), 3e-3, 0.0)
+    p = tmp_path / "dip.csv"
+    np.savetxt(p, np.column_stack([x, z]), delimiter=",", header="x,z", comments="")
+    cfg = RunConfig(irregularity=(IrregularityComponent(spectrum="csv", file=str(p)),),
+                    n_measured=4)
+    ds = simulate(cfg)
+    P = ds.wheel_rail_force.values
+    lost = (P == 0).sum(axis=0)
+    assert np.all(lost > 0)  # every wheel flew over the dip for a while
+    assert np.all(np.isfinite(P)) and np.all(P >= 0)
+    assert P.max() > 1.3 * ds.static_wheel_load.max()  # and landed with an impact
+
+
+def test_runaway_gives_clear_error(tmp_path):
+    # a 0.3 m deep, 0.5 m long hole: the wheel drops in and hits the far edge
+    x = np.arange(0, 80, 0.01)
+    z = np.where((x > 40.0) & (x < 40.5), 0.3, 0.0)
+    p = tmp_path / "hole.csv"
+    np.savetxt(p, np.column_stack([x, z]), delimiter=",", header="x,z", comments="")
+    cfg = RunConfig(irregularity=(IrregularityComponent(spectrum="csv", file=str(p)),),
+                    n_measured=2, chunk_steps=200)
+    with pytest.raises(SimulationDiverged, match=r"dt = 0\.00025 s.*highest natural frequency"):
+        simulate(cfg)
+
+
+def test_result_dataset_and_netcdf_roundtrip(tmp_path):
+    cfg = RunConfig(n_measured=3, seed=11)
+    ds = simulate(cfg)
+    for v in ("fastening_force", "wheel_rail_force", "wheel_position", "rail_displacement",
+              "vehicle_dof", "irregularity"):
+        assert v in ds
+    assert ds.fastening_force.attrs["units"] == "N"
+    assert json.loads(ds.attrs["config"])["seed"] == 11
+    assert ds.attrs["railseat_version"]
+    path = write_netcdf(ds, tmp_path / "run.nc")
+    back = xr.open_dataset(path, engine="h5netcdf")
+    assert np.array_equal(back.fastening_force.values, ds.fastening_force.values)
+    assert RunConfig.model_validate_json(back.attrs["config"]) == cfg
+    back.close()
+    assert not list(tmp_path.glob(".*tmp"))
+
+
+def test_run_file_defaults_and_errors(tmp_path):
+    p = tmp_path / "run.toml"
+    p.write_text('speed = "88 km/h"\n[[irregularity]]\nspectrum = "fra"\ntrack_class = 5\n',
+                 encoding="utf-8")
+    cfg = load_run(p)
+    assert cfg.speed == pytest.approx(88 / 3.6)
+    assert cfg.irregularity[0].track_class == 5
+    assert cfg.vehicle == "a-type-1car" and cfg.dt == 2.5e-4
+    p.write_text("sped = 80\n", encoding="utf-8")
+    with pytest.raises(ValueError, match="sped: unknown key"):
+        load_run(p)
+    p.write_text('speed = "80 MPa"\n', encoding="utf-8")
+    with pytest.raises(ValueError, match="is a pressure"):
+        load_run(p)
