@@ -51,3 +51,21 @@ def test_bad_track_file_is_a_clear_error(tmp_path):
     r = runner.invoke(app, ["static", str(p)])
     assert r.exit_code == 2
     assert "fastening.stiffness" in r.output
+
+
+def test_simulate_json(tmp_path):
+    run = tmp_path / "run.toml"
+    run.write_text("n_measured = 2\nmargin = 4.0\n", encoding="utf-8")
+    out = tmp_path / "r.nc"
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(out), "--json"])
+    assert r.exit_code == 0, r.output
+    summary = json.loads(r.output)
+    assert out.exists() and summary["speed_km_per_h"] == 80.0
+    assert 0.3 < summary["peak_fastening_force_N"] / summary["static_wheel_load_N"] < 0.6
+
+
+def test_simulate_bad_run_file(tmp_path):
+    run = tmp_path / "run.toml"
+    run.write_text("dt = -1\n", encoding="utf-8")
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "x.nc")])
+    assert r.exit_code == 2 and "dt = -1" in r.output
