@@ -69,3 +69,18 @@ def test_simulate_bad_run_file(tmp_path):
     run.write_text("dt = -1\n", encoding="utf-8")
     r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "x.nc")])
     assert r.exit_code == 2 and "dt = -1" in r.output
+
+
+def test_lsr_command(tmp_path):
+    out = tmp_path / "r.nc"
+    r = runner.invoke(app, ["simulate", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    csv, png = tmp_path / "curve.csv", tmp_path / "curve.png"
+    r = runner.invoke(app, ["lsr", str(out), "--json", "-o", str(csv), "--plot", str(png)])
+    assert r.exit_code == 0, r.output
+    s = json.loads(r.output)
+    assert s["fastenings_over_1_percent"] == 5 and 0.3 < s["peak_lsr_mean_curve"] < 0.45
+    assert s["fit_r_squared"] > 0.9
+    assert csv.stat().st_size > 0 and png.stat().st_size > 0
+    r = runner.invoke(app, ["lsr", str(tmp_path / "none.nc")])
+    assert r.exit_code == 2

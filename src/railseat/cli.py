@@ -317,6 +317,95 @@ def bench_cmd(
     console.print(t)
 
 
+@app.command("lsr")
+def lsr_cmd(
+    result: Annotated[Path, typer.Argument(help="Simulation result (netCDF from "
+                                           "'railseat simulate').")],
+    method: Annotated[str, typer.Option(help="single | bogie-half | deconvolve")] =
+    "bogie-half",
+    normalise: Annotated[str, typer.Option(help="static (P0) | dynamic (wheel-rail force)")] =
+    "static",
+    x_max: Annotated[float, typer.Option(help="half-range of the curve in x = D/a")] = 3.0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
+    plot: Annotated[Path | None, typer.Option("--plot", help="PNG of points, bands and "
+                                              "fit.")] = None,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="CSV of the mean "
+                                                "curve, bands and fit.")] = None,
+) -> None:
+    """LSR curve of a simulation by the moving loading method, fitted by eq. (1)."""
+    import xarray as xr
+
+    from railseat.lsr.extract import extract_lsr
+
+    if not result.exists():
+        err_console.print(f"[red]no such result file: {result}[/red]")
+        raise typer.Exit(2)
+    with xr.open_dataset(result, engine="h5netcdf") as ds:
+        try:
+            curve = extract_lsr(ds.load(), method=method, normalise=normalise, x_max=x_max)
+        except ValueError as exc:
+            err_console.print(f"[red]{exc}[/red]")
+            raise typer.Exit(2) from None
+    if output is not None:
+        curve.to_dataframe().to_csv(output, index=False)
+    if plot is not None:
+        from railseat import plots
+
+        plots.save(curve.plot(), plot)
+    summary = curve.summary()
+    if as_json:
+        typer.echo(json.dumps(_jsonable(summary), indent=2))
+        return
+    t = Table(title=f"LSR by the moving loading method ({method}, {normalise}) — {result}")
+    t.add_column("quantity")
+    t.add_column("value", justify="right")
+    for k, v in summary.items():
+        t.add_row(k, "—" if v is None else (f"{v:.5g}" if isinstance(v, float) else str(v)))
+    console.print(t)
+    for p in (output, plot):
+        if p is not None:
+            console.print(f"wrote {p}")
+
+
+@reproduce_app.command("verification")
+def reproduce_verification(
+    outdir: Annotated[Path, typer.Option("-o", "--outdir", help="Output directory.")] =
+    Path("out/verification"),
+    speed: Annotated[float, typer.Option(help="train speed [km/h]")] = 100.0,
+    irregularity: Annotated[bool, typer.Option(help="with the default irregularity")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
+) -> None:
+    """Liu et al. 2021 §2.3 (Fig. 4): moving vs static loading method, Bian et al. track."""
+    from railseat.cases import liu2021
+
+    res = liu2021.verification(outdir, speed_kmh=speed, irregularity=irregularity)
+    if as_json:
+        out = {k: res[k] for k in ("max_relative_difference", "max_absolute_difference",
+                                   "sharing", "paper")}
+        out["table"] = json.loads(res["table"].to_json(orient="records"))
+        out["files"] = res["files"]
+        out["fit"] = res["curve"].fit.as_dict() if res["curve"].fit else None
+        typer.echo(json.dumps(_jsonable(out), indent=2))
+        return
+    tab = res["table"].copy()
+    for c in ("static", "moving", "abs_diff"):
+        tab[c] = 100 * tab[c]
+    tab["rel_diff"] = 100 * tab["rel_diff"]
+    tab = tab.set_index("load")
+    tab.index.name = "load"
+    console.print(_df_table(tab, "Fig. 4 — LSR [%] per fastening, moving vs static",
+                            "{:.2f}"))
+    console.print(f"max relative difference {100 * res['max_relative_difference']:.1f} % "
+                  f"(paper ≈ 18 %), max absolute difference "
+                  f"{100 * res['max_absolute_difference']:.2f} % of the wheel load "
+                  "(paper ≈ 1.7 %)")
+    for lab, d in res["sharing"].items():
+        console.print(f"load {lab}: {d['moving']} fastenings > 1 % (moving), "
+                      f"{d['static']} (static); paper: {res['paper']['sharing'][lab]}")
+    for p in res["files"]:
+        console.print(f"wrote {p}")
+
+
 def main() -> None:  # console-script entry point
     app()
 

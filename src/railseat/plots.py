@@ -135,3 +135,20 @@ def static_lsr_figure(D, gamma, res, labels):
     axes[1].grid(axis="y", alpha=0.3)
     fig.tight_layout()
     return fig
+
+
+def verification_figure(table):
+    """Moving against static LSR per fastening, load above a fastening / at mid-span (Fig. 4)."""
+    plt = _plt()
+    fig, axes = plt.subplots(1, 2, figsize=(11, 3.8), sharey=True)
+    for ax, lab in zip(axes, ("above a fastening", "mid-span"), strict=True):
+        t = table[table["load"] == lab]
+        ax.plot(t["fastening"], 100 * t["static"], "s-", label="static loading method")
+        ax.plot(t["fastening"], 100 * t["moving"], "o--", label="moving loading method")
+        ax.set_title(f"load {lab}")
+        ax.set_xlabel("fastening number")
+        ax.grid(alpha=0.3)
+    axes[0].set_ylabel("LSR [% of wheel load]")
+    axes[0].legend()
+    fig.tight_layout()
+    return fig

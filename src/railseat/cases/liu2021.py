@@ -143,3 +143,72 @@ def reproduce_from_table(outdir: str | Path | None = None) -> dict:
         files_written.append(p)
         out["files"] = files_written
     return out
+
+
+def verification(outdir: str | Path | None = None, speed_kmh: float = 100.0,
+                 irregularity: bool = False, progress=None) -> dict:
+    """The verification of §2.3 (Fig. 4): moving against static loading method.
+
+    The ``bian2014-model-test`` track (k_f 28.5 MN/m, a 0.63 m) with one A-type car at
+    ``speed_kmh``; the moving-method curve (bogie-half, normalised by the static wheel load)
+    is evaluated at the fastenings for a load above a fastening (x = n) and at mid-span
+    (x = n − ½) and compared with the static loading method on the same track.
+
+    Returns a dict with the per-fastening table, the maximum relative and absolute
+    differences (over fastenings carrying > 1 %), and the sharing counts; writes a figure
+    and CSV to ``outdir`` when given.
+    """
+    from railseat.lsr.extract import extract_lsr
+    from railseat.lsr.static import static_lsr
+    from railseat.params import load_track
+    from railseat.simulation import RunConfig, simulate
+
+    cfg = RunConfig(track="bian2014-model-test", speed=speed_kmh / 3.6, n_measured=12,
+                    **({} if irregularity else {"irregularity": ()}))
+    ds = simulate(cfg, progress=progress)
+    curve = extract_lsr(ds, method="bogie-half")
+    track = load_track("bian2014-model-test")
+    a = track.fastening.spacing
+    st = static_lsr(track, [0.0, a / 2])
+    n = np.arange(-5, 6)
+    rows = []
+    for label, j, xs in (("above a fastening", 0, n.astype(float)),
+                         ("mid-span", 1, 0.5 - n.astype(float))):
+        shares = st.shares(j)
+        for k, x in zip(n, xs, strict=True):
+            if abs(x) > curve.x_max:  # the moving curve covers |D| ≤ 3a, as in the paper
+                continue
+            s_val = shares[int(k)]
+            m_val = float(curve(x))
+            rows.append({"load": label, "fastening": int(k), "x": float(x), "static": s_val,
+                         "moving": m_val, "abs_diff": m_val - s_val,
+                         "rel_diff": (m_val - s_val) / s_val if abs(s_val) > 0.01 else np.nan})
+    table = pd.DataFrame(rows)
+    sig = table[np.abs(table["static"]) > 0.01]
+    out = {
+        "config": cfg, "curve": curve, "table": table,
+        "max_relative_difference": float(np.nanmax(np.abs(sig["rel_diff"]))),
+        "max_absolute_difference": float(np.max(np.abs(table["abs_diff"]))),
+        "sharing": {
+            lab: {"static": int((table[(table.load == lab)]["static"] > 0.01).sum()),
+                  "moving": int((table[(table.load == lab)]["moving"] > 0.01).sum())}
+            for lab in ("above a fastening", "mid-span")},
+        "paper": {"max_relative_difference": 0.18, "max_absolute_difference": 0.017,
+                  "sharing": {"above a fastening": 5, "mid-span": 6}},
+        "files": [],
+    }
+    if outdir is not None:
+        from railseat import plots
+
+        outdir = Path(outdir)
+        outdir.mkdir(parents=True, exist_ok=True)
+        p = outdir / "verification_fig4.csv"
+        table.to_csv(p, index=False)
+        out["files"].append(p)
+        p = outdir / "verification_fig4.png"
+        plots.save(plots.verification_figure(table), p)
+        out["files"].append(p)
+        p = outdir / "verification_curve.png"
+        plots.save(curve.plot(), p)
+        out["files"].append(p)
+    return out

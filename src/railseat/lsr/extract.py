@@ -1,0 +1,325 @@
+"""The moving loading method: LSR curves from simulated fastening force histories.
+
+For fastening i at x_i and wheel j at x_j(t): D = x_j(t) − x_i, x = D/a and
+LSR_i(D) = F_i(t) / P₀ (Liu et al. 2021 §2.1–2.2). P₀ is the static wheel load
+(``normalise="static"``, default) or the simulated wheel–rail force P_j(t)
+(``normalise="dynamic"``). An LSR is a fraction of the load of **one wheel**; summed over
+all fastenings of a rail it is 1 in the quasi-static limit (the paper's fitted curves,
+truncated at |x| ≤ 3, sum to 0.9–1.06 because the far fastenings carry a small uplift).
+
+Methods:
+
+- ``"single"``: samples where one wheel alone is within ``clean_distance`` (default 3a) of
+  the fastening map onto D directly (exact for one wheelset or a moving load);
+- ``"bogie-half"``: the paper's Fig. 3 — for each bogie, the leading wheel before it reaches
+  the fastening (D ≤ 0) and the trailing wheel after it has passed (D ≥ 0), each mirrored to
+  the other side (assumes a symmetric curve);
+- ``"deconvolve"`` (beyond the paper): the single-wheel influence line g(D) on a grid,
+  from any consist, by linear least squares of F_i(t) = Σ_j P_j(t)·g(x_j(t) − x_i) with
+  hat-function interpolation; no symmetry is assumed, and the asymmetry is reported.
+
+With irregularities each fastening gives one sample curve: the pooled points, the mean
+curve and percentile bands across fastenings are returned, and eq. (1) is fitted on the
+pooled points with |x| ≤ ``x_max``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
+import scipy.sparse as sp
+from scipy.sparse.linalg import lsqr
+
+from railseat.lsr.fit import LSRFit, fit_lsr
+
+__all__ = ["LSRCurve", "extract_lsr", "METHODS"]
+
+METHODS = ("single", "bogie-half", "deconvolve")
+
+
+@dataclass(frozen=True)
+class LSRCurve:
+    """An LSR curve γ(x) from the moving loading method.
+
+    Attributes
+    ----------
+    method, normalise : str
+    spacing : float
+        Fastening spacing a [m].
+    x, lsr, fastening : numpy.ndarray
+        Pooled points: x = D/a [-], LSR [-], and the fastening each came from.
+    grid : numpy.ndarray
+        x grid of the mean curve and bands [-].
+    mean, p05, p95 : numpy.ndarray
+        Mean and 5th/95th percentile curves across fastenings on ``grid`` [-].
+    fit : LSRFit or None
+        eq. (1) fitted on the pooled points with 0 < LSR and |x| ≤ x_max.
+    asymmetry : float or None
+        ``deconvolve`` only: ‖g(x) − g(−x)‖₂ / ‖g‖₂ over the grid [-].
+    peak_offset : float or None
+        ``deconvolve`` only: x of the maximum of g [-] (0 for a symmetric curve).
+    """
+
+    method: str
+    normalise: str
+    spacing: float
+    x: np.ndarray
+    lsr: np.ndarray
+    fastening: np.ndarray
+    grid: np.ndarray
+    mean: np.ndarray
+    p05: np.ndarray
+    p95: np.ndarray
+    fit: LSRFit | None
+    x_max: float
+    asymmetry: float | None = None
+    peak_offset: float | None = None
+    info: dict = field(default_factory=dict)
+
+    def __call__(self, x) -> np.ndarray:
+        """Mean curve interpolated at x (0 outside the grid) [-]."""
+        ok = np.isfinite(self.mean)
+        return np.interp(np.asarray(x, float), self.grid[ok], self.mean[ok], left=0.0,
+                         right=0.0)
+
+    @property
+    def peak(self) -> float:
+        """Largest value of the mean curve [-]."""
+        return float(np.nanmax(self.mean))
+
+    def sharing_count(self, level: float = 0.01) -> int:
+        """Fastenings carrying more than ``level`` with the wheel over a fastening."""
+        n = np.arange(-int(self.grid.max()), int(self.grid.max()) + 1)
+        return int(np.count_nonzero(self(n) > level))
+
+    def summary(self) -> dict:
+        out = {"method": self.method, "normalise": self.normalise, "spacing_m": self.spacing,
+               "n_points": int(self.x.size), "n_fastenings": int(np.unique(self.fastening).size),
+               "peak_lsr_mean_curve": self.peak,
+               "fastenings_over_1_percent": self.sharing_count(0.01),
+               "sum_over_fastenings_at_x0": float(np.sum(self(np.arange(-50, 51)))),
+               "asymmetry": self.asymmetry, "peak_offset": self.peak_offset}
+        if self.fit is not None:
+            out.update({f"fit_{k}": v for k, v in self.fit.as_dict().items()})
+        return out
+
+    def to_dataframe(self) -> pd.DataFrame:
+        """Mean curve and bands on the grid (for CSV output)."""
+        df = pd.DataFrame({"x": self.grid, "D_m": self.grid * self.spacing, "lsr_mean": self.mean,
+                           "lsr_p05": self.p05, "lsr_p95": self.p95})
+        if self.fit is not None:
+            df["lsr_fit"] = self.fit(self.grid)
+        return df
+
+    def plot(self, ax=None):
+        from railseat.plots import lsr_curve
+
+        m = np.abs(self.x) <= self.grid.max()
+        return lsr_curve(self.x[m], self.lsr[m], fit=self.fit, ax=ax,
+                         label=f"{self.method} points",
+                         bands=(self.grid, self.p05, self.p95))
+
+
+def _arrays(result):
+    F = np.asarray(result["fastening_force"].values, float)  # (T, nf)
+    xf = np.asarray(result["fastening_x"].values, float)
+    xw = np.asarray(result["wheel_position"].values, float)  # (T, nw)
+    Pd = np.asarray(result["wheel_rail_force"].values, float)
+    P0 = np.asarray(result["static_wheel_load"].values, float)
+    a = float(result.attrs["fastening_spacing"])
+    fid = np.asarray(result["fastening"].values)
+    if "in_zone" in result:
+        zone = np.asarray(result["in_zone"].values, bool)
+        F, xf, fid = F[:, zone], xf[zone], fid[zone]
+    return F, xf, xw, Pd, P0, a, fid
+
+
+def _bands(x, y, fid, grid, spacing_x):
+    """Per-fastening curves interpolated on the grid; mean and 5/95 % across fastenings."""
+    curves = []
+    for f in np.unique(fid):
+        m = fid == f
+        xs, ys = x[m], y[m]
+        order = np.argsort(xs)
+        xs, ys = xs[order], ys[order]
+        if xs.size < 2:
+            continue
+        c = np.interp(grid, xs, ys, left=np.nan, right=np.nan)
+        # no extrapolation over gaps wider than a few samples
+        idx = np.searchsorted(xs, grid)
+        gap = np.full(grid.size, np.inf)
+        ok = (idx > 0) & (idx < xs.size)
+        gap[ok] = xs[idx[ok]] - xs[idx[ok] - 1]
+        c[gap > spacing_x] = np.nan
+        curves.append(c)
+    if not curves:
+        raise ValueError("extract_lsr: no fastening history covers the requested range")
+    C = np.array(curves)
+    with np.errstate(all="ignore"):
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            mean = np.nanmean(C, axis=0)
+            p05 = np.nanpercentile(C, 5, axis=0)
+            p95 = np.nanpercentile(C, 95, axis=0)
+    return mean, p05, p95
+
+
+def _fit(x, y, x_max):
+    m = (np.abs(x) <= x_max) & (y > 0)
+    if np.count_nonzero(m) < 3:
+        return None
+    return fit_lsr(x[m], y[m])
+
+
+def extract_lsr(result, method: str = "bogie-half", normalise: str = "static",
+                x_max: float = 3.0, grid_step: float = 0.05, clean_distance: float | None = None,
+                ) -> LSRCurve:
+    """LSR curve of a simulation result by the moving loading method.
+
+    Parameters
+    ----------
+    result : xarray.Dataset
+        From :func:`railseat.simulation.simulate` (or read from its netCDF file).
+    method : {"single", "bogie-half", "deconvolve"}
+    normalise : {"static", "dynamic"}
+        Divide by the static wheel load P₀ or by the simulated wheel–rail force.
+    x_max : float
+        Half-range of the curve in x = D/a (default 3, as the paper) [-].
+    grid_step : float
+        Step of the x grid of the mean curve [-].
+    clean_distance : float, optional
+        ``single``: a sample counts when no other wheel is within this distance of the
+        fastening [m] (default 3a).
+    """
+    if method not in METHODS:
+        raise ValueError(f"extract_lsr: method must be one of {METHODS}, got {method!r}")
+    if normalise not in ("static", "dynamic"):
+        raise ValueError(f"extract_lsr: normalise must be 'static' or 'dynamic', got {normalise!r}")
+    if not x_max > 0:
+        raise ValueError(f"extract_lsr: x_max must be > 0, got {x_max}")
+    F, xf, xw, Pd, P0, a, fid = _arrays(result)
+    nw = xw.shape[1]
+    grid = np.round(np.arange(-x_max, x_max + 0.5 * grid_step, grid_step), 12)
+    D = xw[:, None, :] - xf[None, :, None]  # (T, nf, nw)
+    load = Pd if normalise == "dynamic" else np.broadcast_to(P0, Pd.shape)
+    info: dict = {}
+    x_take = x_max + 2 * grid_step  # samples slightly beyond x_max so the grid ends are covered
+    if method == "deconvolve":
+        return _deconvolve(F, D, load, a, fid, grid, x_max, normalise)
+    xs, ys, fs = [], [], []
+    if method == "single":
+        cd = 3 * a if clean_distance is None else clean_distance
+        near = np.abs(D) < cd
+        for j in range(nw):
+            others = near.sum(axis=2) - near[:, :, j]
+            m = (others == 0) & (np.abs(D[:, :, j]) <= x_take * a)
+            t_idx, f_idx = np.nonzero(m)
+            xs.append(D[t_idx, f_idx, j] / a)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                ys.append(F[t_idx, f_idx] / load[t_idx, j])
+            fs.append(fid[f_idx])
+    else:  # bogie-half
+        if nw < 2:
+            raise ValueError("extract_lsr: 'bogie-half' needs at least two wheels (a bogie); "
+                             "use method='single'")
+        pairs = [(j, j + 1) for j in range(0, nw - 1, 2)]
+        info["bogies"] = pairs
+        for lead, trail in pairs:
+            for j, side in ((lead, -1), (trail, 1)):
+                Dj = D[:, :, j]
+                m = (side * Dj >= 0) & (np.abs(Dj) <= x_take * a)
+                t_idx, f_idx = np.nonzero(m)
+                xj = Dj[t_idx, f_idx] / a
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    yj = F[t_idx, f_idx] / load[t_idx, j]
+                # mirror to the other side (symmetry assumption of the paper, §2.2)
+                xs += [xj, -xj]
+                ys += [yj, yj]
+                fs += [fid[f_idx], fid[f_idx]]
+    x = np.concatenate(xs) if xs else np.zeros(0)
+    y = np.concatenate(ys) if ys else np.zeros(0)
+    fsel = np.concatenate(fs) if fs else np.zeros(0, int)
+    good = np.isfinite(y)
+    x, y, fsel = x[good], y[good], fsel[good]
+    if x.size == 0:
+        raise ValueError(f"extract_lsr: no sample for method {method!r} — does the run cover "
+                         "the measured fastenings with a wheel alone?")
+    dx_samples = np.median(np.abs(np.diff(np.sort(np.unique(np.round(x, 9)))))) \
+        if x.size > 2 else grid_step
+    mean, p05, p95 = _bands(x, y, fsel, grid, max(5 * dx_samples, 2 * grid_step))
+    return LSRCurve(method, normalise, a, x, y, fsel, grid, mean, p05, p95, _fit(x, y, x_max),
+                    x_max, info=info)
+
+
+#: Half-extent of the deconvolution grid in x = D/a: g is taken as zero beyond it (the
+#: static influence line of the paper's track is below 0.2 % of the load beyond 6a).
+DECONVOLUTION_EXTENT = 8.0
+
+
+def _deconvolve(F, D, load, a, fid, grid, x_max, normalise):
+    """Least squares for g on a hat-function grid: F_i(t) = Σ_j load_j(t) g(D_ij(t)).
+
+    g is solved on ±max(x_max, DECONVOLUTION_EXTENT) and reported on ``grid``. The pooled
+    points are, for each sample, g at the nearest wheel's x plus the sample's residual
+    divided by that wheel's load (so their scatter shows what g does not explain).
+    """
+    T, nf, nw = D.shape
+    h = grid[1] - grid[0]
+    ext = max(x_max, DECONVOLUTION_EXTENT)
+    xg = np.round(np.arange(-ext, ext + 0.5 * h, h), 12)
+    ng = xg.size
+    X = D / a
+    r_index = np.arange(T * nf).reshape(T, nf)
+    rows, cols, vals = [], [], []
+    for j in range(nw):
+        xj = X[:, :, j]
+        t_idx, f_idx = np.nonzero((xj >= xg[0]) & (xj < xg[-1]))
+        u = (xj[t_idx, f_idx] - xg[0]) / h
+        k = np.clip(np.floor(u).astype(int), 0, ng - 2)
+        w = u - k
+        L = load[t_idx, j]
+        r = r_index[t_idx, f_idx]
+        rows += [r, r]
+        cols += [k, k + 1]
+        vals += [L * (1 - w), L * w]
+    A = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(T * nf, ng))
+    b = F.reshape(-1)
+    used = np.flatnonzero(A.getnnz(axis=1) > 0)
+    A, b = A[used], b[used]
+    covered = np.asarray(A.getnnz(axis=0) > 0)
+    if covered.sum() < 3:
+        raise ValueError("extract_lsr: 'deconvolve' has too few samples on the x grid")
+    Ac = A[:, covered]
+    sol = lsqr(Ac, b, atol=1e-14, btol=1e-14, iter_lim=50 * ng)
+    g = np.zeros(ng)
+    g[covered] = sol[0]
+    resid = b - Ac @ sol[0]
+    Xr = X.reshape(T * nf, nw)[used]
+    jn = np.argmin(np.abs(Xr), axis=1)
+    xn = Xr[np.arange(used.size), jn]
+    ln = np.repeat(load[:, None, :], nf, axis=1).reshape(T * nf, nw)[used, jn]
+    keep = np.abs(xn) <= x_max
+    x = xn[keep]
+    y = np.interp(x, xg, g) + resid[keep] / ln[keep]
+    fsel = fid[used % nf][keep]
+    mean = np.interp(grid, xg, g)
+    lo, hi = mean.copy(), mean.copy()
+    cell = np.clip(np.rint((x - grid[0]) / h).astype(int), 0, grid.size - 1)
+    for k in range(grid.size):  # 5–95 % of the pooled points in each grid cell
+        vk = y[cell == k]
+        if vk.size >= 5:
+            lo[k], hi[k] = np.percentile(vk, [5, 95])
+    mirrored = np.interp(-xg, xg, g)
+    norm = np.linalg.norm(g)
+    asym = float(np.linalg.norm(g - mirrored) / norm) if norm > 0 else float("nan")
+    return LSRCurve("deconvolve", normalise, a, x, y, fsel, grid, mean, lo, hi,
+                    _fit(grid, mean, x_max), x_max, asymmetry=asym,
+                    peak_offset=float(xg[int(np.argmax(g))]),
+                    info={"lsqr_iterations": int(sol[2]),
+                          "residual_rms_N": float(np.sqrt(np.mean(resid**2))),
+                          "grid_extent": ext})

@@ -1,0 +1,156 @@
+"""Moving loading method: LSR extraction, deconvolution, superposition, verification."""
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from railseat.cases import liu2021
+from railseat.lsr.extract import extract_lsr
+from railseat.lsr.static import static_curve, static_lsr
+from railseat.lsr.superpose import superpose_rsl
+from railseat.params import load_track
+from railseat.simulation import RunConfig, simulate
+
+
+@pytest.fixture(scope="module")
+def quasi_static_car():
+    cfg = RunConfig(speed="2 km/h", irregularity=(), dt=1e-3, n_measured=3, output_every=5)
+    return simulate(cfg)
+
+
+@pytest.fixture(scope="module")
+def static_ref():
+    track = load_track()
+    D, g = static_curve(track, d_max=8 * 0.6, points_per_span=40)
+    return lambda x: np.interp(np.asarray(x) * 0.6, D, g)
+
+
+def test_deconvolve_equals_static_curve_quasi_static(quasi_static_car, static_ref):
+    c = extract_lsr(quasi_static_car, method="deconvolve")
+    # 2 km/h is quasi-static to ~1e-3 of the wheel load (dynamic amplification ∝ v²)
+    assert np.max(np.abs(c.mean - static_ref(c.grid))) < 1e-3
+    assert c.asymmetry < 2e-3
+
+
+def test_single_load_single_method_equals_static(static_ref):
+    ds = simulate(RunConfig(vehicle="moving-loads", moving_loads=(70e3,), speed="2 km/h",
+                            irregularity=(), dt=1e-3, n_measured=3, output_every=5))
+    c = extract_lsr(ds, method="single")
+    assert np.max(np.abs(c.mean - static_ref(c.grid))) < 1e-3
+
+
+def test_bogie_half_contains_partner_wheel(quasi_static_car, static_ref):
+    # the paper's bogie-half curve is the leading wheel for D ≤ 0 — the trailing wheel,
+    # 2.5 m behind, still adds its (small, negative) share: γ_bh(x) = γ(x) + γ(x − 2.5/a)
+    c = extract_lsr(quasi_static_car, method="bogie-half")
+    x = c.grid[c.grid <= 0]
+    expected = static_ref(x) + static_ref(x - 2.5 / 0.6)
+    assert np.max(np.abs(c(x) - expected)) < 1e-3
+    assert np.max(np.abs(c(x) - static_ref(x))) > 5e-3  # and the difference is real
+
+
+def test_lsr_sums_to_one_quasi_static(quasi_static_car):
+    c = extract_lsr(quasi_static_car, method="deconvolve", x_max=8.0)
+    n = np.arange(-8, 9)
+    for s in (0.0, 0.25, 0.5):
+        assert c(n + s).sum() == pytest.approx(1.0, abs=3e-3)
+    # truncated to |x| ≤ 3 as the paper's curves, the sum exceeds 1 (the uplift is lost)
+    c3 = extract_lsr(quasi_static_car, method="deconvolve")
+    assert 1.02 < c3(np.arange(-3, 4)).sum() < 1.1
+
+
+def _synthetic(g, wheel_offsets, a=0.6, v=10.0, dt=2e-3, n_f=8):
+    """Histories F_i(t) = Σ_j P g((x_j − x_i)/a) of a consist passing n_f fastenings."""
+    xf = a * (30 + np.arange(n_f))
+    span = -min(wheel_offsets)
+    t = np.arange(0, (xf[-1] + 6 * a + span - (xf[0] - 6 * a)) / v, dt)
+    xw = (xf[0] - 6 * a) + v * t[:, None] + np.asarray(wheel_offsets)[None, :] + span
+    P = 70e3
+    X = (xw[:, None, :] - xf[None, :, None]) / a
+    F = P * g(X).sum(axis=2)
+    nw = len(wheel_offsets)
+    return xr.Dataset(
+        {"fastening_force": (("time", "fastening"), F),
+         "wheel_position": (("time", "wheel"), xw),
+         "wheel_rail_force": (("time", "wheel"), np.full((t.size, nw), P)),
+         "static_wheel_load": (("wheel",), np.full(nw, P))},
+        coords={"time": t, "fastening": np.arange(n_f), "fastening_x": ("fastening", xf)},
+        attrs={"fastening_spacing": a})
+
+
+def _bump(x, c=0.0):
+    # compact-support influence line: 0.36 cos²(π(x−c)/6) on |x − c| < 3, zero elsewhere
+    y = 0.36 * np.cos(np.pi * (x - c) / 6) ** 2
+    return np.where(np.abs(x - c) < 3, y, 0.0)
+
+
+def test_deconvolve_recovers_asymmetric_influence_line():
+    def g(x):
+        return _bump(x, 0.3) * (1 + 0.15 * x)
+
+    ds = _synthetic(g, [0.0, -2.5, -15.7, -18.2])
+    c = extract_lsr(ds, method="deconvolve")
+    inside = np.abs(c.grid) <= 3
+    assert np.max(np.abs(c.mean[inside] - g(c.grid[inside]))) < 2e-3
+    assert c.asymmetry > 0.05
+    xf = np.linspace(-3, 3, 60001)
+    assert c.peak_offset == pytest.approx(xf[np.argmax(g(xf))], abs=0.05)
+
+
+def test_deconvolve_agrees_with_bogie_half_on_symmetric_case():
+    ds = _synthetic(_bump, [0.0, -2.5])
+    d = extract_lsr(ds, method="deconvolve")
+    b = extract_lsr(ds, method="bogie-half")
+    x = np.linspace(-2.9, 2.9, 59)
+    assert np.max(np.abs(d(x) - b(x))) < 2e-3
+    assert np.max(np.abs(b(x) - _bump(x))) < 1e-3
+    assert d.asymmetry < 5e-3
+
+
+def test_superposition_matches_simulated_bogie():
+    # paper Fig. 11(c): the curve of one wheel, superposed for the wheels of the car,
+    # reproduces the simulated fastening history within 5 % of the wheel load
+    ds = simulate(RunConfig(irregularity=(), n_measured=4))
+    c = extract_lsr(ds, method="deconvolve")
+    P0 = ds.static_wheel_load.values
+    zone = ds.in_zone.values
+    rsl = superpose_rsl(c, ds.wheel_position.values, ds.fastening_x.values[zone], 0.6, P0)
+    F = ds.fastening_force.values[:, zone]
+    err = np.max(np.abs(rsl - F)) / P0[0]
+    assert err < 0.05
+    # and the paper's recipe: fit eq. (1) on the bogie-half curve, then superpose
+    fit = extract_lsr(ds, method="bogie-half").fit
+    rsl_fit = superpose_rsl(fit, ds.wheel_position.values, ds.fastening_x.values[zone], 0.6, P0)
+    assert np.max(np.abs(rsl_fit - F)) / P0[0] < 0.05
+
+
+def test_bad_methods(quasi_static_car):
+    with pytest.raises(ValueError, match="method must be"):
+        extract_lsr(quasi_static_car, method="magic")
+    with pytest.raises(ValueError, match="normalise"):
+        extract_lsr(quasi_static_car, normalise="axle")
+    one = simulate(RunConfig(vehicle="moving-loads", irregularity=(), n_measured=1,
+                             margin=4.0))
+    with pytest.raises(ValueError, match="two wheels"):
+        extract_lsr(one, method="bogie-half")
+
+
+def test_with_irregularities_bands_and_fit():
+    ds = simulate(RunConfig(n_measured=8))
+    c = extract_lsr(ds, method="bogie-half", normalise="dynamic")
+    ok = np.isfinite(c.p05) & np.isfinite(c.p95)
+    assert np.all(c.p05[ok] <= c.mean[ok] + 1e-12) and np.all(c.mean[ok] <= c.p95[ok] + 1e-12)
+    assert np.unique(c.fastening).size == 8
+    assert c.fit.r_squared > 0.9 and 3.3 < c.fit.A < 3.9
+
+
+def test_verification_fig4(tmp_path):
+    res = liu2021.verification(tmp_path)
+    # paper §2.3: five fastenings share a load above a fastening, six at mid-span
+    assert res["sharing"]["above a fastening"]["moving"] == 5
+    assert res["sharing"]["mid-span"]["moving"] == 6
+    # the moving and static methods are close: paper max abs. diff. ≈ 1.7 % of the load
+    assert res["max_absolute_difference"] < 0.05
+    st = static_lsr(load_track("bian2014-model-test"), [0.0])
+    assert res["table"].iloc[3]["static"] == pytest.approx(st.ratio[0].max())
+    assert (tmp_path / "verification_fig4.png").stat().st_size > 0
