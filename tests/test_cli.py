@@ -84,3 +84,36 @@ def test_lsr_command(tmp_path):
     assert csv.stat().st_size > 0 and png.stat().st_size > 0
     r = runner.invoke(app, ["lsr", str(tmp_path / "none.nc")])
     assert r.exit_code == 2
+
+
+def test_predict_json_units_and_warning():
+    r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "40e6",
+                            "--fastening-spacing", "0.6", "--axle-load", "14.8 t", "--json"])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.output)
+    assert out["factors"]["fastening_stiffness"]["value"] == 40.0  # 40e6 N/m → 40 MN/m
+    assert out["warnings"] == []
+    assert 0.3 < out["peak_lsr"] < 0.45 and out["max_rail_seat_load_N"] > 20e3
+    r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "80 MN/m", "--json"])
+    assert r.exit_code == 0
+    assert "fastening_stiffness" in json.loads(r.stdout)["warnings"][0]
+
+
+def test_rsl_csv(tmp_path):
+    out = tmp_path / "rsl.csv"
+    r = runner.invoke(app, ["rsl", "liu2021", "--consist", "a-type-1car", "--speed", "80",
+                            "-o", str(out), "--n-fastenings", "2", "--json"])
+    assert r.exit_code == 0, r.output
+    s = json.loads(r.stdout)
+    assert s["wheels"] == 4 and out.read_text().startswith("time_s,fastening_0_N")
+
+
+def test_design_command_small_study(tmp_path):
+    study = tmp_path / "study.toml"
+    study.write_text('method = "bogie-half"\n[base]\nn_measured = 1\nmargin = 4.0\n'
+                     'irregularity = []\ndt = 5e-4\n', encoding="utf-8")
+    r = runner.invoke(app, ["design", str(study), "-o", str(tmp_path / "d"), "--workers", "2",
+                            "--json"])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.stdout)
+    assert len(out["table"]) == 10 and (tmp_path / "d" / "prediction_model.json").exists()

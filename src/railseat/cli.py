@@ -51,24 +51,104 @@ def _df_table(df, title: str, fmt: str = "{:.4g}") -> Table:
     return t
 
 
+class _Progress:
+    """Rich progress bar for studies: runs done, failed, ETA."""
+
+    def __init__(self, label: str):
+        from rich.progress import (
+            BarColumn,
+            MofNCompleteColumn,
+            Progress,
+            TextColumn,
+            TimeRemainingColumn,
+        )
+
+        self.bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+                            MofNCompleteColumn(), TextColumn("failed: {task.fields[failed]}"),
+                            TimeRemainingColumn(), console=err_console, transient=True)
+        self.label = label
+        self.task = None
+
+    def __enter__(self):
+        self.bar.__enter__()
+        return self
+
+    def __exit__(self, *exc):
+        self.bar.__exit__(*exc)
+
+    def __call__(self, done: int, failed: int, total: int) -> None:
+        if self.task is None:
+            self.task = self.bar.add_task(self.label, total=max(total, 1), failed=0)
+        self.bar.update(self.task, completed=done, total=max(total, 1), failed=failed)
+
+
+def _executor_options(workers, dask_local, scheduler) -> dict:
+    if scheduler:
+        return {"kind": "dask", "scheduler": scheduler, "workers": None}
+    if dask_local:
+        return {"kind": "dask", "workers": dask_local}
+    return {"kind": "local", "workers": workers}
+
+
+Workers = Annotated[int | None, typer.Option("--workers", help="local worker processes "
+                                             "(default: one per core)")]
+DaskLocal = Annotated[int | None, typer.Option("--dask-local", help="start a dask "
+                                               "LocalCluster with N workers")]
+Scheduler = Annotated[str | None, typer.Option("--scheduler", help="address of an existing "
+                                               "dask scheduler, e.g. tcp://host:8786")]
+
+
 @reproduce_app.command("liu2021")
 def reproduce_liu2021(
     from_table: Annotated[bool, typer.Option(
         "--from-table", help="Rebuild eqs. (7)-(8) and the error analysis from Table 5 alone "
         "(no simulation).")] = False,
+    quick: Annotated[bool, typer.Option("--quick", help="coarse version (about a minute)")] =
+    False,
     outdir: Annotated[Path, typer.Option("-o", "--outdir", help="Output directory for "
-                                         "figures and CSV tables.")] = Path("out/liu2021"),
+                                         "figures, tables and report.md.")] = Path("out/liu2021"),
+    workers: Workers = None, dask_local: DaskLocal = None, scheduler: Scheduler = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
-    """Reproduce Liu et al. (2021), Shock and Vibration 5530474 (Shijiazhuang Metro Line 1)."""
-    if not from_table:
-        err_console.print(
-            "[red]The simulated reproduction (moving loading method → Table 5) is not "
-            "available in this version of railseat; run with --from-table to rebuild the "
-            "prediction model from the paper's Table 5.[/red]"
-        )
-        raise typer.Exit(2)
+    """Reproduce Liu et al. (2021), Shock and Vibration 5530474 (Shijiazhuang Metro Line 1).
+
+    By default everything is simulated: the verification of §2.3, the sensitivity study
+    (Table 3), the orthogonal test (Table 5), the regressions (eqs. 7–8), the error analysis
+    and a Markdown report beside the paper's numbers. Interrupted runs resume.
+    """
     from railseat.cases import liu2021
+
+    if not from_table:
+        import time
+
+        t0 = time.perf_counter()
+        try:
+            with _Progress("runs") as prog:
+                res = liu2021.reproduce(outdir, quick=quick, progress=prog,
+                                        **_executor_options(workers, dask_local, scheduler))
+        except KeyboardInterrupt:
+            err_console.print("[yellow]interrupted: finished runs are kept; run the same "
+                              "command again to resume[/yellow]")
+            raise typer.Exit(130) from None
+        wall = time.perf_counter() - t0
+        des, sens = res["design"], res["sensitivity"]
+        if as_json:
+            out = {
+                "report": str(res["report"]), "wall_time_s": wall, "quick": quick,
+                "verification": {k: res["verification"][k] for k in
+                                 ("max_relative_difference", "max_absolute_difference",
+                                  "sharing")},
+                "sensitivity_ranking": sens["sensitivity"].ranking(),
+                "table5": json.loads(des["table"][["z1", "z2", "A", "B", "R2"]]
+                                     .to_json(orient="records")),
+                "regressions": {k: s.summary() for k, s in des["surfaces"].items()},
+                "prediction_model": str(outdir / "design" / "prediction_model.json"),
+            }
+            typer.echo(json.dumps(_jsonable(out), indent=2))
+            return
+        console.print(Path(res["report"]).read_text(encoding="utf-8"))
+        console.print(f"[bold]wrote {res['report']}[/bold] ({wall:.1f} s)")
+        return
 
     res = liu2021.reproduce_from_table(outdir)
     surfaces = res["surfaces"]
@@ -117,6 +197,303 @@ def reproduce_liu2021(
                           f"(df {lof['df_lof']}, {lof['df_pe']}), p = {lof['p']:.3g}")
     for p in res["files"]:
         console.print(f"wrote {p}")
+
+
+StudyArg = Annotated[Path | None, typer.Argument(help="Study file (TOML); defaults to the "
+                                                 "paper's study on the reference case.")]
+
+
+def _load_study_or_exit(path):
+    from railseat.params import ParameterError
+    from railseat.study.config import load_study
+
+    try:
+        return load_study(path)
+    except ParameterError as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2) from None
+
+
+@app.command("sensitivity")
+def sensitivity_cmd(
+    study: StudyArg = None,
+    outdir: Annotated[Path | None, typer.Option("-o", "--outdir")] = None,
+    workers: Workers = None, dask_local: DaskLocal = None, scheduler: Scheduler = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
+) -> None:
+    """One-at-a-time sensitivity of A and B (Table 3, eqs. 2–3, Fig. 10) from simulations."""
+    from railseat.study.studies import sensitivity_study
+
+    sc = _load_study_or_exit(study)
+    out = outdir or Path(sc.outdir or "out/sensitivity")
+    try:
+        with _Progress("sensitivity runs") as prog:
+            res = sensitivity_study(sc.base, out, change=sc.change, parameters=sc.parameters,
+                                    method=sc.method, progress=prog,
+                                    **_executor_options(workers, dask_local, scheduler))
+    except KeyboardInterrupt:
+        err_console.print("[yellow]interrupted: rerun to resume[/yellow]")
+        raise typer.Exit(130) from None
+    except (RuntimeError, ValueError) as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(1) from None
+    t = res["sensitivity"].table.sort_values("rank")
+    if as_json:
+        typer.echo(json.dumps(_jsonable({
+            "coefficients": json.loads(res["coefficients"].to_json(orient="index")),
+            "sensitivity": json.loads(t.to_json(orient="index")),
+            "ranking": res["sensitivity"].ranking(),
+            "files": res["files"]}), indent=2))
+        return
+    console.print(_df_table(res["coefficients"], "A and B of each condition"))
+    console.print(_df_table(t, "Sensitivity of A and B (eq. 3), ranked"))
+    for p in res["files"]:
+        console.print(f"wrote {p}")
+
+
+@app.command("design")
+def design_cmd(
+    study: StudyArg = None,
+    outdir: Annotated[Path | None, typer.Option("-o", "--outdir")] = None,
+    workers: Workers = None, dask_local: DaskLocal = None, scheduler: Scheduler = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
+) -> None:
+    """Quadratic regression orthogonal test from simulations → regressions, prediction model."""
+    from railseat.study.studies import design_study
+
+    sc = _load_study_or_exit(study)
+    out = outdir or Path(sc.outdir or "out/design")
+    try:
+        with _Progress("design runs") as prog:
+            res = design_study(sc.base, out, factors=[f.factor() for f in sc.factors],
+                               center_runs=sc.center_runs, fraction=sc.fraction,
+                               method=sc.method, progress=prog,
+                               **_executor_options(workers, dask_local, scheduler))
+    except KeyboardInterrupt:
+        err_console.print("[yellow]interrupted: rerun to resume[/yellow]")
+        raise typer.Exit(130) from None
+    except (RuntimeError, ValueError) as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(1) from None
+    if as_json:
+        typer.echo(json.dumps(_jsonable({
+            "table": json.loads(res["table"].drop(columns="kind").to_json(orient="records")),
+            "regressions": {k: s.summary() for k, s in res["surfaces"].items()},
+            "model": str(out / "prediction_model.json"), "files": res["files"]}), indent=2))
+        return
+    console.print(_df_table(res["design"].coding_table(), "factor level coding (Table 4)"))
+    console.print(_df_table(res["table"].drop(columns=["kind", "hash"]),
+                            "design and results (Table 5)"))
+    for s in res["surfaces"].values():
+        console.print(s.equation())
+        console.print("   " + s.to_actual_units().equation())
+    for p in res["files"]:
+        console.print(f"wrote {p}")
+
+
+def _model_or_exit(model: str):
+    from railseat.prediction import PredictionModel, builtin_model
+
+    try:
+        return builtin_model(model) if not model.endswith(".json") else \
+            PredictionModel.load(model)
+    except ValueError as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2) from None
+
+
+def _factor_values(model, stiffness: str | None, spacing: str | None, extra: list[str] | None,
+                   track: str) -> dict:
+    """Factor values in the model's units from SI numbers or unit strings."""
+    from railseat.params import load_track
+    from railseat.study import parameters as P
+    from railseat.units import UNITS, to_si
+
+    given = {}
+    if stiffness is not None:
+        given["fastening_stiffness"] = stiffness
+    if spacing is not None:
+        given["fastening_spacing"] = spacing
+    for item in extra or []:
+        if "=" not in item:
+            raise typer.BadParameter(f"--factor wants NAME=VALUE, got {item!r}")
+        k, v = item.split("=", 1)
+        given[k.strip()] = v.strip()
+    tr = load_track(track)
+    defaults = {"fastening_stiffness": tr.fastening.stiffness,
+                "fastening_spacing": tr.fastening.spacing,
+                "fastening_damping": tr.fastening.damping}
+    out = {}
+    for f in model.factors:
+        if f.name in given:
+            dim = UNITS[P.PARAMETERS[f.name][0]][1] if f.name in P.PARAMETERS else None
+            si = to_si(given[f.name] if not _is_number(given[f.name]) else float(given[f.name]),
+                       dim, name=f.name)
+        elif f.name in defaults:
+            si = defaults[f.name]
+        else:
+            raise typer.BadParameter(f"give a value for factor {f.name!r} "
+                                     f"(--factor {f.name}=VALUE, SI or with unit)")
+        out[f.name] = si / UNITS[f.unit][0]
+    return out
+
+
+def _is_number(v) -> bool:
+    try:
+        float(v)
+        return True
+    except (TypeError, ValueError):
+        return False
+
+
+ModelArg = Annotated[str, typer.Argument(help="prediction model JSON file, or 'liu2021' "
+                                         "(the paper's model rebuilt from Table 5)")]
+StiffOpt = Annotated[str | None, typer.Option("--fastening-stiffness", help="k_f: SI [N/m] "
+                                              "or with unit ('40 MN/m')")]
+SpacingOpt = Annotated[str | None, typer.Option("--fastening-spacing", help="a: SI [m] or with "
+                                                "unit")]
+FactorOpt = Annotated[list[str] | None, typer.Option("--factor", help="other factor, "
+                                                     "NAME=VALUE (SI or with unit)")]
+TrackOpt = Annotated[str, typer.Option("--track", help="track set giving defaults for "
+                                       "missing factors")]
+
+
+@app.command("predict")
+def predict_cmd(
+    model: ModelArg,
+    fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
+    factor: FactorOpt = None,
+    axle_load: Annotated[str | None, typer.Option("--axle-load", help="static axle load: SI "
+                                                  "[kg] or with unit ('14.8 t')")] = None,
+    dynamic_factor: Annotated[float, typer.Option(help="wheel load multiplier ≥ 1")] = 1.0,
+    track: TrackOpt = "shijiazhuang-line1-monolithic",
+    as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
+) -> None:
+    """A, B, the LSR curve, the peak LSR and the maximum rail seat load from a model."""
+    import warnings
+
+    from railseat.study.regression import DomainWarning
+    from railseat.units import to_si
+
+    m = _model_or_exit(model)
+    vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
+    ma = None
+    if axle_load is not None:
+        ma = float(axle_load) if _is_number(axle_load) else to_si(axle_load, "mass",
+                                                                  name="axle_load")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DomainWarning)
+        p = m.predict(**vals, axle_load=ma, dynamic_factor=dynamic_factor)
+    x = np.arange(-3, 4)
+    out = {"factors": {f.name: {"value": vals[f.name], "unit": f.unit} for f in m.factors},
+           **p.as_dict(), "lsr_at_fastenings": dict(zip(x.tolist(), p.lsr(x).tolist(),
+                                                        strict=True)),
+           "fastenings_over_1_percent": int((p.lsr(x) > 0.01).sum()),
+           "warnings": [str(w.message) for w in caught]}
+    for w in caught:
+        err_console.print(f"[yellow]warning: {w.message}[/yellow]")
+    if as_json:
+        typer.echo(json.dumps(_jsonable(out), indent=2))
+        return
+    console.print("  ".join(f"{f.symbol} = {vals[f.name]:g} {f.unit}" for f in m.factors))
+    console.print(f"A = {float(p.A):.4f}, B = {float(p.B):.4f}; peak LSR "
+                  f"{100 * float(p.peak_lsr):.2f} % of the wheel load; "
+                  f"{out['fastenings_over_1_percent']} fastenings carry > 1 %")
+    console.print("LSR at x = −3…3: " + ", ".join(f"{100 * v:.2f} %"
+                                                   for v in p.lsr(x)))
+    if p.max_rail_seat_load is not None:
+        console.print(f"max rail seat load = {float(p.max_rail_seat_load) / 1e3:.2f} kN "
+                      f"(wheel load {p.wheel_load / 1e3:.2f} kN × dynamic factor "
+                      f"{dynamic_factor:g})")
+
+
+@app.command("rsl")
+def rsl_cmd(
+    model: ModelArg,
+    consist: Annotated[str, typer.Option(help="consist or vehicle set")] = "a-type-6car",
+    speed: Annotated[str, typer.Option(help="train speed: km/h, or with unit ('22 m/s')")] =
+    "80",
+    fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
+    factor: FactorOpt = None, track: TrackOpt = "shijiazhuang-line1-monolithic",
+    wheel_loads: Annotated[Path | None, typer.Option(
+        "--wheel-loads", help="simulation result (netCDF) whose dynamic wheel–rail forces "
+        "are used instead of the static wheel loads")] = None,
+    n_fastenings: Annotated[int, typer.Option(help="row of fastenings")] = 1,
+    dt: Annotated[float, typer.Option(help="time step of the history [s]")] = 1e-3,
+    output: Annotated[Path, typer.Option("-o", "--output", help="rsl.nc or rsl.csv")] =
+    Path("rsl.nc"),
+    plot: Annotated[Path | None, typer.Option("--plot", help="PNG of the history")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print a summary as JSON.")] = False,
+) -> None:
+    """Rail seat load time history of a fastening (or a row) for a whole train."""
+    import warnings
+
+    import xarray as xr
+
+    from railseat.params import ParameterError, load_consist
+    from railseat.rsl import rsl_history, wheel_loads_from_simulation
+    from railseat.simulation import write_netcdf
+    from railseat.units import to_si
+    from railseat.vehicle import build_vehicle
+
+    m = _model_or_exit(model)
+    vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        p = m.predict(**vals)
+    for w in caught:
+        err_console.print(f"[yellow]warning: {w.message}[/yellow]")
+    v = float(speed) / 3.6 if _is_number(speed) else to_si(speed, "speed", name="speed")
+    if "fastening_spacing" in vals:
+        spacing = vals["fastening_spacing"] * _unit_factor(m, "fastening_spacing")
+    else:
+        from railseat.params import load_track
+
+        spacing = load_track(track).fastening.spacing
+    try:
+        if wheel_loads is not None:
+            with xr.open_dataset(wheel_loads, engine="h5netcdf") as sim:
+                t, off, P = wheel_loads_from_simulation(sim.load())
+            ds = rsl_history(float(p.A), float(p.B), spacing, off, v, P, time=t,
+                             n_fastenings=n_fastenings)
+        else:
+            veh = build_vehicle(load_consist(consist))
+            ds = rsl_history(float(p.A), float(p.B), spacing, veh.wheel_offsets, v,
+                             veh.static_wheel_loads(), n_fastenings=n_fastenings, dt=dt)
+    except (ParameterError, ValueError, OSError) as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(2) from None
+    if output.suffix == ".csv":
+        df = ds.rail_seat_load.to_pandas()
+        df.columns = [f"fastening_{c}_N" for c in df.columns]
+        df.index.name = "time_s"
+        from railseat.study.runner import atomic_write_text
+
+        atomic_write_text(output, df.to_csv())
+    else:
+        write_netcdf(ds, output)
+    if plot is not None:
+        from railseat import plots
+
+        plots.save(plots.rsl_figure(ds), plot)
+    R = ds.rail_seat_load.values
+    summary = {"output": str(output), "A": float(p.A), "B": float(p.B), "spacing_m": spacing,
+               "speed_m_per_s": v, "wheels": int(ds.sizes["wheel"]),
+               "duration_s": float(ds.time[-1]), "max_rail_seat_load_N": float(R.max()),
+               "wheel_loads": ds.attrs["wheel_loads"]}
+    if as_json:
+        typer.echo(json.dumps(_jsonable(summary), indent=2))
+        return
+    for k, val in summary.items():
+        console.print(f"{k}: {val}")
+
+
+def _unit_factor(model, name: str) -> float:
+    """SI value of one unit of the model's factor ``name``."""
+    from railseat.units import UNITS
+
+    f = next(f for f in model.factors if f.name == name)
+    return UNITS[f.unit][0]
 
 
 def _load_track_or_exit(track: str):

@@ -152,3 +152,33 @@ def verification_figure(table):
     axes[0].legend()
     fig.tight_layout()
     return fig
+
+
+def lsr_sensitivity_curves(eq2, labels=None):
+    """Sensitivity of the LSR at each position, eq. (2), one curve per parameter (Fig. 10a)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 3.8))
+    for col in eq2.columns:
+        if col == "x":
+            continue
+        ax.plot(eq2["x"], eq2[col], label=(labels or {}).get(col, col))
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xlabel("x = D/a [-]")
+    ax.set_ylabel("sensitivity of the LSR $S^γ$ [-]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, ncol=2)
+    return fig
+
+
+def rsl_figure(ds):
+    """Rail seat load history of the first fastening(s) of an rsl dataset."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    for f in ds.fastening.values[:5]:
+        ax.plot(ds.time, ds.rail_seat_load.sel(fastening=f) / 1e3, lw=0.8,
+                label=f"fastening {f}")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("rail seat load [kN]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig

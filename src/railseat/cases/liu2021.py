@@ -80,6 +80,22 @@ def published_eq8() -> pd.DataFrame:
     return _csv("eq8.csv", index_col="response")
 
 
+def table5_prediction_model():
+    """The paper's prediction model: eqs. (7a)/(7b) rebuilt from Table 5 (railseat fit)."""
+    from railseat.prediction import PredictionModel
+
+    d = design()
+    t5 = table5()
+    A = fit_response_surface(d, t5["A"].to_numpy(), response="A")
+    B = fit_response_surface(d, t5["B"].to_numpy(), response="B")
+    return PredictionModel.from_surfaces(A, B, provenance={
+        "source": f"{CITATION}, Table 5 (A, B of the paper's simulations)",
+        "vehicle": "A-type metro car, fully loaded (14.8 t axle load)",
+        "track": "Shijiazhuang Metro Line 1, monolithic trackbed",
+        "speed_km_per_h": 80.0, "method": "regression of Table 5 by railseat",
+    })
+
+
 def design() -> OrthogonalDesign:
     """The paper's design: 2 factors, full 2² cube, 4 star runs, 2 centre runs (N = 10)."""
     return orthogonal_design(FACTORS, center_runs=2)
@@ -212,3 +228,163 @@ def verification(outdir: str | Path | None = None, speed_kmh: float = 100.0,
         plots.save(curve.plot(), p)
         out["files"].append(p)
     return out
+
+
+#: The paper's printed sensitivity statement (§4.2, conclusion 2), for the report.
+PAPER_SENSITIVITY = ("fastening spacing and fastening stiffness are the primary factors; "
+                     "fastening damping, train speed and axle load have little influence; "
+                     "subsoil stiffness and trackbed modulus have almost no effect")
+
+
+def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: int | None = None,
+              kind: str = "local", scheduler: str | None = None, progress=None) -> dict:
+    """The whole case study from simulations: verification, sensitivity, design, report.
+
+    ``quick`` runs a coarse version (4 measured fastenings, dt = 0.5 ms, which still passes
+    the halving test) in about a minute; the full version measures 40 fastenings at the
+    default dt. Every run is cached in the study directories, so a rerun (or a resumed
+    interrupted run) recomputes nothing that finished.
+    """
+    from railseat.simulation import RunConfig
+    from railseat.study.studies import design_study, sensitivity_study
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    base = RunConfig(n_measured=4, dt=5e-4) if quick else RunConfig(n_measured=40)
+    runner = {"kind": kind, "workers": workers, "scheduler": scheduler, "progress": progress}
+    ver = verification(outdir / "verification")
+    sens = sensitivity_study(base, outdir / "sensitivity", **runner)
+    des = design_study(base, outdir / "design", **runner)
+    report = _report(outdir, base, quick, ver, sens, des)
+    return {"verification": ver, "sensitivity": sens, "design": des, "report": report,
+            "base": base}
+
+
+def _fmt_eq(coefs: dict) -> str:
+    terms = ["1", "z1", "z2", "z1*z2", "z1^2", "z2^2"]
+    return ", ".join(f"{coefs[t]:.3f}" for t in terms)
+
+
+def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
+    from railseat import __version__
+
+    t5 = table5()
+    ours = des["table"]
+    pub7 = published_eq7()
+    sA, sB = des["surfaces"]["A"], des["surfaces"]["B"]
+    errs = des["errors"]
+    rank = sens["sensitivity"].table.sort_values("rank")
+    lines = [
+        "# Liu et al. (2021) reproduced by railseat",
+        "",
+        f"{CITATION}. railseat {__version__}; {'quick' if quick else 'full'} run: one A-type "
+        f"car at {base.speed * 3.6:.0f} km/h, dt = {base.dt * 1e3:g} ms, "
+        f"{base.n_measured} measured fastenings, LSR by the bogie-half method (paper Fig. 3), "
+        "irregularity FRA class 6 + Sato (the paper's Shanghai metro spectrum could not be "
+        "sourced).",
+        "",
+        "Everything here was computed by railseat's own vertical model (10-DOF car, "
+        "Timoshenko rail on discrete fastenings, trackbed beam, subsoil springs, Hertz "
+        "contact); the paper used a 3D multibody model (UM) coupled to a solid FE "
+        "trackbed-tunnel model. Differences of a few per cent in A and B are expected.",
+        "",
+        "## Verification (§2.3, Fig. 4)",
+        "",
+        "| quantity | railseat | paper |",
+        "|---|---|---|",
+        f"| max. relative difference moving vs static | "
+        f"{100 * ver['max_relative_difference']:.1f} % | ≈ 18 % |",
+        f"| max. absolute difference | {100 * ver['max_absolute_difference']:.2f} % of the "
+        f"wheel load | ≈ 1.7 % |",
+    ]
+    for lab in ("above a fastening", "mid-span"):
+        lines.append(f"| fastenings > 1 %, load {lab} | {ver['sharing'][lab]['moving']} "
+                     f"(static method: {ver['sharing'][lab]['static']}) | "
+                     f"{ver['paper']['sharing'][lab]} |")
+    lines += [
+        "",
+        "## Sensitivity (Table 3, Fig. 10)",
+        "",
+        "| rank | parameter | A | B | S^A | S^B |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, r in rank.iterrows():
+        lines.append(f"| {int(r['rank'])} | {name} | {r['A']:.4f} | {r['B']:.4f} | "
+                     f"{r['S_A']:+.4f} | {r['S_B']:+.4f} |")
+    A0, B0 = sens["sensitivity"].A0, sens["sensitivity"].B0
+    lines += [
+        "",
+        f"Base condition: A = {A0:.4f}, B = {B0:.4f}. Main parameters (|S| > 0.1): "
+        f"{', '.join(sens['sensitivity'].main_parameters(0.1))}. Paper: {PAPER_SENSITIVITY}.",
+        "",
+        "## Orthogonal test (Tables 4–5)",
+        "",
+        "| run | z1 | z2 | A railseat | A paper | B railseat | B paper |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for i in range(len(ours)):
+        r = ours.iloc[i]
+        p = t5.iloc[i]
+        lines.append(f"| {i + 1} | {r['z1']:+.3f} | {r['z2']:+.3f} | {r['A']:.3f} | "
+                     f"{p['A']:.3f} | {r['B']:.3f} | {p['B']:.3f} |")
+    lines += [
+        "",
+        "## Regression (eqs. 7–8)",
+        "",
+        "Coefficients of 1, z1, z2, z1z2, z1², z2² (coded, z1 = k_f, z2 = a):",
+        "",
+        "| | railseat | R² | paper | R² |",
+        "|---|---|---|---|---|",
+        f"| A | {_fmt_eq(sA.coefficients['coef'])} | {sA.r_squared:.3f} | "
+        f"{_fmt_eq(pub7.loc['A'])} | {pub7.loc['A', 'R2']:.3f} |",
+        f"| B | {_fmt_eq(sB.coefficients['coef'])} | {sB.r_squared:.3f} | "
+        f"{_fmt_eq(pub7.loc['B'])} | {pub7.loc['B', 'R2']:.3f} |",
+        "",
+        "Actual units (eq. 8):",
+        "",
+        f"- {sA.to_actual_units().equation()}",
+        f"- {sB.to_actual_units().equation()}",
+        "",
+        "## Error analysis (Fig. 11a)",
+        "",
+        f"Maximum relative error of the regression at the design points: A "
+        f"{100 * np.nanmax(np.abs(errs['A']['relative_error'])):.2f} %, B "
+        f"{100 * np.nanmax(np.abs(errs['B']['relative_error'])):.2f} % "
+        "(paper: 5.72 % and 5.21 %).",
+        "",
+        f"LSR of the prediction model against the simulation (Fig. 11b, c): largest absolute "
+        f"error of the single-wheel curve over the ten runs "
+        f"{100 * des['curve_errors']['single_wheel_max_abs_error'].max():.2f} % of the wheel "
+        f"load (run 6: {100 * des['curve_errors'].loc[6, 'single_wheel_max_abs_error']:.2f} %; "
+        "paper, run 6: < 3 %); of the fastening histories superposed from the car's wheels "
+        "with the simulated wheel–rail forces "
+        f"{100 * des['curve_errors']['bogie_max_abs_error'].max():.2f} % (run 6: "
+        f"{100 * des['curve_errors'].loc[6, 'bogie_max_abs_error']:.2f} %; paper: < 5 %), "
+        "with the static wheel loads "
+        f"{100 * des['curve_errors']['bogie_static_max_abs_error'].max():.2f} % — the "
+        "difference is the dynamic wheel load from the irregularity, which a static "
+        "superposition cannot know.",
+        "",
+        "## Remarks",
+        "",
+        "- The prediction model of this run is `design/prediction_model.json` "
+        "(`railseat predict`, `railseat rsl`). The paper's own model, rebuilt from its "
+        "Table 5, ships as the built-in model `liu2021`.",
+        "- railseat's simulated A and B vary smoothly with k_f and a, so the quadratic "
+        "regression fits them almost exactly (R² ≈ 1); the paper's Table 5 scatters more "
+        "about its regression (R² 0.93 / 0.86). With one degree of freedom of pure error "
+        "(two centre runs) the cause cannot be told from the table.",
+        "- The bogie-half method keeps the partner wheel's small uplift in each half "
+        "(≈ 1.5 % of the wheel load near the peak); `railseat lsr --method deconvolve` removes "
+        "it.",
+        "",
+        "Figures: `verification/verification_fig4.png`, `sensitivity/fig10a_sensitivity_lsr.png`, "
+        "`sensitivity/fig10b_sensitivity_A_B.png`, `design/design_response_surfaces.png`, "
+        "`design/fig11a_regression_errors.png`.",
+        "",
+    ]
+    from railseat.study.runner import atomic_write_text
+
+    path = outdir / "report.md"
+    atomic_write_text(path, "\n".join(lines))
+    return path

@@ -1,0 +1,185 @@
+"""LSR prediction model: A and B as quadratic regressions of the main factors (paper §4.2).
+
+A :class:`PredictionModel` holds the factors (name, unit, range — the valid domain), the
+coded regression coefficients of A and B (eq. 6/7), and provenance (vehicle, track, speed,
+study hash, railseat version). It predicts
+
+- A, B at actual factor values (eq. 8, computed exactly from the coded form),
+- γ(x) = exp(A − Bx²)·1 % (eq. 1), the peak LSR γ(0),
+- the maximum rail seat load  RSL_max = γ(0) · P_wheel · φ  for a wheel load P_wheel
+  (half the axle load) and a dynamic factor φ.
+
+It is saved as JSON. Outside the valid range a :class:`~railseat.study.regression.DomainWarning`
+names the factor.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib.resources import files
+from pathlib import Path
+
+import numpy as np
+
+from railseat.lsr.fit import lsr_function
+from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
+from railseat.study.regression import ResponseSurface, _check_domain, _gather
+from railseat.vehicle import GRAVITY
+
+__all__ = ["Prediction", "PredictionModel", "builtin_model"]
+
+
+@dataclass(frozen=True)
+class Prediction:
+    """Result of :meth:`PredictionModel.predict` (scalars or arrays)."""
+
+    A: np.ndarray
+    B: np.ndarray
+    peak_lsr: np.ndarray
+    max_rail_seat_load: np.ndarray | None
+    wheel_load: float | None
+    dynamic_factor: float
+
+    def lsr(self, x) -> np.ndarray:
+        """γ(x) [-] at relative distance x = D/a (for scalar A, B)."""
+        return lsr_function(x, float(self.A), float(self.B))
+
+    def as_dict(self) -> dict:
+        out = {"A": self.A, "B": self.B, "peak_lsr": self.peak_lsr,
+               "dynamic_factor": self.dynamic_factor}
+        if self.max_rail_seat_load is not None:
+            out["wheel_load_N"] = self.wheel_load
+            out["max_rail_seat_load_N"] = self.max_rail_seat_load
+        return {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray | np.generic) else v)
+                for k, v in out.items()}
+
+
+@dataclass(frozen=True)
+class PredictionModel:
+    """Regression formulas for A and B in coded variables, with their factors and domain."""
+
+    factors: tuple[Factor, ...]
+    center_runs: int
+    fraction: str
+    coefficients: dict[str, dict[str, float]]  # "A"/"B" -> term -> coefficient
+    r_squared: dict[str, float]
+    provenance: dict = field(default_factory=dict)
+
+    # ------------------------------------------------------------------ build / io
+    @classmethod
+    def from_surfaces(cls, A: ResponseSurface, B: ResponseSurface,
+                      provenance: dict | None = None) -> PredictionModel:
+        if A.design is not B.design and not np.array_equal(A.design.coded, B.design.coded):
+            raise ValueError("PredictionModel: A and B must come from the same design")
+        d = A.design
+        return cls(
+            factors=d.factors, center_runs=d.center_runs,
+            fraction="half" if d.n_runs - 2 * d.m - d.center_runs < 2**d.m else "full",
+            coefficients={s.response: {t: float(c) for t, c in s.coefficients["coef"].items()}
+                          for s in (A, B)},
+            r_squared={A.response: A.r_squared, B.response: B.r_squared},
+            provenance=dict(provenance or {}),
+        )
+
+    @property
+    def design(self) -> OrthogonalDesign:
+        return orthogonal_design(self.factors, self.center_runs, self.fraction)
+
+    def to_dict(self) -> dict:
+        d = self.design
+        return {
+            "format": "railseat-prediction-model/1",
+            "lsr_function": "gamma(x) = exp(A - B x^2) * 1 %, x = D/a, LSR as a fraction of "
+                            "one wheel's load",
+            "factors": [{"name": f.name, "unit": f.unit, "lower": f.lower, "upper": f.upper,
+                         "symbol": f.symbol, "zero_level": f.center, "variation_range": dlt}
+                        for f, dlt in zip(self.factors, d.delta, strict=True)],
+            "coding": "z_j = (x_j - zero_level_j) / variation_range_j (eq. 4)",
+            "star_arm": d.gamma, "center_runs": self.center_runs, "fraction": self.fraction,
+            "coefficients": self.coefficients, "r_squared": self.r_squared,
+            "provenance": self.provenance,
+        }
+
+    def save(self, path: str | Path) -> Path:
+        from railseat.study.runner import atomic_write_text
+
+        atomic_write_text(Path(path), json.dumps(self.to_dict(), indent=2))
+        return Path(path)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> PredictionModel:
+        if data.get("format") != "railseat-prediction-model/1":
+            raise ValueError("not a railseat prediction model file (format key missing or "
+                             f"unknown: {data.get('format')!r})")
+        factors = tuple(Factor(f["name"], f["unit"], f["lower"], f["upper"],
+                               f.get("symbol", "")) for f in data["factors"])
+        model = cls(factors, int(data["center_runs"]), data.get("fraction", "full"),
+                    {k: {t: float(c) for t, c in v.items()}
+                     for k, v in data["coefficients"].items()},
+                    {k: float(v) for k, v in data["r_squared"].items()},
+                    data.get("provenance", {}))
+        expected = set(model.design.term_names())
+        for resp in ("A", "B"):
+            if set(model.coefficients.get(resp, {})) != expected:
+                raise ValueError(f"prediction model: coefficients of {resp} must have the terms "
+                                 f"{sorted(expected)}")
+        return model
+
+    @classmethod
+    def load(cls, path: str | Path) -> PredictionModel:
+        try:
+            data = json.loads(Path(path).read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ValueError(f"cannot read prediction model {path}: {exc}") from None
+        return cls.from_dict(data)
+
+    # ------------------------------------------------------------------ predict
+    def coefficient(self, response: str, *args, check_domain: bool = True, **kwargs):
+        """A or B at actual factor values (keywords by factor name, in factor units)."""
+        vals = _gather(self.factors, args, kwargs)
+        if check_domain:
+            _check_domain(self.factors, vals)
+        d = self.design
+        arrays = np.broadcast_arrays(*(vals[f.name] for f in self.factors))
+        z = d.encode(np.stack(arrays, axis=-1))
+        X = d.model_matrix(z.reshape(-1, d.m))
+        c = np.array([self.coefficients[response][t] for t in d.term_names()])
+        return (X @ c).reshape(z.shape[:-1])
+
+    def predict(self, *args, axle_load: float | None = None, dynamic_factor: float = 1.0,
+                check_domain: bool = True, **kwargs) -> Prediction:
+        """A, B, peak LSR and (with ``axle_load``) the maximum rail seat load.
+
+        Parameters
+        ----------
+        **kwargs
+            Factor values by name in the factors' units (strings with units accepted).
+        axle_load : float, optional
+            Static axle load [kg]; the wheel load is axle_load·g/2 [N].
+        dynamic_factor : float
+            Multiplier of the wheel load (≥ 1), e.g. from a dynamic-factor formula.
+        """
+        if not dynamic_factor >= 1.0:
+            raise ValueError(f"dynamic_factor must be ≥ 1, got {dynamic_factor}")
+        A = self.coefficient("A", *args, check_domain=check_domain, **kwargs)
+        B = self.coefficient("B", *args, check_domain=False, **kwargs)
+        peak = lsr_function(0.0, A, 0.0)
+        if axle_load is not None:
+            if not axle_load > 0:
+                raise ValueError(f"axle_load must be > 0 kg, got {axle_load}")
+            P = axle_load * GRAVITY / 2
+            rsl = peak * P * dynamic_factor
+        else:
+            P, rsl = None, None
+        return Prediction(A=A, B=B, peak_lsr=peak, max_rail_seat_load=rsl, wheel_load=P,
+                          dynamic_factor=dynamic_factor)
+
+
+def builtin_model(name: str = "liu2021") -> PredictionModel:
+    """The paper's own prediction model, rebuilt from its Table 5 and shipped as JSON."""
+    if name != "liu2021":
+        raise ValueError(f"unknown built-in prediction model {name!r}; available: ['liu2021']")
+    text = (files("railseat") / "data" / "liu2021" / "prediction_model.json").read_text(
+        encoding="utf-8")
+    return PredictionModel.from_dict(json.loads(text))

@@ -1,0 +1,87 @@
+"""Rail seat load time histories for tunnel and ground-vibration models.
+
+From a prediction model (A, B at the track's fastening stiffness and spacing, eq. 1) and the
+wheel loads of a train — static (half the axle load of every axle) or the dynamic
+wheel–rail forces of a simulation — the load history of a fastening (or a row of them) is
+
+    RSL_i(t) = Σ_j P_j(t) · γ((x_j(t) − x_i)/a)
+
+which is the excitation a 2.5D FE/BE model of a tunnel or the ground wants in place of rail
+and fastenings (Liu et al. 2021 §1).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from railseat.lsr.fit import lsr_function
+from railseat.lsr.superpose import superpose_rsl
+
+__all__ = ["rsl_history", "wheel_loads_from_simulation"]
+
+
+def wheel_loads_from_simulation(result: xr.Dataset) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(time [s], wheel offsets [m], wheel–rail forces [N] (n_t, n_w)) of a simulation."""
+    t = np.asarray(result["time"].values, float)
+    off = np.asarray(result["wheel_offset"].values, float)
+    P = np.asarray(result["wheel_rail_force"].values, float)
+    return t - t[0], off, P
+
+
+def rsl_history(A: float, B: float, spacing: float, wheel_offsets, speed: float,
+                wheel_loads, time=None, n_fastenings: int = 1, dt: float = 1e-3,
+                margin: float = 3.0) -> xr.Dataset:
+    """Rail seat load histories of ``n_fastenings`` consecutive fastenings.
+
+    Parameters
+    ----------
+    A, B : float
+        LSR function coefficients (eq. 1).
+    spacing : float
+        Fastening spacing a [m].
+    wheel_offsets : array_like
+        Wheel positions relative to the front wheel (0, negative behind) [m].
+    speed : float
+        Train speed [m/s].
+    wheel_loads : array_like
+        Static wheel loads (n_w,) [N], or dynamic ones (n_t, n_w) on ``time``.
+    time : array_like, optional
+        Time of dynamic wheel loads [s]; for static loads a time axis is made with step
+        ``dt`` from the front wheel ``margin``·a before fastening 0 until the last wheel is
+        ``margin``·a past the last fastening.
+    """
+    off = np.asarray(wheel_offsets, float)
+    if not speed > 0:
+        raise ValueError(f"speed must be > 0 m/s, got {speed}")
+    if not spacing > 0:
+        raise ValueError(f"spacing must be > 0 m, got {spacing}")
+    if int(n_fastenings) != n_fastenings or n_fastenings < 1:
+        raise ValueError(f"n_fastenings must be an integer ≥ 1, got {n_fastenings}")
+    P = np.asarray(wheel_loads, float)
+    xf = spacing * np.arange(n_fastenings)
+    span = -off.min()
+    if P.ndim == 1:
+        if P.size != off.size:
+            raise ValueError(f"{P.size} wheel loads for {off.size} wheels")
+        x_start = -margin * spacing
+        duration = (xf[-1] + margin * spacing + span - x_start) / speed
+        t = np.arange(0.0, duration + 0.5 * dt, dt)
+    else:
+        if time is None or P.shape != (np.size(time), off.size):
+            raise ValueError("dynamic wheel loads need a time axis of matching length and "
+                             "one column per wheel")
+        t = np.asarray(time, float)
+        x_start = -margin * spacing
+    xw = x_start + speed * t[:, None] + off[None, :]
+    R = superpose_rsl(lambda x: lsr_function(x, A, B), xw, xf, spacing, P)
+    return xr.Dataset(
+        {"rail_seat_load": (("time", "fastening"), R, {"units": "N",
+                                                       "long_name": "rail seat load"}),
+         "wheel_position": (("time", "wheel"), xw, {"units": "m"})},
+        coords={"time": ("time", t, {"units": "s"}), "fastening": np.arange(n_fastenings),
+                "fastening_x": ("fastening", xf, {"units": "m"}),
+                "wheel": np.arange(off.size), "wheel_offset": ("wheel", off, {"units": "m"})},
+        attrs={"A": A, "B": B, "spacing": spacing, "speed": speed,
+               "lsr_function": "exp(A - B x^2) * 1 %",
+               "wheel_loads": "dynamic" if P.ndim == 2 else "static"})

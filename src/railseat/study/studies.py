@@ -1,0 +1,231 @@
+"""The paper's two studies, from simulations: sensitivity (Table 3) and orthogonal test (Table 5).
+
+- :func:`sensitivity_specs` / :func:`sensitivity_study`: the base condition and each
+  parameter +10 % (the paper's Table 3: speed, axle load, k_f, c_f, a, E_t, k_s), the LSR
+  fits of every run, eq. (2) curves and eq. (3) indices, the ranking, Fig. 10.
+- :func:`design_specs` / :func:`design_study`: the quadratic regression orthogonal design
+  of any factors (default k_f 20–50 MN/m, a 0.50–0.65 m, m₀ = 2), A and B of every run (our
+  Table 5), the coded and actual-unit regressions (our eq. 7 and 8), the error analysis
+  (Fig. 11a) and a :class:`~railseat.prediction.PredictionModel`.
+
+Centre-point replicates of a design use different irregularity seeds (base seed + k), so
+they are genuine replicates of the random track and give a pure-error estimate.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from railseat.study import parameters as P
+from railseat.study.design import Factor, orthogonal_design
+from railseat.study.regression import fit_response_surface, relative_errors
+from railseat.study.runner import RunSpec, run_hash, run_study
+from railseat.study.sensitivity import coefficient_sensitivity, lsr_sensitivity
+
+__all__ = ["DEFAULT_FACTORS", "TABLE3_PARAMETERS", "design_specs", "design_study",
+           "sensitivity_specs", "sensitivity_study"]
+
+TABLE3_PARAMETERS = ("speed", "axle_load", "fastening_stiffness", "fastening_damping",
+                     "fastening_spacing", "trackbed_modulus", "subsoil_stiffness")
+
+DEFAULT_FACTORS = (
+    Factor("fastening_stiffness", "MN/m", 20.0, 50.0, symbol="k_f"),
+    Factor("fastening_spacing", "m", 0.50, 0.65, symbol="a"),
+)
+
+LABELS = {"speed": "v", "axle_load": "m_a", "fastening_stiffness": "k_f",
+          "fastening_damping": "c_f", "fastening_spacing": "a", "trackbed_modulus": "E_t",
+          "subsoil_stiffness": "k_s"}
+
+
+def sensitivity_specs(base, change: float = 0.10,
+                      parameters: tuple[str, ...] = TABLE3_PARAMETERS) -> list[RunSpec]:
+    """Condition 1 = base; condition j + 1 = parameter j × (1 + change)."""
+    specs = [RunSpec("base", base)]
+    for name in parameters:
+        specs.append(RunSpec(name, P.apply(base, name, P.value(base, name) * (1 + change))))
+    return specs
+
+
+def _ab(rec: dict, label: str) -> tuple[float, float]:
+    if rec.get("status") != "done":
+        raise RuntimeError(f"run {label!r} failed: {rec.get('error')}")
+    r = rec["result"]
+    return r["fit_A"], r["fit_B"]
+
+
+def sensitivity_study(base, outdir: str | Path, change: float = 0.10,
+                      parameters: tuple[str, ...] = TABLE3_PARAMETERS, method: str = "bogie-half",
+                      **runner) -> dict:
+    """Run the one-at-a-time study and write its tables and figures to ``outdir``.
+
+    Returns ``conditions`` (our Table 3, SI), ``coefficients`` (A, B, R² per condition),
+    ``sensitivity`` (:class:`~railseat.study.sensitivity.CoefficientSensitivity`),
+    ``lsr_sensitivity`` (eq. 2 on the x grid), ``study`` (runner result), ``files``.
+    """
+    outdir = Path(outdir)
+    specs = sensitivity_specs(base, change, parameters)
+    res = run_study(specs, outdir, method=method, **runner)
+    conditions = pd.DataFrame(
+        [{"condition": i + 1, "label": s.label, "hash": s.hash,
+          **{f"{n} [{P.PARAMETERS[n][0]}]": P.value(s.config, n) for n in parameters}}
+         for i, s in enumerate(specs)]).set_index("condition")
+    coeffs = []
+    for i, s in enumerate(specs):
+        rec = res.records[s.label]
+        row = {"condition": i + 1, "label": s.label, "status": rec.get("status")}
+        if rec.get("status") == "done":
+            r = rec["result"]
+            row.update({"A": r["fit_A"], "B": r["fit_B"], "R2": r["fit_r_squared"],
+                        "peak_lsr": r["peak_lsr_mean_curve"]})
+        else:
+            row["error"] = rec.get("error")
+        coeffs.append(row)
+    coeffs = pd.DataFrame(coeffs).set_index("condition")
+    A0, B0 = _ab(res.records["base"], "base")
+    done = [n for n in parameters if res.records[n].get("status") == "done"]
+    sens = coefficient_sensitivity(
+        (A0, B0), {n: _ab(res.records[n], n) for n in done},
+        {n: P.value(base, n) for n in done},
+        {n: P.value(specs[1 + parameters.index(n)].config, n) for n in done})
+    x = np.asarray(res.records["base"]["result"]["curve_x"])
+    g0 = np.asarray(res.records["base"]["result"]["curve_mean"], dtype=float)
+    eq2 = {"x": x}
+    for n in done:
+        g1 = np.asarray(res.records[n]["result"]["curve_mean"], dtype=float)
+        s = lsr_sensitivity(g0, g1, P.value(base, n), P.value(specs[1 + parameters.index(n)]
+                                                                 .config, n), n)
+        eq2[n] = np.where(g0 > 0.01, s, np.nan)  # only where the LSR exceeds 1 %
+    eq2 = pd.DataFrame(eq2)
+    files = []
+    outdir.mkdir(parents=True, exist_ok=True)
+    for name, df in (("sensitivity_conditions.csv", conditions),
+                     ("sensitivity_coefficients.csv", coeffs),
+                     ("sensitivity_indices.csv", sens.table),
+                     ("sensitivity_lsr_eq2.csv", eq2)):
+        df.to_csv(outdir / name)
+        files.append(outdir / name)
+    from railseat import plots
+
+    p = outdir / "fig10b_sensitivity_A_B.png"
+    plots.save(sens.plot(labels=LABELS), p)
+    files.append(p)
+    p = outdir / "fig10a_sensitivity_lsr.png"
+    plots.save(plots.lsr_sensitivity_curves(eq2, LABELS), p)
+    files.append(p)
+    return {"conditions": conditions, "coefficients": coeffs, "sensitivity": sens,
+            "lsr_sensitivity": eq2, "study": res, "files": files}
+
+
+def design_specs(base, factors=DEFAULT_FACTORS, center_runs: int = 2, fraction: str = "full"):
+    """The orthogonal design and one run per design point (centre replicates reseeded)."""
+    d = orthogonal_design(list(factors), center_runs=center_runs, fraction=fraction)
+    for f in d.factors:
+        if f.name not in P.PARAMETERS:
+            raise ValueError(f"design factor {f.name!r} is not a study parameter; known: "
+                             f"{sorted(P.PARAMETERS)}")
+    specs = []
+    k_centre = 0
+    for i, (row, kind) in enumerate(zip(d.actual, d.kind, strict=True)):
+        cfg = base
+        for f, v in zip(d.factors, row, strict=True):
+            cfg = P.apply(cfg, f.name, P.to_si_value(f.name, v, f.unit))
+        if kind == "centre":
+            cfg = cfg.model_copy(update={"seed": base.seed + k_centre})
+            k_centre += 1
+        specs.append(RunSpec(f"run{i + 1}", cfg))
+    return d, specs
+
+
+def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs: int = 2,
+                 fraction: str = "full", method: str = "bogie-half", **runner) -> dict:
+    """Run the orthogonal test from simulations; regressions, errors, prediction model."""
+    from railseat import __version__
+    from railseat.prediction import PredictionModel
+
+    outdir = Path(outdir)
+    d, specs = design_specs(base, factors, center_runs, fraction)
+    res = run_study(specs, outdir, method=method, **runner)
+    failed = [s.label for s in specs if res.records[s.label].get("status") != "done"]
+    if failed:
+        errs = "; ".join(f"{lab}: {res.records[lab].get('error')}" for lab in failed)
+        raise RuntimeError(f"design study: {len(failed)} run(s) failed, the regression needs "
+                           f"all of them ({errs}); fix and rerun to resume")
+    A = np.array([res.records[s.label]["result"]["fit_A"] for s in specs])
+    B = np.array([res.records[s.label]["result"]["fit_B"] for s in specs])
+    R2 = np.array([res.records[s.label]["result"]["fit_r_squared"] for s in specs])
+    table = d.to_dataframe()
+    table["A"], table["B"], table["R2"] = A, B, R2
+    table["hash"] = [s.hash for s in specs]
+    sA = fit_response_surface(d, A, "A")
+    sB = fit_response_surface(d, B, "B")
+    errors = pd.concat({"A": relative_errors(sA), "B": relative_errors(sB)}, axis=1)
+    study_hash = run_hash(base)  # provenance: the base configuration
+    model = PredictionModel.from_surfaces(sA, sB, provenance={
+        "vehicle": base.vehicle, "track": base.track, "speed_m_per_s": base.speed,
+        "speed_km_per_h": base.speed * 3.6, "method": method,
+        "base_config_hash": study_hash, "run_hashes": [s.hash for s in specs],
+        "railseat_version": __version__,
+    })
+    curve_err = _prediction_errors(model, d, specs, res, outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    files = []
+    for name, df in (("design_table5.csv", table), ("design_curve_errors.csv", curve_err),
+                     ("design_coding_table4.csv", d.coding_table()),
+                     ("design_errors.csv", errors)):
+        df.to_csv(outdir / name)
+        files.append(outdir / name)
+    files.append(model.save(outdir / "prediction_model.json"))
+    from railseat import plots
+
+    for name, fig in (("design_response_surfaces.png", plots.response_surfaces(sA, sB)),
+                      ("fig11a_regression_errors.png", plots.regression_vs_observed(sA, sB))):
+        files.append(plots.save(fig, outdir / name))
+    return {"design": d, "table": table, "surfaces": {"A": sA, "B": sB}, "errors": errors,
+            "curve_errors": curve_err, "model": model, "study": res, "files": files}
+
+
+def _prediction_errors(model, d, specs, res, outdir: Path) -> pd.DataFrame:
+    """Fig. 11(b, c): the model's LSR against each run's simulated LSR.
+
+    ``single_wheel``: max |γ_model(x) − γ_sim(x)| over |x| ≤ 3 (the run's mean extracted
+    curve); ``bogie``: max |Σ_j P_j(t) γ_model(x_j(t)) − F_sim(t)| / P₀ over the measured
+    fastenings' histories, with the simulated wheel–rail forces P_j(t) (superposition of the
+    single-wheel curve for the car's wheels); ``bogie_static``: the same with static P₀.
+    """
+    import xarray as xr
+
+    from railseat.lsr.fit import lsr_function
+    from railseat.lsr.superpose import superpose_rsl
+
+    rows = []
+    for i, s in enumerate(specs):
+        vals = dict(zip([f.name for f in d.factors], d.actual[i], strict=True))
+        p = model.predict(**vals, check_domain=False)
+        A, B = float(p.A), float(p.B)
+        r = res.records[s.label]["result"]
+        x = np.asarray(r["curve_x"])
+        g = np.asarray(r["curve_mean"], dtype=float)
+        ok = np.isfinite(g) & (np.abs(x) <= 3)
+        single = float(np.max(np.abs(lsr_function(x[ok], A, B) - g[ok])))
+        with xr.open_dataset(outdir / "runs" / f"{s.hash}.nc", engine="h5netcdf") as ds:
+            zone = ds.in_zone.values
+            F = ds.fastening_force.values[:, zone]
+            P0 = ds.static_wheel_load.values
+            Pd = ds.wheel_rail_force.values
+            a = float(ds.attrs["fastening_spacing"])
+            xw, xf = ds.wheel_position.values, ds.fastening_x.values[zone]
+
+            def gam(xx, A=A, B=B):
+                return lsr_function(xx, A, B)
+
+            Rd = superpose_rsl(gam, xw, xf, a, Pd)
+            Rs = superpose_rsl(gam, xw, xf, a, P0)
+        rows.append({"run": i + 1, "A_model": A, "B_model": B,
+                     "single_wheel_max_abs_error": single,
+                     "bogie_max_abs_error": float(np.max(np.abs(Rd - F)) / P0.max()),
+                     "bogie_static_max_abs_error": float(np.max(np.abs(Rs - F)) / P0.max())})
+    return pd.DataFrame(rows).set_index("run")

@@ -1,0 +1,173 @@
+"""Study runner (resume, failures, executors), studies, prediction model, RSL histories."""
+
+import json
+import warnings
+
+import numpy as np
+import pytest
+
+from railseat.cases import liu2021
+from railseat.irregularity import IrregularityComponent
+from railseat.lsr.fit import lsr_function
+from railseat.prediction import PredictionModel, builtin_model
+from railseat.rsl import rsl_history
+from railseat.simulation import RunConfig
+from railseat.study import parameters as P
+from railseat.study.regression import DomainWarning
+from railseat.study.runner import RunSpec, run_hash, run_study
+from railseat.study.studies import design_specs, sensitivity_specs
+
+TINY = RunConfig(n_measured=1, margin=4.0, irregularity=(), dt=5e-4)
+
+
+def _specs():
+    return [RunSpec(f"v{v}", TINY.model_copy(update={"speed": v})) for v in (15.0, 20.0, 25.0)]
+
+
+def test_hash_is_the_full_configuration():
+    assert run_hash(TINY) == run_hash(RunConfig.model_validate_json(TINY.model_dump_json()))
+    assert run_hash(TINY) != run_hash(TINY.model_copy(update={"seed": 1}))
+
+
+def test_resume_after_interruption_recomputes_nothing_finished(tmp_path):
+    calls = []
+
+    def stop_after_first(done, failed, total):
+        calls.append(done)
+        if done == 1:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(_specs(), tmp_path, workers=1, progress=stop_after_first)
+    manifest = json.loads((tmp_path / "manifest.json").read_text())
+    finished = [h for h, r in manifest["runs"].items() if r["status"] == "done"]
+    assert len(finished) == 1
+    mtime = (tmp_path / "runs" / f"{finished[0]}.nc").stat().st_mtime_ns
+    res = run_study(_specs(), tmp_path, workers=2)
+    assert res.reused == 1 and res.computed == 2 and not res.failed
+    assert (tmp_path / "runs" / f"{finished[0]}.nc").stat().st_mtime_ns == mtime
+    again = run_study(_specs(), tmp_path, workers=2)
+    assert again.reused == 3 and again.computed == 0
+    assert not list(tmp_path.rglob("*.tmp"))
+
+
+def test_failing_run_is_recorded_and_study_completes(tmp_path):
+    bad = TINY.model_copy(update={"irregularity": (
+        IrregularityComponent(spectrum="csv", file=str(tmp_path / "missing.csv")),)})
+    specs = _specs()[:2] + [RunSpec("bad", bad)]
+    res = run_study(specs, tmp_path, workers=2)
+    assert res.failed == ["bad"]
+    assert res.records["bad"]["status"] == "failed"
+    assert "missing.csv" in res.records["bad"]["error"]
+    assert all(res.records[s.label]["status"] == "done" for s in specs[:2])
+
+
+def test_dask_and_local_executors_agree(tmp_path):
+    pytest.importorskip("distributed")
+    specs = _specs()[:2]
+    local = run_study(specs, tmp_path / "local", workers=2)
+    dask = run_study(specs, tmp_path / "dask", kind="dask", workers=2)
+    for s in specs:
+        a, b = local.summary(s.label), dask.summary(s.label)
+        assert a["fit_A"] == b["fit_A"] and a["fit_B"] == b["fit_B"]
+        assert a["peak_fastening_force_N"] == b["peak_fastening_force_N"]
+
+
+def test_sensitivity_specs_are_table3():
+    specs = sensitivity_specs(RunConfig())
+    t3 = liu2021.table3()
+    assert len(specs) == len(t3) == 8
+    # our conditions in the paper's units against the printed Table 3 (2 decimals)
+    cols = {"speed": ("speed_kmh", 3.6), "axle_load": ("axle_load_t", 1e-3),
+            "fastening_stiffness": ("fastening_stiffness_MN_per_m", 1e-6),
+            "fastening_damping": ("fastening_damping_kNs_per_m", 1e-3),
+            "fastening_spacing": ("fastening_spacing_m", 1.0),
+            "trackbed_modulus": ("trackbed_modulus_MPa", 1e-6),
+            "subsoil_stiffness": ("subsoil_stiffness_MN_per_m", 1e-6)}
+    for i, s in enumerate(specs, start=1):
+        for name, (col, k) in cols.items():
+            assert P.value(s.config, name) * k == pytest.approx(t3.loc[i, col], abs=0.006), \
+                (i, name)
+
+
+def test_design_specs_follow_table4():
+    d, specs = design_specs(RunConfig())
+    kf = [P.value(s.config, "fastening_stiffness") / 1e6 for s in specs]
+    a = [P.value(s.config, "fastening_spacing") for s in specs]
+    assert min(kf) == pytest.approx(20) and max(kf) == pytest.approx(50)
+    assert min(a) == pytest.approx(0.50) and max(a) == pytest.approx(0.65)
+    assert np.allclose(d.actual[:, 0], kf) and np.allclose(d.actual[:, 1], a)
+    centre = [s for s, k in zip(specs, d.kind, strict=True) if k == "centre"]
+    assert len({s.config.seed for s in centre}) == 2  # genuine replicates
+
+
+def test_parameter_errors():
+    with pytest.raises(ValueError, match="unknown study parameter"):
+        P.value(RunConfig(), "rail_mass")
+    with pytest.raises(ValueError, match="not a unit of"):
+        P.to_si_value("fastening_stiffness", 40, "MPa")
+
+
+def test_prediction_model_roundtrip_and_regression(tmp_path):
+    m = builtin_model("liu2021")
+    path = m.save(tmp_path / "model.json")
+    back = PredictionModel.load(path)
+    assert back.to_dict() == m.to_dict()
+    # reproduces the regression it was built from (Table 5 → our eq. 7)
+    res = liu2021.reproduce_from_table(None)
+    rng = np.random.default_rng(1)
+    kf, a = rng.uniform(20, 50, 50), rng.uniform(0.5, 0.65, 50)
+    for name in ("A", "B"):
+        assert np.allclose(back.coefficient(name, fastening_stiffness=kf, fastening_spacing=a),
+                           res["surfaces"][name].predict(fastening_stiffness=kf,
+                                                         fastening_spacing=a), atol=1e-12)
+    # the shipped file is what the code rebuilds from Table 5 (no drift)
+    assert liu2021.table5_prediction_model().to_dict() == m.to_dict()
+
+
+def test_prediction_outputs_and_domain_warning():
+    m = builtin_model()
+    p = m.predict(fastening_stiffness=40.73, fastening_spacing=0.6, axle_load=14800,
+                  dynamic_factor=1.5)
+    assert float(p.peak_lsr) == pytest.approx(np.exp(float(p.A)) / 100)
+    assert float(p.max_rail_seat_load) == pytest.approx(
+        float(p.peak_lsr) * 14800 * 9.81 / 2 * 1.5)
+    assert p.lsr(1.0) == pytest.approx(lsr_function(1.0, float(p.A), float(p.B)))
+    with pytest.warns(DomainWarning, match="fastening_stiffness"):
+        m.predict(fastening_stiffness=60.0, fastening_spacing=0.6)
+    with pytest.raises(ValueError, match="dynamic_factor"):
+        m.predict(fastening_stiffness=40.0, fastening_spacing=0.6, dynamic_factor=0.5)
+    with pytest.raises(ValueError, match="format"):
+        PredictionModel.from_dict({"factors": []})
+
+
+def test_rsl_history_single_wheel_and_superposition():
+    A, B, a, P0 = 3.6, 0.4, 0.6, 70e3
+    ds = rsl_history(A, B, a, [0.0], 20.0, [P0], n_fastenings=2, dt=1e-4)
+    R = ds.rail_seat_load.values
+    assert R[:, 0].max() == pytest.approx(P0 * np.exp(A) / 100, rel=1e-5)
+    # fastening 1 sees the same history a/v later
+    lag = int(round(a / 20.0 / 1e-4))
+    assert np.allclose(R[lag:, 1], R[:-lag, 0], atol=1e-6 * P0)
+    two = rsl_history(A, B, a, [0.0, -2.5], 20.0, [P0, P0], dt=1e-4)
+    one = rsl_history(A, B, a, [0.0], 20.0, [P0], dt=1e-4)
+    assert two.rail_seat_load.values.max() == pytest.approx(
+        one.rail_seat_load.values.max() * (1 + np.exp(-B * (2.5 / a) ** 2)), rel=1e-3)
+    with pytest.raises(ValueError, match="wheel loads"):
+        rsl_history(A, B, a, [0.0, -2.5], 20.0, [P0])
+
+
+def test_reproduce_quick(tmp_path):
+    res = liu2021.reproduce(tmp_path, quick=True, workers=2)
+    text = res["report"].read_text()
+    assert "Table 5" in text and "eq" in text
+    rank = res["sensitivity"]["sensitivity"].ranking()
+    # paper §4.2: fastening spacing and stiffness are the main parameters
+    assert set(rank[:2]) == {"fastening_spacing", "fastening_stiffness"}
+    A = res["design"]["table"]["A"].to_numpy()
+    assert np.all((3.0 < A) & (A < 4.0))
+    model = PredictionModel.load(tmp_path / "design" / "prediction_model.json")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        p = model.predict(fastening_stiffness=35.0, fastening_spacing=0.575)
+    assert float(p.A) == pytest.approx(res["design"]["table"]["A"].iloc[-2:].mean(), abs=0.02)
