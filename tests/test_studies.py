@@ -12,10 +12,10 @@ from railseat.lsr.fit import lsr_function
 from railseat.prediction import PredictionModel, builtin_model
 from railseat.rsl import rsl_history
 from railseat.simulation import RunConfig
+from railseat.studies import design_specs, sensitivity_specs
 from railseat.study import parameters as P
 from railseat.study.regression import DomainWarning
 from railseat.study.runner import RunSpec, run_hash, run_study
-from railseat.study.studies import design_specs, sensitivity_specs
 
 TINY = RunConfig(n_measured=1, margin=4.0, irregularity=(), dt=5e-4)
 

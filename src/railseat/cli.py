@@ -205,13 +205,27 @@ StudyArg = Annotated[Path | None, typer.Argument(help="Study file (TOML); defaul
 
 def _load_study_or_exit(path):
     from railseat.params import ParameterError
-    from railseat.study.config import load_study
+    from railseat.studies import load_study
 
     try:
         return load_study(path)
     except ParameterError as exc:
         err_console.print(f"[red]{exc}[/red]")
         raise typer.Exit(2) from None
+
+
+def _run_study_command(label: str, fn, *args, **kwargs):
+    """Run a study with a progress bar; Ctrl-C and failures become clear exits."""
+    try:
+        with _Progress(label) as prog:
+            return fn(*args, progress=prog, **kwargs)
+    except KeyboardInterrupt:
+        err_console.print("[yellow]interrupted: finished runs are kept; rerun to "
+                          "resume[/yellow]")
+        raise typer.Exit(130) from None
+    except (RuntimeError, ValueError) as exc:
+        err_console.print(f"[red]{exc}[/red]")
+        raise typer.Exit(1) from None
 
 
 @app.command("sensitivity")
@@ -222,21 +236,13 @@ def sensitivity_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
     """One-at-a-time sensitivity of A and B (Table 3, eqs. 2–3, Fig. 10) from simulations."""
-    from railseat.study.studies import sensitivity_study
+    from railseat.studies import sensitivity_study
 
     sc = _load_study_or_exit(study)
     out = outdir or Path(sc.outdir or "out/sensitivity")
-    try:
-        with _Progress("sensitivity runs") as prog:
-            res = sensitivity_study(sc.base, out, change=sc.change, parameters=sc.parameters,
-                                    method=sc.method, progress=prog,
-                                    **_executor_options(workers, dask_local, scheduler))
-    except KeyboardInterrupt:
-        err_console.print("[yellow]interrupted: rerun to resume[/yellow]")
-        raise typer.Exit(130) from None
-    except (RuntimeError, ValueError) as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(1) from None
+    res = _run_study_command("sensitivity runs", sensitivity_study, sc.base, out,
+                             change=sc.change, parameters=sc.parameters, method=sc.method,
+                             **_executor_options(workers, dask_local, scheduler))
     t = res["sensitivity"].table.sort_values("rank")
     if as_json:
         typer.echo(json.dumps(_jsonable({
@@ -259,22 +265,14 @@ def design_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
     """Quadratic regression orthogonal test from simulations → regressions, prediction model."""
-    from railseat.study.studies import design_study
+    from railseat.studies import design_study
 
     sc = _load_study_or_exit(study)
     out = outdir or Path(sc.outdir or "out/design")
-    try:
-        with _Progress("design runs") as prog:
-            res = design_study(sc.base, out, factors=[f.factor() for f in sc.factors],
-                               center_runs=sc.center_runs, fraction=sc.fraction,
-                               method=sc.method, progress=prog,
-                               **_executor_options(workers, dask_local, scheduler))
-    except KeyboardInterrupt:
-        err_console.print("[yellow]interrupted: rerun to resume[/yellow]")
-        raise typer.Exit(130) from None
-    except (RuntimeError, ValueError) as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(1) from None
+    res = _run_study_command("design runs", design_study, sc.base, out,
+                             factors=[f.factor() for f in sc.factors],
+                             center_runs=sc.center_runs, fraction=sc.fraction, method=sc.method,
+                             **_executor_options(workers, dask_local, scheduler))
     if as_json:
         typer.echo(json.dumps(_jsonable({
             "table": json.loads(res["table"].drop(columns="kind").to_json(orient="records")),

@@ -30,7 +30,7 @@ import xarray as xr
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
 from railseat.irregularity import IrregularityComponent, generate_profile
-from railseat.params import ParameterError, _validate, load_consist, load_track
+from railseat.params import ParameterError, _validate, load_consist, load_track, read_toml_file
 from railseat.solver import CoupledSystem, SimulationDiverged
 from railseat.track import build_track
 from railseat.units import to_si
@@ -93,14 +93,7 @@ class RunConfig(BaseModel):
 
 def load_run(path: str | Path | None = None, **overrides) -> RunConfig:
     """Read a run file (TOML); missing fields take the paper's reference-case defaults."""
-    import tomllib
-
-    data: dict = {}
-    if path is not None:
-        try:
-            data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            raise ParameterError(f"run file {path}: {exc}") from None
+    data = read_toml_file(path, "run file")
     data.update(overrides)
     return _validate(RunConfig, data, f"run file {path}" if path else "run configuration")
 

@@ -246,7 +246,7 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     interrupted run) recomputes nothing that finished.
     """
     from railseat.simulation import RunConfig
-    from railseat.study.studies import design_study, sensitivity_study
+    from railseat.studies import design_study, sensitivity_study
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)

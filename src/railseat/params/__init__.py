@@ -263,6 +263,16 @@ def _validate(model: type[BaseModel], data: dict, where: str):
         raise ParameterError(f"invalid {where}:\n  " + "\n  ".join(lines)) from None
 
 
+def read_toml_file(path: str | Path | None, what: str) -> dict:
+    """Read a user TOML file (run or study file) into a dict; ``None`` gives ``{}``."""
+    if path is None:
+        return {}
+    try:
+        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ParameterError(f"{what} {path}: {exc}") from None
+
+
 def available(kind: Literal["rails", "tracks", "vehicles", "consists"]) -> list[str]:
     """Names of the built-in parameter sets of a kind."""
     return sorted(p.name.removesuffix(".toml") for p in (_ROOT / kind).iterdir()

@@ -1,5 +1,9 @@
 """The paper's two studies, from simulations: sensitivity (Table 3) and orthogonal test (Table 5).
 
+Built from the study building blocks (:mod:`railseat.study`: runner, design, regression,
+sensitivity) and producing a :class:`~railseat.prediction.PredictionModel`; study files
+(TOML) are read by :func:`load_study`.
+
 - :func:`sensitivity_specs` / :func:`sensitivity_study`: the base condition and each
   parameter +10 % (the paper's Table 3: speed, axle load, k_f, c_f, a, E_t, k_s), the LSR
   fits of every run, eq. (2) curves and eq. (3) indices, the ranking, Fig. 10.
@@ -15,10 +19,15 @@ they are genuine replicates of the random track and give a pure-error estimate.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Literal
 
 import numpy as np
 import pandas as pd
+from pydantic import BaseModel, ConfigDict, Field
 
+from railseat.params import _validate, read_toml_file
+from railseat.prediction import PredictionModel
+from railseat.simulation import RunConfig
 from railseat.study import parameters as P
 from railseat.study.design import Factor, orthogonal_design
 from railseat.study.regression import fit_response_surface, relative_errors
@@ -26,7 +35,7 @@ from railseat.study.runner import RunSpec, run_hash, run_study
 from railseat.study.sensitivity import coefficient_sensitivity, lsr_sensitivity
 
 __all__ = ["DEFAULT_FACTORS", "TABLE3_PARAMETERS", "design_specs", "design_study",
-           "sensitivity_specs", "sensitivity_study"]
+           "sensitivity_specs", "sensitivity_study", "FactorSpec", "StudyConfig", "load_study"]
 
 TABLE3_PARAMETERS = ("speed", "axle_load", "fastening_stiffness", "fastening_damping",
                      "fastening_spacing", "trackbed_modulus", "subsoil_stiffness")
@@ -144,7 +153,6 @@ def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs:
                  fraction: str = "full", method: str = "bogie-half", **runner) -> dict:
     """Run the orthogonal test from simulations; regressions, errors, prediction model."""
     from railseat import __version__
-    from railseat.prediction import PredictionModel
 
     outdir = Path(outdir)
     d, specs = design_specs(base, factors, center_runs, fraction)
@@ -229,3 +237,54 @@ def _prediction_errors(model, d, specs, res, outdir: Path) -> pd.DataFrame:
                      "bogie_max_abs_error": float(np.max(np.abs(Rd - F)) / P0.max()),
                      "bogie_static_max_abs_error": float(np.max(np.abs(Rs - F)) / P0.max())})
     return pd.DataFrame(rows).set_index("run")
+
+
+# --------------------------------------------------------------------------- study files
+# Example study file:
+#
+#     outdir = "out/design"
+#     method = "bogie-half"          # LSR extraction method
+#     center_runs = 2                # design only
+#     [[factors]]                    # design only (default: k_f 20–50 MN/m, a 0.50–0.65 m)
+#     name = "fastening_stiffness"
+#     unit = "MN/m"
+#     lower = 20
+#     upper = 50
+#     [base]                         # any RunConfig field; defaults = the reference case
+#     speed = "80 km/h"
+
+
+class FactorSpec(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    name: str
+    unit: str
+    lower: float
+    upper: float
+    symbol: str = ""
+
+    def factor(self) -> Factor:
+        return Factor(self.name, self.unit, self.lower, self.upper, self.symbol)
+
+
+class StudyConfig(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+    outdir: str | None = None
+    method: Literal["single", "bogie-half", "deconvolve"] = "bogie-half"
+    change: float = Field(0.10, gt=-1, description="relative change of each parameter [-]")
+    parameters: tuple[str, ...] = ("speed", "axle_load", "fastening_stiffness",
+                                   "fastening_damping", "fastening_spacing", "trackbed_modulus",
+                                   "subsoil_stiffness")
+    factors: tuple[FactorSpec, ...] = (
+        FactorSpec(name="fastening_stiffness", unit="MN/m", lower=20, upper=50, symbol="k_f"),
+        FactorSpec(name="fastening_spacing", unit="m", lower=0.50, upper=0.65, symbol="a"),
+    )
+    center_runs: int = Field(2, ge=1)
+    fraction: Literal["full", "half"] = "full"
+    base: RunConfig = RunConfig()
+
+
+def load_study(path: str | Path | None = None, **overrides) -> StudyConfig:
+    """Read a study file (TOML); missing fields take the paper's study on the reference case."""
+    data = read_toml_file(path, "study file")
+    data.update({k: v for k, v in overrides.items() if v is not None})
+    return _validate(StudyConfig, data, f"study file {path}" if path else "study")
