@@ -117,3 +117,10 @@ def test_design_command_small_study(tmp_path):
     assert r.exit_code == 0, r.output
     out = json.loads(r.stdout)
     assert len(out["table"]) == 10 and (tmp_path / "d" / "prediction_model.json").exists()
+
+
+def test_public_api_reexports():
+    import railseat
+
+    for name in railseat.__all__:
+        assert getattr(railseat, name) is not None, name

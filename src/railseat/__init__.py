@@ -18,8 +18,28 @@ try:
 except PackageNotFoundError:  # pragma: no cover - running from a source tree
     __version__ = "0+unknown"
 
+# heavier parts (numba kernel, xarray) are imported on first use
+_LAZY = {
+    "static_lsr": "railseat.lsr.static", "static_curve": "railseat.lsr.static",
+    "simulate": "railseat.simulation", "RunConfig": "railseat.simulation",
+    "extract_lsr": "railseat.lsr.extract", "PredictionModel": "railseat.prediction",
+    "load_track": "railseat.params", "load_consist": "railseat.params",
+    "build_track": "railseat.track",
+}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'railseat' has no attribute {name!r}")
+
+
 __all__ = [
-    "Factor", "LSRFit", "OrthogonalDesign", "ResponseSurface", "__version__", "asterisk_arm",
-    "coefficient_sensitivity", "fit_lsr", "fit_response_surface", "lsr_function",
-    "lsr_sensitivity", "one_at_a_time", "orthogonal_design", "relative_errors",
+    "Factor", "LSRFit", "OrthogonalDesign", "PredictionModel", "ResponseSurface", "RunConfig",
+    "__version__", "asterisk_arm", "build_track", "coefficient_sensitivity", "extract_lsr",
+    "fit_lsr", "fit_response_surface", "load_consist", "load_track", "lsr_function",
+    "lsr_sensitivity", "one_at_a_time", "orthogonal_design", "relative_errors", "simulate",
+    "static_curve", "static_lsr",
 ]
