@@ -149,3 +149,21 @@ def test_bad_positions(track):
         build_track(track, rail_model="beam")
     with pytest.raises(ValueError, match="outside the rail"):
         build_track(track).rail_shape([-1.0])
+
+
+def test_continuous_subsoil_option(track):
+    cont = track.with_(subsoil={"distribution": "continuous"})
+    s_d = static_lsr(track, [0.0, 0.3])
+    s_c = static_lsr(cont, [0.0, 0.3])
+    assert np.allclose(s_c.total(), 1.0, atol=1e-9)
+    # a stiff bed spreads the load: the subsoil model hardly changes the LSR (paper: k_s
+    # of almost no influence)
+    assert np.allclose(s_c.ratio, s_d.ratio, atol=1e-3)
+    # the Winkler foundation carries the whole load: its nodal forces sum to P
+    model = build_track(cont)
+    centre = model.fastening_x[model.n_bays // 2]
+    u = model.solve_static(model.load_vector(centre, 1.0))
+    n_rail = 2 * model.rail_x.size
+    K_tb_only = build_track(cont.with_(subsoil={"stiffness": 1e-300})).K
+    f_sub = (model.K - K_tb_only) @ u
+    assert f_sub[n_rail::2].sum() == pytest.approx(1.0, rel=1e-9)

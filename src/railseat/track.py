@@ -11,7 +11,8 @@ positive in compression.
   the trackbed node below it (or a fixed base when ``track.base == "rigid"``).
 - **Trackbed**: Euler–Bernoulli beam (E_t, ρ_t, b×h section) with one element per bay and
   Rayleigh damping matched to ζ_t at two reference frequencies.
-- **Subsoil**: spring-dampers (k_s, c_s) under every trackbed node.
+- **Subsoil**: spring-dampers (k_s, c_s) under every trackbed node, or smeared into a
+  Winkler foundation k_s/a under the trackbed beam (``distribution = "continuous"``).
 
 References
 ----------
@@ -333,12 +334,24 @@ def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = N
             kvals.append(np.full(n_bays + 1, s * f.stiffness))
             cvals.append(np.full(n_bays + 1, s * f.damping))
             mvals.append(np.zeros(n_bays + 1))
-        # subsoil springs under every trackbed node
-        rows.append(fast_base)
-        cols.append(fast_base)
-        kvals.append(np.full(n_bays + 1, ss.stiffness))
-        cvals.append(np.full(n_bays + 1, ss.damping))
-        mvals.append(np.zeros(n_bays + 1))
+        if ss.distribution == "discrete":
+            # one subsoil spring-damper under every trackbed node (fastening position)
+            rows.append(fast_base)
+            cols.append(fast_base)
+            kvals.append(np.full(n_bays + 1, ss.stiffness))
+            cvals.append(np.full(n_bays + 1, ss.damping))
+            mvals.append(np.zeros(n_bays + 1))
+        else:
+            # Winkler foundation k_s/a [N/m²] with the consistent element matrix, which has
+            # the shape of the Euler–Bernoulli consistent mass matrix (ρA → k)
+            _, Wk = euler_element(1.0, ss.stiffness / a, a)
+            _, Wc = euler_element(1.0, ss.damping / a, a)
+            r, c, wk, wc = _assemble_beam(n_bays, Wk, Wc, n_rail_dof)
+            rows.append(r)
+            cols.append(c)
+            kvals.append(wk)
+            cvals.append(wc)
+            mvals.append(np.zeros_like(wk))
     R, Cc = np.concatenate(rows), np.concatenate(cols)
     shape = (n_dof, n_dof)
     K = sp.csr_matrix((np.concatenate(kvals), (R, Cc)), shape=shape)

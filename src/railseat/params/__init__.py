@@ -124,11 +124,20 @@ class Trackbed(_Model):
 
 
 class Subsoil(_Model):
-    """Subsoil spring-dampers, one under each fastening position (per rail)."""
+    """Subsoil under the trackbed (per rail): k_s and c_s per fastening position.
+
+    ``distribution = "discrete"`` (default) puts one spring-damper under the trackbed at
+    every fastening position, the reading of the paper's "equivalent spring of subsoil";
+    ``"continuous"`` smears them into a Winkler foundation k_s/a, c_s/a per metre under the
+    trackbed beam (consistent element matrices). The paper finds k_s of almost no
+    influence on the LSR; the choice matters little for a bed this stiff.
+    """
 
     stiffness: Q("stiffness", "N/m", "equivalent subsoil spring stiffness k_s per fastening "
                  "position", gt=0)
     damping: Q("damping", "N·s/m", "subsoil damping c_s per fastening position", ge=0)
+    distribution: Literal["discrete", "continuous"] = Field(
+        "discrete", description="springs at the fastening positions, or smeared (Winkler)")
 
 
 class Track(_Model):
