@@ -65,7 +65,7 @@ def test_moving_load_slow_equals_static():
 def test_time_step_halving_at_80_kmh_with_irregularities():
     base = RunConfig(n_measured=6)
     coarse = simulate(base)
-    fine = simulate(base.model_copy(update={"dt": base.dt / 2}))
+    fine = simulate(base.model_copy(update={"dt": base.time_step / 2}))
     pc = coarse.fastening_force.max("time").values
     pf = fine.fastening_force.max("time").values
     assert np.max(np.abs(pc - pf) / pf) < 0.01
@@ -85,7 +85,7 @@ def test_kernel_agrees_with_reference_integration():
            "eta": np.zeros((n, 4))}
     run.system.run(n, 1, out, 0)
     u0, v0, a0, uv0, vv0, av0, p0, _, _ = run.state0
-    t, F, P = integrate_reference(run.model, run.vehicle, dt=cfg.dt, speed=cfg.speed,
+    t, F, P = integrate_reference(run.model, run.vehicle, dt=cfg.time_step, speed=cfg.speed,
                                   x_wheel0=run.x_wheel0, n_steps=n, alpha=cfg.alpha,
                                   state0=(u0, v0, a0, uv0, vv0, av0, p0),
                                   profile=run.profile, ramp=cfg.ramp_length)
@@ -119,7 +119,7 @@ def test_runaway_gives_clear_error(tmp_path):
     np.savetxt(p, np.column_stack([x, z]), delimiter=",", header="x,z", comments="")
     cfg = RunConfig(irregularity=(IrregularityComponent(spectrum="csv", file=str(p)),),
                     n_measured=2, chunk_steps=200)
-    with pytest.raises(SimulationDiverged, match=r"dt = 0\.00025 s.*highest natural frequency"):
+    with pytest.raises(SimulationDiverged, match=r"dt = 0\.000495 s.*highest natural frequency"):
         simulate(cfg)
 
 
@@ -147,7 +147,8 @@ def test_run_file_defaults_and_errors(tmp_path):
     cfg = load_run(p)
     assert cfg.speed == pytest.approx(88 / 3.6)
     assert cfg.irregularity[0].track_class == 5
-    assert cfg.vehicle == "a-type-1car" and cfg.dt == 2.5e-4
+    assert cfg.vehicle == "a-type-1car" and cfg.dt is None
+    assert cfg.time_step == pytest.approx(0.011 / (88 / 3.6))
     p.write_text("sped = 80\n", encoding="utf-8")
     with pytest.raises(ValueError, match="sped: unknown key"):
         load_run(p)

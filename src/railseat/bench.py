@@ -32,7 +32,7 @@ def _child(overrides: dict, queue) -> None:
     queue.put({
         "wall_time_s": wall, "simulated_time_s": sim_t, "real_time_factor": sim_t / wall,
         "steps": int(ds.attrs["n_steps"]), "steps_per_s": ds.attrs["n_steps"] / wall,
-        "dt_s": cfg.dt, "track_dofs": int(ds.attrs["n_dof_track"]),
+        "dt_s": cfg.time_step, "track_dofs": int(ds.attrs["n_dof_track"]),
         "vehicle_dofs": int(ds.attrs["n_dof_vehicle"]), "wheels": int(ds.sizes["wheel"]),
         "peak_memory_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
     })

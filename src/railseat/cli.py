@@ -652,7 +652,7 @@ def simulate_cmd(
     F = ds.fastening_force.where(ds.in_zone, drop=True)
     summary = {
         "output": str(output), "vehicle": cfg.vehicle, "track": cfg.track,
-        "speed_m_per_s": cfg.speed, "speed_km_per_h": cfg.speed * 3.6, "dt_s": cfg.dt,
+        "speed_m_per_s": cfg.speed, "speed_km_per_h": cfg.speed * 3.6, "dt_s": cfg.time_step,
         "simulated_time_s": float(ds.time[-1]), "wall_time_s": wall,
         "n_dof_track": int(ds.attrs["n_dof_track"]), "n_steps": int(ds.attrs["n_steps"]),
         "static_wheel_load_N": float(ds.static_wheel_load.max()),

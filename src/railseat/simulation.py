@@ -42,6 +42,11 @@ __all__ = ["PreparedRun", "RunConfig", "SimulationResult", "load_run", "prepare_
 
 SimulationResult = xr.Dataset
 
+#: Default travel of the vehicle per time step [m]. The halving test (README): at 80 and
+#: 120 km/h with irregularities, halving this changes the peak fastening force by < 0.2 %,
+#: every fastening's peak by < 0.5 % and the fitted A and B by < 1e-4.
+DEFAULT_TRAVEL_PER_STEP = 0.011
+
 DEFAULT_IRREGULARITY = (
     IrregularityComponent(spectrum="fra", track_class=6),
     IrregularityComponent(spectrum="sato", A=4.15e-8, wavelength_min=0.1, wavelength_max=1.0),
@@ -69,9 +74,9 @@ class RunConfig(BaseModel):
                                             description="nested changes of the track set")
     speed: Annotated[float, BeforeValidator(_speed)] = Field(
         80 / 3.6, gt=0, lt=150, description="train speed [m/s]")
-    dt: float = Field(2.5e-4, gt=0, le=1e-3, description="time step [s]; the default "
-                      "passes the halving test (peak fastening force changes < 0.1 % at "
-                      "80 km/h with irregularities)")
+    dt: float | None = Field(None, gt=0, le=1e-3, description="time step [s]; default "
+                             "(None): the vehicle advances 11 mm a step, at most 0.5 ms "
+                             "(0.495 ms at 80 km/h), justified by the halving test")
     alpha: float = Field(-0.05, ge=-1 / 3, le=0, description="HHT-α parameter [-]")
     irregularity: tuple[IrregularityComponent, ...] = Field(
         DEFAULT_IRREGULARITY, description="irregularity components; empty = smooth track")
@@ -89,6 +94,12 @@ class RunConfig(BaseModel):
 
     def to_json(self) -> str:
         return self.model_dump_json()
+
+    @property
+    def time_step(self) -> float:
+        """The time step used [s]: ``dt``, or 11 mm of travel capped at 0.5 ms."""
+        return self.dt if self.dt is not None else min(DEFAULT_TRAVEL_PER_STEP / self.speed,
+                                                       5e-4)
 
 
 def load_run(path: str | Path | None = None, **overrides) -> RunConfig:
@@ -147,7 +158,7 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
     model = build_track(track, n_bays=n_bays, elements_per_bay=cfg.elements_per_bay,
                         rail_model=cfg.rail_model)
     per = cfg.output_every
-    n_steps = int(math.ceil(travel / cfg.speed / cfg.dt / per)) * per
+    n_steps = int(math.ceil(travel / cfg.speed / cfg.time_step / per)) * per
     x_wheel0 = x_lead0 + offsets
 
     profile = None
@@ -168,7 +179,7 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
     dofs, N = model.rail_shape(x_wheel0)
     stored = np.arange(model.fastening_x.size) if cfg.measure_all else measured
     system = CoupledSystem.prepare(
-        model, veh, dt=cfg.dt, speed=cfg.speed, x_wheel0=x_wheel0, alpha=cfg.alpha,
+        model, veh, dt=cfg.time_step, speed=cfg.speed, x_wheel0=x_wheel0, alpha=cfg.alpha,
         profile=profile, ramp=cfg.ramp_length, measured=stored,
         contact_profile=cfg.contact_profile)
     if isinstance(veh, MovingLoads):
@@ -223,20 +234,15 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
     chunk = max(1, cfg.chunk_steps // cfg.output_every) * cfg.output_every
     while done < n_steps:
         m = min(chunk, n_steps - done)  # both multiples of output_every
+        k_prev = k
         k = system.run(m, cfg.output_every, out, k)
         done += m
-        u = system.u
-        bad = not (np.all(np.isfinite(u)) and np.all(np.isfinite(system.p)))
-        bad = bad or not np.all(np.isfinite(system.u_v))
-        runaway = bad or np.max(np.abs(u)) > 0.05 or np.max(system.p) > 50 * peak_static
-        if system.u_v.size and not bad:
-            runaway = runaway or np.max(np.abs(system.u_v)) > 1.0
-        if runaway:
+        if _runaway(system, out, k_prev, k, peak_static):
             raise SimulationDiverged(_divergence_message(model, cfg, done))
         if progress is not None:
             progress(done / n_steps)
     n_out = k
-    t = cfg.dt * cfg.output_every * np.arange(1, n_out + 1)
+    t = cfg.time_step * cfg.output_every * np.arange(1, n_out + 1)
     x_w = x_wheel0[None, :] + cfg.speed * t[:, None]
     ds = xr.Dataset(
         data_vars={
@@ -268,7 +274,7 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
             "irregularity_info": json.dumps(profile.info if profile else {}),
             "railseat_version": __version__,
             "scheme": f"HHT-alpha (alpha={cfg.alpha}), banded Cholesky, implicit Hertz",
-            "dt": cfg.dt, "speed": cfg.speed, "fastening_spacing": a,
+            "dt": cfg.time_step, "speed": cfg.speed, "fastening_spacing": a,
             "n_dof_track": model.n_dof, "n_dof_vehicle": nv, "n_steps": n_steps,
             "newton_iterations_per_step": float(system.stats[0] / max(done, 1)),
             "zone_first_fastening": int(measured[0]), "zone_last_fastening": int(measured[-1]),
@@ -281,6 +287,32 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
     return ds
 
 
+#: Runaway limits: a wheel–rail force above this multiple of the static wheel load, a rail
+#: deflection above RUNAWAY_RAIL_M, a vehicle displacement above RUNAWAY_VEHICLE_M.
+RUNAWAY_FORCE_FACTOR = 50.0
+RUNAWAY_RAIL_M = 0.05
+RUNAWAY_VEHICLE_M = 1.0
+
+
+def _runaway(system, out, k0: int, k1: int, peak_static: float) -> bool:
+    """NaN/inf in the state, or a runaway anywhere in the chunk just computed."""
+    state = (system.u, system.v, system.p, system.u_v)
+    if not all(np.all(np.isfinite(x)) for x in state):
+        return True
+    chunk = {key: arr[k0:k1] for key, arr in out.items()}
+    if any(c.size and not np.all(np.isfinite(c)) for c in chunk.values()):
+        return True
+    big = np.max(np.abs(system.u)) > RUNAWAY_RAIL_M
+    if chunk["P"].size:
+        big = big or chunk["P"].max() > RUNAWAY_FORCE_FACTOR * peak_static
+        big = big or np.abs(chunk["wr"]).max(initial=0.0) > RUNAWAY_RAIL_M
+    if system.u_v.size:
+        big = big or np.max(np.abs(system.u_v)) > RUNAWAY_VEHICLE_M
+        if chunk["zv"].size:
+            big = big or np.abs(chunk["zv"]).max() > RUNAWAY_VEHICLE_M
+    return bool(big)
+
+
 def _divergence_message(model, cfg: RunConfig, step: int) -> str:
     import scipy.sparse.linalg as spla
 
@@ -291,8 +323,9 @@ def _divergence_message(model, cfg: RunConfig, step: int) -> str:
         fmax_s = f"{fmax:.4g} Hz"
     except Exception:  # pragma: no cover - eigen solver failure is itself diagnostic
         fmax_s = "unknown"
-    return (f"simulation diverged after step {step} (t = {step * cfg.dt:.4g} s): NaN/inf or "
-            f"runaway response with dt = {cfg.dt:g} s; highest natural frequency of the "
+    dt = cfg.time_step
+    return (f"simulation diverged after step {step} (t = {step * dt:.4g} s): NaN/inf or "
+            f"runaway response with dt = {dt:g} s; highest natural frequency of the "
             f"track model {fmax_s}. Reduce dt or check the parameters (e.g. an "
             "irregularity that lifts the wheel far off the rail).")
 

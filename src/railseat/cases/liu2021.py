@@ -240,9 +240,9 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
               kind: str = "local", scheduler: str | None = None, progress=None) -> dict:
     """The whole case study from simulations: verification, sensitivity, design, report.
 
-    ``quick`` runs a coarse version (4 measured fastenings, dt = 0.5 ms, which still passes
-    the halving test) in about a minute; the full version measures 40 fastenings at the
-    default dt. Every run is cached in the study directories, so a rerun (or a resumed
+    ``quick`` runs a coarse version (4 measured fastenings) in well under a minute; the full
+    version measures 40 fastenings. Both use the default time step. Every run is cached in
+    the study directories, so a rerun (or a resumed
     interrupted run) recomputes nothing that finished.
     """
     from railseat.simulation import RunConfig
@@ -250,7 +250,7 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
-    base = RunConfig(n_measured=4, dt=5e-4) if quick else RunConfig(n_measured=40)
+    base = RunConfig(n_measured=4) if quick else RunConfig(n_measured=40)
     runner = {"kind": kind, "workers": workers, "scheduler": scheduler, "progress": progress}
     ver = verification(outdir / "verification")
     sens = sensitivity_study(base, outdir / "sensitivity", **runner)
@@ -278,7 +278,7 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         "# Liu et al. (2021) reproduced by railseat",
         "",
         f"{CITATION}. railseat {__version__}; {'quick' if quick else 'full'} run: one A-type "
-        f"car at {base.speed * 3.6:.0f} km/h, dt = {base.dt * 1e3:g} ms, "
+        f"car at {base.speed * 3.6:.0f} km/h, dt = {base.time_step * 1e3:.3g} ms, "
         f"{base.n_measured} measured fastenings, LSR by the bogie-half method (paper Fig. 3), "
         "irregularity FRA class 6 + Sato (the paper's Shanghai metro spectrum could not be "
         "sourced).",
