@@ -80,3 +80,19 @@ def test_rigid_and_with():
     assert t.rigid().base == "rigid"
     t2 = t.with_(fastening={"stiffness": "30 MN/m"})
     assert t2.fastening.stiffness == 30e6 and t2.fastening.spacing == t.fastening.spacing
+
+
+def test_example_files_load():
+    from pathlib import Path
+
+    from railseat.simulation import load_run
+    from railseat.studies import design_specs, load_study
+
+    ex = Path(__file__).parent.parent / "examples"
+    run = load_run(ex / "run-6car.toml")
+    assert run.vehicle == "a-type-6car" and run.track_overrides["fastening"]["stiffness"]
+    assert load_run(ex / "moving-load.toml").moving_loads == (70e3, 70e3)
+    study = load_study(ex / "study-design.toml")
+    d, specs = design_specs(study.base, [f.factor() for f in study.factors], study.center_runs)
+    assert d.m == 3 and len(specs) == 8 + 6 + 2
+    assert load_study(ex / "study-sensitivity.toml").change == 0.05

@@ -99,7 +99,7 @@ class LSRCurve:
                "n_points": int(self.x.size), "n_fastenings": int(np.unique(self.fastening).size),
                "peak_lsr_mean_curve": self.peak,
                "fastenings_over_1_percent": self.sharing_count(0.01),
-               "sum_over_fastenings_at_x0": float(np.sum(self(np.arange(-50, 51)))),
+               "sum_over_fastenings_within_x_max": float(np.sum(self(np.arange(-50, 51)))),
                "asymmetry": self.asymmetry, "peak_offset": self.peak_offset}
         if self.fit is not None:
             out.update({f"fit_{k}": v for k, v in self.fit.as_dict().items()})
