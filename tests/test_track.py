@@ -167,3 +167,16 @@ def test_continuous_subsoil_option(track):
     K_tb_only = build_track(cont.with_(subsoil={"stiffness": 1e-300})).K
     f_sub = (model.K - K_tb_only) @ u
     assert f_sub[n_rail::2].sum() == pytest.approx(1.0, rel=1e-9)
+
+
+def test_trackbed_rayleigh_damping_ratio():
+    # ζ(ω) = α/(2ω) + βω/2 must equal ζ_t at both reference frequencies (closed form)
+    from railseat.track import _rayleigh
+
+    zeta, f1, f2 = 0.05, 5.0, 200.0
+    al, be = _rayleigh(zeta, f1, f2)
+    for f in (f1, f2):
+        w = 2 * np.pi * f
+        assert al / (2 * w) + be * w / 2 == pytest.approx(zeta, rel=1e-12)
+    w = 2 * np.pi * np.sqrt(f1 * f2)  # and below ζ_t in between
+    assert al / (2 * w) + be * w / 2 < zeta

@@ -229,6 +229,8 @@ def _run_chunk(
     uvt = np.empty(nv)
     vvt = np.empty(nv)
     rv = np.empty(nv)
+    wu = np.empty(nv)
+    wv = np.empty(nv)
     av0 = np.empty(nv)
     J = np.empty((nw, nw))
     res = np.empty(nw)
@@ -267,11 +269,13 @@ def _run_chunk(
             for i in range(nv):
                 uvt[i] = u_v[i] + dt * v_v[i] + dt * dt * (0.5 - beta) * a_v[i]
                 vvt[i] = v_v[i] + dt * (1 - gamma) * a_v[i]
+            for k in range(nv):
+                wu[k] = (1 + alpha) * uvt[k] - alpha * u_v[k]
+                wv[k] = (1 + alpha) * vvt[k] - alpha * v_v[k]
             for i in range(nv):
                 s = gv[i]
                 for k in range(nv):
-                    s -= Kv[i, k] * ((1 + alpha) * uvt[k] - alpha * u_v[k])
-                    s -= Cv[i, k] * ((1 + alpha) * vvt[k] - alpha * v_v[k])
+                    s -= Kv[i, k] * wu[k] + Cv[i, k] * wv[k]
                 rv[i] = s
             for j in range(nw):
                 rv[wheel_dof[j]] += alpha * p[j]  # −α F_n with F_n = −p on wheels

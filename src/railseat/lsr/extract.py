@@ -157,14 +157,11 @@ def _bands(x, y, fid, grid, spacing_x):
     if not curves:
         raise ValueError("extract_lsr: no fastening history covers the requested range")
     C = np.array(curves)
-    with np.errstate(all="ignore"):
-        import warnings
-
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", RuntimeWarning)
-            mean = np.nanmean(C, axis=0)
-            p05 = np.nanpercentile(C, 5, axis=0)
-            p95 = np.nanpercentile(C, 95, axis=0)
+    mean, p05, p95 = (np.full(grid.size, np.nan) for _ in range(3))
+    have = np.any(np.isfinite(C), axis=0)  # grid points covered by at least one fastening
+    mean[have] = np.nanmean(C[:, have], axis=0)
+    p05[have] = np.nanpercentile(C[:, have], 5, axis=0)
+    p95[have] = np.nanpercentile(C[:, have], 95, axis=0)
     return mean, p05, p95
 
 
