@@ -476,7 +476,6 @@ class CoupledSystem:
     # vehicle (empty arrays for moving loads)
     Kv: np.ndarray
     Cv: np.ndarray
-    Mv: np.ndarray
     Sv_inv: np.ndarray
     gv: np.ndarray
     wheel_dof: np.ndarray
@@ -521,13 +520,13 @@ class CoupledSystem:
         moving = isinstance(vehicle, MovingLoads)
         if moving:
             z0 = np.zeros((0, 0))
-            Kv = Cv = Mv = Sv_inv = z0
+            Kv = Cv = Sv_inv = z0
             gv = np.zeros(0)
             wheel_dof = np.zeros(vehicle.n_wheels, dtype=np.int64)
             G = np.ones(vehicle.n_wheels)
         else:
-            Kv, Cv, Mv = vehicle.K, vehicle.C, vehicle.M
-            Sv = Mv + (1 + alpha) * (gamma * dt * Cv + beta * dt * dt * Kv)
+            Kv, Cv = vehicle.K, vehicle.C
+            Sv = vehicle.M + (1 + alpha) * (gamma * dt * Cv + beta * dt * dt * Kv)
             Sv_inv = np.linalg.inv(Sv)
             gv = vehicle.gravity_force.copy()
             wheel_dof = vehicle.wheel_dofs.astype(np.int64)
@@ -545,7 +544,7 @@ class CoupledSystem:
             dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=Kp, C=Cp, M=Mp, ab=ab, perm=perm,
             perm_inv=perm_inv, Xw=Xw, W=W, rail_x0=float(track_model.rail_x[0]),
             L=track_model.element_length, phi=track_model.phi, n_rail_dof=n_rail,
-            Kv=Kv, Cv=Cv, Mv=Mv, Sv_inv=Sv_inv, gv=gv, wheel_dof=wheel_dof, moving_loads=moving,
+            Kv=Kv, Cv=Cv, Sv_inv=Sv_inv, gv=gv, wheel_dof=wheel_dof, moving_loads=moving,
             G=G, x_wheel0=np.asarray(x_wheel0, float), speed=float(speed),
             profile_x0=0.0 if profile is None else profile.x0,
             profile_dx=1.0 if profile is None else profile.dx, profile_z=prof_z,
