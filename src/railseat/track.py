@@ -296,21 +296,22 @@ def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = N
     phi = 0.0 if euler else 12 * rail.bending_stiffness / (rail.shear_stiffness * L * L)
     Ke, Me = timoshenko_element(rail.bending_stiffness, rail.shear_stiffness,
                                 rail.mass_per_length, rail.rotary_inertia, L, euler=euler)
+    triplets: list[tuple] = []  # (rows, cols, k, c, m) of every contribution
+
+    def add(r, c, k, cdamp=0.0, m=0.0):
+        k = np.broadcast_to(np.asarray(k, float), np.shape(r))
+        triplets.append((r, c, k, np.broadcast_to(np.asarray(cdamp, float), k.shape),
+                         np.broadcast_to(np.asarray(m, float), k.shape)))
+
     r, c, kv, mv = _assemble_beam(n_el, Ke, Me, 0)
-    rows, cols, kvals, mvals = [r], [c], [kv], [mv]
-    cvals = [np.zeros_like(kv)]
+    add(r, c, kv, 0.0, mv)
     n_rail_dof = 2 * n_rail_nodes
     fast_rail = 2 * epb * np.arange(n_bays + 1)
     f = track.fastening
-    rigid = track.base == "rigid"
-    if rigid:
+    if track.base == "rigid":
         n_dof = n_rail_dof
         fast_base = np.full(n_bays + 1, -1)
-        rows.append(fast_rail)
-        cols.append(fast_rail)
-        kvals.append(np.full(n_bays + 1, f.stiffness))
-        cvals.append(np.full(n_bays + 1, f.damping))
-        mvals.append(np.zeros(n_bays + 1))
+        add(fast_rail, fast_rail, f.stiffness, f.damping)
     else:
         if track.trackbed is None or track.subsoil is None:
             raise ValueError(f"track {track.name!r}: base='trackbed' needs [trackbed] and "
@@ -319,39 +320,24 @@ def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = N
         Kt, Mt = euler_element(tb.youngs_modulus * tb.second_moment, tb.mass_per_length, a)
         al, be = _rayleigh(tb.damping_ratio, *tb.rayleigh_frequencies)
         r, c, kv, mv = _assemble_beam(n_bays, Kt, Mt, n_rail_dof)
-        rows.append(r)
-        cols.append(c)
-        kvals.append(kv)
-        mvals.append(mv)
-        cvals.append(al * mv + be * kv)
+        add(r, c, kv, al * mv + be * kv, mv)
         n_dof = n_rail_dof + 2 * (n_bays + 1)
         fast_base = n_rail_dof + 2 * np.arange(n_bays + 1)
         # fastening Kelvin elements between rail and trackbed
-        for (i, j, s) in ((fast_rail, fast_rail, 1), (fast_base, fast_base, 1),
-                          (fast_rail, fast_base, -1), (fast_base, fast_rail, -1)):
-            rows.append(i)
-            cols.append(j)
-            kvals.append(np.full(n_bays + 1, s * f.stiffness))
-            cvals.append(np.full(n_bays + 1, s * f.damping))
-            mvals.append(np.zeros(n_bays + 1))
+        for (i, j, sgn) in ((fast_rail, fast_rail, 1), (fast_base, fast_base, 1),
+                            (fast_rail, fast_base, -1), (fast_base, fast_rail, -1)):
+            add(i, j, sgn * f.stiffness, sgn * f.damping)
         if ss.distribution == "discrete":
             # one subsoil spring-damper under every trackbed node (fastening position)
-            rows.append(fast_base)
-            cols.append(fast_base)
-            kvals.append(np.full(n_bays + 1, ss.stiffness))
-            cvals.append(np.full(n_bays + 1, ss.damping))
-            mvals.append(np.zeros(n_bays + 1))
+            add(fast_base, fast_base, ss.stiffness, ss.damping)
         else:
             # Winkler foundation k_s/a [N/m²] with the consistent element matrix, which has
             # the shape of the Euler–Bernoulli consistent mass matrix (ρA → k)
             _, Wk = euler_element(1.0, ss.stiffness / a, a)
             _, Wc = euler_element(1.0, ss.damping / a, a)
             r, c, wk, wc = _assemble_beam(n_bays, Wk, Wc, n_rail_dof)
-            rows.append(r)
-            cols.append(c)
-            kvals.append(wk)
-            cvals.append(wc)
-            mvals.append(np.zeros_like(wk))
+            add(r, c, wk, wc)
+    rows, cols, kvals, cvals, mvals = (list(t) for t in zip(*triplets, strict=True))
     R, Cc = np.concatenate(rows), np.concatenate(cols)
     shape = (n_dof, n_dof)
     K = sp.csr_matrix((np.concatenate(kvals), (R, Cc)), shape=shape)
