@@ -93,6 +93,6 @@ def test_example_files_load():
     assert run.vehicle == "a-type-6car" and run.track_overrides["fastening"]["stiffness"]
     assert load_run(ex / "moving-load.toml").moving_loads == (70e3, 70e3)
     study = load_study(ex / "study-design.toml")
-    d, specs = design_specs(study.base, [f.factor() for f in study.factors], study.center_runs)
+    d, specs = design_specs(study.base, list(study.factors), study.center_runs)
     assert d.m == 3 and len(specs) == 8 + 6 + 2
     assert load_study(ex / "study-sensitivity.toml").change == 0.05

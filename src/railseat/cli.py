@@ -270,7 +270,7 @@ def design_cmd(
     sc = _load_study_or_exit(study)
     out = outdir or Path(sc.outdir or "out/design")
     res = _run_study_command("design runs", design_study, sc.base, out,
-                             factors=[f.factor() for f in sc.factors],
+                             factors=list(sc.factors),
                              center_runs=sc.center_runs, fraction=sc.fraction, method=sc.method,
                              **_executor_options(workers, dask_local, scheduler))
     if as_json:

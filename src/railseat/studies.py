@@ -35,7 +35,7 @@ from railseat.study.runner import RunSpec, run_hash, run_study
 from railseat.study.sensitivity import coefficient_sensitivity, lsr_sensitivity
 
 __all__ = ["DEFAULT_FACTORS", "TABLE3_PARAMETERS", "design_specs", "design_study",
-           "sensitivity_specs", "sensitivity_study", "FactorSpec", "StudyConfig", "load_study"]
+           "sensitivity_specs", "sensitivity_study", "StudyConfig", "load_study"]
 
 TABLE3_PARAMETERS = ("speed", "axle_load", "fastening_stiffness", "fastening_damping",
                      "fastening_spacing", "trackbed_modulus", "subsoil_stiffness")
@@ -254,18 +254,6 @@ def _prediction_errors(model, d, specs, res, outdir: Path) -> pd.DataFrame:
 #     speed = "80 km/h"
 
 
-class FactorSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
-    name: str
-    unit: str
-    lower: float
-    upper: float
-    symbol: str = ""
-
-    def factor(self) -> Factor:
-        return Factor(self.name, self.unit, self.lower, self.upper, self.symbol)
-
-
 class StudyConfig(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
     outdir: str | None = None
@@ -274,10 +262,7 @@ class StudyConfig(BaseModel):
     parameters: tuple[str, ...] = ("speed", "axle_load", "fastening_stiffness",
                                    "fastening_damping", "fastening_spacing", "trackbed_modulus",
                                    "subsoil_stiffness")
-    factors: tuple[FactorSpec, ...] = (
-        FactorSpec(name="fastening_stiffness", unit="MN/m", lower=20, upper=50, symbol="k_f"),
-        FactorSpec(name="fastening_spacing", unit="m", lower=0.50, upper=0.65, symbol="a"),
-    )
+    factors: tuple[Factor, ...] = DEFAULT_FACTORS  # validated by Factor.__post_init__
     center_runs: int = Field(2, ge=1)
     fraction: Literal["full", "half"] = "full"
     base: RunConfig = RunConfig()
