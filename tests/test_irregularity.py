@@ -110,3 +110,14 @@ def test_bad_components():
         generate_profile([_comp(spectrum="fra", track_class=6)], 100, dx=0.1)
     assert isinstance(_comp(spectrum="fitted7", coefficients=(1, 1, 1, 1, 1, 1, 1))
                       .spectrum_object(), Spectrum)
+
+
+def test_china_ballastless_coefficients_are_continuous():
+    # TB/T 3352-2014 is a piecewise power law that is continuous at its breakpoints: a
+    # transcription error in any A or n would show as a jump (independent check of the
+    # tabulated values)
+    from railseat.irregularity import _CHINA_V, china_ballastless_vertical
+
+    for fb in _CHINA_V[0]:
+        lo, hi = china_ballastless_vertical([fb * (1 - 1e-9), fb * (1 + 1e-9)])
+        assert lo == pytest.approx(hi, rel=0.01), fb

@@ -180,3 +180,17 @@ def test_trackbed_rayleigh_damping_ratio():
         assert al / (2 * w) + be * w / 2 == pytest.approx(zeta, rel=1e-12)
     w = 2 * np.pi * np.sqrt(f1 * f2)  # and below ζ_t in between
     assert al / (2 * w) + be * w / 2 < zeta
+
+
+@pytest.mark.parametrize("xi", [0.25, 0.5, 0.8])
+def test_shape_functions_give_exact_cantilever_deflection(xi):
+    # one element clamped at node 1, unit load at s = ξL through the consistent load vector
+    # N(ξ): the tip deflection must equal the closed form s²(3L − s)/(6EI) + s/(κGA)
+    # (Timoshenko cantilever, load at s), which checks N against K independently
+    EI, kGA, L = 6.6e6, 2.4e8, 0.8
+    K, _ = timoshenko_element(EI, kGA, 60.0, 0.25, L)
+    phi = 12 * EI / (kGA * L * L)
+    N = timoshenko_shape(xi, L, phi)
+    w = np.linalg.solve(K[2:, 2:], N[2:])
+    s = xi * L
+    assert w[0] == pytest.approx(s**2 * (3 * L - s) / (6 * EI) + s / kGA, rel=1e-12)

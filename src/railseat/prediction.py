@@ -24,7 +24,7 @@ import numpy as np
 
 from railseat.lsr.fit import lsr_function
 from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
-from railseat.study.regression import ResponseSurface, _check_domain, _gather
+from railseat.study.regression import ResponseSurface, gather_values, warn_outside_domain
 from railseat.vehicle import GRAVITY
 
 __all__ = ["Prediction", "PredictionModel", "builtin_model"]
@@ -137,9 +137,9 @@ class PredictionModel:
     # ------------------------------------------------------------------ predict
     def coefficient(self, response: str, *args, check_domain: bool = True, **kwargs):
         """A or B at actual factor values (keywords by factor name, in factor units)."""
-        vals = _gather(self.factors, args, kwargs)
+        vals = gather_values(self.factors, args, kwargs)
         if check_domain:
-            _check_domain(self.factors, vals)
+            warn_outside_domain(self.factors, vals)
         d = self.design
         arrays = np.broadcast_arrays(*(vals[f.name] for f in self.factors))
         z = d.encode(np.stack(arrays, axis=-1))

@@ -30,7 +30,7 @@ import xarray as xr
 from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
 
 from railseat.irregularity import IrregularityComponent, generate_profile
-from railseat.params import ParameterError, _validate, load_consist, load_track, read_toml_file
+from railseat.params import ParameterError, load_consist, load_track, read_toml_file, validate
 from railseat.solver import CoupledSystem, SimulationDiverged
 from railseat.track import build_track
 from railseat.units import to_si
@@ -106,7 +106,7 @@ def load_run(path: str | Path | None = None, **overrides) -> RunConfig:
     """Read a run file (TOML); missing fields take the paper's reference-case defaults."""
     data = read_toml_file(path, "run file")
     data.update(overrides)
-    return _validate(RunConfig, data, f"run file {path}" if path else "run configuration")
+    return validate(RunConfig, data, f"run file {path}" if path else "run configuration")
 
 
 def _vehicle(cfg: RunConfig):

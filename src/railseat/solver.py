@@ -164,19 +164,18 @@ def _small_solve(A, b, x):
 
 
 @numba.njit(cache=True)
-def _shape(x, x_start, L, phi):
-    """Rail element index and the 4 Timoshenko shape functions at x."""
+def _shape(x, x_start, L, phi, N):
+    """Rail element index at x; writes the 4 Timoshenko shape functions into N."""
     e = int(np.floor((x - x_start) / L))
     xi = (x - x_start) / L - e
     a = 1.0 / (1.0 + phi)
     x2 = xi * xi
     x3 = x2 * xi
-    N = np.empty(4)
     N[0] = a * (2 * x3 - 3 * x2 - phi * xi + 1 + phi)
     N[1] = a * L * (x3 - (2 + phi / 2) * x2 + (1 + phi / 2) * xi)
     N[2] = a * (-2 * x3 + 3 * x2 + phi * xi)
     N[3] = a * L * (x3 - (1 - phi / 2) * x2 - (phi / 2) * xi)
-    return e, N
+    return e
 
 
 @numba.njit(cache=True)
@@ -208,7 +207,7 @@ def _run_chunk(
     # irregularity
     x0g, dxg, zg, ramp,
     # output
-    out_every, f_rail, f_base, kf, cf, meas_rail, meas_base,
+    out_every, kf, cf, meas_rail, meas_base,
     out_F, out_P, out_wr, out_zv, out_eta, out_i0, stats,
 ):
     n = u.size
@@ -258,11 +257,10 @@ def _run_chunk(
         # ---- contact geometry at n+1
         for j in range(nw):
             xj = x_wheel0[j] + s_travel
-            e, N = _shape(xj, rail_x0, L, phi)
+            e = _shape(xj, rail_x0, L, phi, Ns[j])
             for q in range(4):
                 dofs[j, q] = perm_inv[2 * e + q]
                 rdofs[j, q] = 2 * e + q
-                Ns[j, q] = N[q]
             eta[j] = _irr(xj, s_travel, x0g, dxg, zg, ramp)
         if not moving_loads:
             # vehicle predictor
@@ -333,13 +331,11 @@ def _run_chunk(
                 stats[0] += 1.0
                 if err < 1e-10 * scale:
                     break
-            # vehicle update
-            for j in range(nw):
-                rv[wheel_dof[j]] -= (1 + alpha) * p[j]
+            # vehicle update: a_v = av0 − (1+α) Σ_j S_v⁻¹[:, w_j] p_j
             for i in range(nv):
-                s = 0.0
-                for k in range(nv):
-                    s += Sv_inv[i, k] * rv[k]
+                s = av0[i]
+                for j in range(nw):
+                    s -= (1 + alpha) * Sv_inv[i, wheel_dof[j]] * p[j]
                 a_v[i] = s
                 u_v[i] = uvt[i] + beta * dt * dt * s
                 v_v[i] = vvt[i] + gamma * dt * s
@@ -589,7 +585,7 @@ class CoupledSystem:
             self.u_v, self.v_v, self.a_v,
             self.x_wheel0, self.speed, self.G, self.moving_loads, self.p, self.p_dofs, self.p_N,
             self.profile_x0, self.profile_dx, self.profile_z, self.ramp,
-            int(out_every), 0, 0, self.kf, self.cf, self.meas_rail, self.meas_base,
+            int(out_every), self.kf, self.cf, self.meas_rail, self.meas_base,
             outputs["F"], outputs["P"], outputs["wr"], outputs["zv"], outputs["eta"],
             int(i0), self.stats,
         )

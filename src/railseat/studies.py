@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field
 
-from railseat.params import _validate, read_toml_file
+from railseat.params import read_toml_file, validate
 from railseat.prediction import PredictionModel
 from railseat.simulation import RunConfig
 from railseat.study import parameters as P
@@ -272,4 +272,4 @@ def load_study(path: str | Path | None = None, **overrides) -> StudyConfig:
     """Read a study file (TOML); missing fields take the paper's study on the reference case."""
     data = read_toml_file(path, "study file")
     data.update({k: v for k, v in overrides.items() if v is not None})
-    return _validate(StudyConfig, data, f"study file {path}" if path else "study")
+    return validate(StudyConfig, data, f"study file {path}" if path else "study")

@@ -24,6 +24,7 @@ from railseat.units import to_si
 __all__ = [
     "Consist", "Fastening", "ParameterError", "RailSection", "Subsoil", "Track", "Trackbed",
     "Vehicle", "available", "load_consist", "load_rail", "load_track", "load_vehicle",
+    "read_toml_file", "validate",
 ]
 
 _ROOT = files("railseat") / "params"
@@ -162,7 +163,7 @@ class Track(_Model):
                 data[key] = {**data[key], **val}
             else:
                 data[key] = val
-        return _validate(Track, data, f"track {self.name!r}")
+        return validate(Track, data, f"track {self.name!r}")
 
     def rigid(self) -> Track:
         """The same track on a rigid base."""
@@ -211,7 +212,7 @@ class Vehicle(_Model):
         for k in ("carbody_mass", "carbody_pitch_inertia", "bogie_mass", "bogie_pitch_inertia",
                   "wheelset_mass", "axle_box_mass"):
             d[k] *= factor
-        return _validate(Vehicle, d, f"vehicle {self.name!r}")
+        return validate(Vehicle, d, f"vehicle {self.name!r}")
 
 
 class Consist(_Model):
@@ -253,7 +254,9 @@ def _describe(model: type[BaseModel], loc: tuple) -> str:
     return out
 
 
-def _validate(model: type[BaseModel], data: dict, where: str):
+def validate(model: type[BaseModel], data: dict, where: str):
+    """Validate ``data`` into ``model``; errors become one :class:`ParameterError` naming
+    each key, its value, its unit and its allowed range."""
     try:
         return model.model_validate(data)
     except ValidationError as exc:
@@ -309,7 +312,7 @@ def _read(kind: str, name_or_path: str | Path) -> tuple[dict, str]:
 def load_vehicle(name_or_path: str | Path = "a-type-metro") -> Vehicle:
     """Load a vehicle parameter set by built-in name or from a TOML file."""
     data, where = _read("vehicles", name_or_path)
-    return _validate(Vehicle, data, where)
+    return validate(Vehicle, data, where)
 
 
 def load_consist(name_or_path: str | Path = "a-type-1car") -> Consist:
@@ -325,13 +328,13 @@ def load_consist(name_or_path: str | Path = "a-type-1car") -> Consist:
         return Consist(name=v.name, cars=[v], roles=[""])
     data["cars"] = [load_vehicle(c).model_dump() if isinstance(c, str) else c
                     for c in data.get("cars", [])]
-    return _validate(Consist, data, where)
+    return validate(Consist, data, where)
 
 
 def load_rail(name_or_path: str | Path = "chn60") -> RailSection:
     """Load a rail section by built-in name or from a TOML file."""
     data, where = _read("rails", name_or_path)
-    return _validate(RailSection, data, where)
+    return validate(RailSection, data, where)
 
 
 def load_track(name_or_path: str | Path = "shijiazhuang-line1-monolithic", **overrides) -> Track:
@@ -344,6 +347,6 @@ def load_track(name_or_path: str | Path = "shijiazhuang-line1-monolithic", **ove
     rail = data.get("rail", "chn60")
     if isinstance(rail, str):
         data["rail"] = load_rail(rail).model_dump()
-    track = _validate(Track, data, where)
+    track = validate(Track, data, where)
     return track.with_(**overrides) if overrides else track
 

@@ -25,8 +25,8 @@ from scipy import stats
 from railseat.study.design import Factor, OrthogonalDesign
 
 __all__ = [
-    "ActualPolynomial", "DomainWarning", "ResponseSurface", "fit_response_surface",
-    "relative_errors",
+    "ActualPolynomial", "DomainWarning", "ResponseSurface",
+    "fit_response_surface", "gather_values", "relative_errors", "warn_outside_domain",
 ]
 
 
@@ -34,7 +34,8 @@ class DomainWarning(UserWarning):
     """A prediction point lies outside the range a regression was built on."""
 
 
-def _check_domain(factors: tuple[Factor, ...], values: dict[str, np.ndarray]) -> None:
+def warn_outside_domain(factors: tuple[Factor, ...], values: dict[str, np.ndarray]) -> None:
+    """Warn (:class:`DomainWarning`) for every factor whose values leave its range."""
     for f in factors:
         v = np.asarray(values[f.name], dtype=float)
         tol = 1e-9 * (f.upper - f.lower)
@@ -47,7 +48,10 @@ def _check_domain(factors: tuple[Factor, ...], values: dict[str, np.ndarray]) ->
             )
 
 
-def _gather(factors: tuple[Factor, ...], args: tuple, kwargs: dict) -> dict[str, np.ndarray]:
+def gather_values(factors: tuple[Factor, ...], args: tuple, kwargs: dict
+                  ) -> dict[str, np.ndarray]:
+    """Factor values by name (positional, dict or keywords; unit strings converted to each
+    factor's unit); unknown or missing factors raise ``TypeError``."""
     names = [f.name for f in factors]
     if args and kwargs:
         raise TypeError("give factor values either positionally or by name, not both")
@@ -95,9 +99,9 @@ class ActualPolynomial:
 
     def predict(self, *args, check_domain: bool = True, **kwargs) -> np.ndarray:
         """Evaluate at actual factor values (keywords by factor name, in factor units)."""
-        vals = _gather(self.factors, args, kwargs)
+        vals = gather_values(self.factors, args, kwargs)
         if check_domain:
-            _check_domain(self.factors, vals)
+            warn_outside_domain(self.factors, vals)
         xs = [vals[f.name] for f in self.factors]
         out = 0.0
         for exps, c in self.terms.items():
@@ -183,9 +187,9 @@ class ResponseSurface:
         the factor, its range and its unit. Strings with units (``"40 MN/m"``) are
         converted to the factor's unit.
         """
-        vals = _gather(self.factors, args, kwargs)
+        vals = gather_values(self.factors, args, kwargs)
         if check_domain:
-            _check_domain(self.factors, vals)
+            warn_outside_domain(self.factors, vals)
         arrays = np.broadcast_arrays(*(vals[f.name] for f in self.factors))
         z = self.design.encode(np.stack(arrays, axis=-1))
         return self.predict_coded(z)
