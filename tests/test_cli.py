@@ -101,7 +101,7 @@ def test_predict_json_units_and_warning():
 
 def test_rsl_csv(tmp_path):
     out = tmp_path / "rsl.csv"
-    r = runner.invoke(app, ["rsl", "liu2021", "--consist", "a-type-1car", "--speed", "80",
+    r = runner.invoke(app, ["rsl", "liu2021", "--consist", "a-type-1car", "--speed", "80 km/h",
                             "-o", str(out), "--n-fastenings", "2", "--json"])
     assert r.exit_code == 0, r.output
     s = json.loads(r.stdout)

@@ -53,11 +53,13 @@ def test_variance_equals_integral_of_psd():
     prof = generate_profile([c], L, dx=dx, seed=3)
     n = prof.z.size
     fk = np.arange(n // 2) / (n * dx)
-    discrete = np.sum(c.spectrum_object().psd_f(fk)) / (n * dx)  # Σ S_f Δf, Δf = 1/L
-    assert np.var(prof.z) + np.mean(prof.z) ** 2 == pytest.approx(discrete, rel=1e-9)
-    # and the discrete sum (Δf = 5e-5 1/m) approximates the band integral ∫S df; the
-    # rectangle rule on this ∝ f⁻⁴ spectrum errs by about Δf/f_low ≈ 0.5 %
-    assert discrete == pytest.approx(c.spectrum_object().variance(), rel=0.01)
+    rect = np.sum(c.spectrum_object().psd_f(fk)) / (n * dx)  # Σ S_f Δf, Δf = 1/L
+    # each line carries the integral of S over its bin: the mean square of the sample is
+    # the band integral ∫S df (log-grid trapezoid, 1e-6), and close to the rectangle sum
+    # (which errs by ~Δf/f_low ≈ 0.5 % on this ∝ f⁻⁴ spectrum)
+    band = c.spectrum_object().variance()
+    assert np.mean(prof.z ** 2) == pytest.approx(band, rel=1e-4)
+    assert rect == pytest.approx(band, rel=0.01)
 
 
 def test_fra_class6_rms():
@@ -90,13 +92,47 @@ def test_superposition_and_csv(tmp_path):
     x = np.linspace(0, 10, 101)
     p.write_text("x,z\n" + "\n".join(f"{xi},{1e-3 * np.sin(xi)}" for xi in x), encoding="utf-8")
     prof = read_profile_csv(p)
+    assert prof.dx == pytest.approx(0.1)  # its own sampling, not resampled
     assert prof(5.0) == pytest.approx(1e-3 * np.sin(5.0), abs=1e-6)
-    both = generate_profile([_comp(spectrum="csv", file=str(p))], 10, 0.01, seed=0)
+    assert read_profile_csv(p, "height")(5.0) == pytest.approx(-1e-3 * np.sin(5.0), abs=1e-6)
+    both = generate_profile([_comp(spectrum="csv", file=str(p), sign="dip")], 10, 0.01, seed=0)
+    assert both.dx == pytest.approx(0.1)
     assert both(2.0) == pytest.approx(1e-3 * np.sin(2.0), abs=1e-6)
-    bad = tmp_path / "bad.csv"
-    bad.write_text("pos,height\n0,0\n1,0\n", encoding="utf-8")
-    with pytest.raises(ValueError, match="columns x"):
-        read_profile_csv(bad)
+    with pytest.raises(ValueError, match=r"covers x = 0…10 m, but the run needs 0…20 m"):
+        generate_profile([_comp(spectrum="csv", file=str(p), sign="dip")], 20, 0.01)
+    with pytest.raises(ValueError, match="needs 'sign'"):
+        _comp(spectrum="csv", file=str(p))
+
+
+@pytest.mark.parametrize("body, match", [
+    ("pos,height\n0,0\n1,0\n", "needs columns x"),
+    ("x,z\n0,0\n0.1,0\n0.1,0\n0.2,0\n", r"duplicate x = 0\.1 m"),
+    ("x,z\n0,0\n0.2,0\n0.1,0\n0.3,0\n", "not sorted"),
+    ("x,z\n0,0\n0.1,0\n0.2,0\n0.5,0\n0.6,0\n", "a gap"),
+    ("x,z\n0,0\n0.1,nan\n0.2,0\n", "row 3 is not a finite number"),
+    ("x,z\n0,0\n", "at least two rows"),
+    ("", "empty"),
+])
+def test_bad_profiles_are_refused(tmp_path, body, match):
+    p = tmp_path / "bad.csv"
+    p.write_text(body, encoding="utf-8")
+    with pytest.raises(ValueError, match=match):
+        read_profile_csv(p)
+
+
+def test_run_profile_holds_the_whole_band_and_common_random_numbers():
+    # the FRA band reaches 304.8 m; a 60 m model used to cap it at the model length and
+    # lose ~40 % of the variance. Now the profile's period holds the band: its RMS over the
+    # period equals the band integral (the discrete sum, Δf = 1/period, within 3 %)
+    from railseat.simulation import DEFAULT_IRREGULARITY, run_profile
+
+    a = run_profile(DEFAULT_IRREGULARITY, 60.0, seed=0)
+    assert a.info["period_m"] >= 4 * 304.8
+    assert a.info["sample_rms_m"] == pytest.approx(a.info["band_rms_m"], rel=0.03)
+    # common random numbers: another model length (another spacing) draws the same profile
+    b = run_profile(DEFAULT_IRREGULARITY, 75.0, seed=0)
+    assert np.array_equal(a.z, b.z)
+    assert not np.array_equal(a.z, run_profile(DEFAULT_IRREGULARITY, 60.0, seed=1).z)
 
 
 def test_bad_components():

@@ -50,7 +50,13 @@ def test_units():
     ("changes", "match"),
     [
         ({"fastening": {"stiffness": -4e7}}, r"fastening\.stiffness = -40000000\.0.*\[N/m\].*> 0"),
-        ({"fastening": {"spacing": 0}}, r"fastening\.spacing = 0.*\[m\].*> 0\.1"),
+        ({"fastening": {"spacing": 0}}, r"fastening\.spacing = 0 m is outside the plausible "
+                                         r"range 0\.3–1\.2 m"),
+        ({"fastening": {"stiffness": 25}}, r"fastening\.stiffness = 25 N/m is outside the "
+                                           r"plausible range 1–1000 MN/m; did you mean 25 MN/m"),
+        ({"fastening": {"stiffness": True}}, r"fastening\.stiffness: expected a number"),
+        ({"fastening": {"stiffness": "nan MN/m"}}, r"not a finite number"),
+        ({"fastening": {"spacing": [0.6]}}, r"fastening\.spacing: expected a number"),
         ({"fastening": {"stifness": 4e7}}, r"fastening\.stifness: unknown key"),
         ({"fastening": {"stiffness": "40 MPa"}}, r"is a pressure, but this field is a stiffness"),
         ({"trackbed": {"damping_ratio": 1.5}}, r"trackbed\.damping_ratio = 1\.5.*< 1"),
@@ -66,13 +72,51 @@ def test_missing_value_and_bad_files(tmp_path):
     p = tmp_path / "t.toml"
     p.write_text('name = "x"\nrail = "chn60"\n[fastening]\nstiffness = "40 MN/m"\n'
                  'spacing = "0.6 m"\n', encoding="utf-8")
-    with pytest.raises(ParameterError, match=r"fastening\.damping: missing value .*N·s/m"):
+    with pytest.raises(ParameterError, match=r"fastening\.damping: missing value .*N\*s/m"):
         load_track(p)
     p.write_text("name = \n", encoding="utf-8")
     with pytest.raises(ParameterError, match="not valid TOML"):
         load_track(p)
     with pytest.raises(ParameterError, match="no track parameter set 'nowhere'"):
         load_track("nowhere")
+
+
+@pytest.mark.parametrize("content, match", [
+    (b"", "the file is empty"),
+    (b"  \n\n", "the file is empty"),
+    (b"\x89HDF\r\n\x1a\n\x00\x00", "a binary file"),
+    ("name = 'k\u00f6ln'".encode("latin-1"), "not UTF-8"),
+    (b"[fastening\nstiffness = 1", "not valid TOML"),
+])
+def test_bad_track_files_are_named(tmp_path, content, match):
+    p = tmp_path / "bad.toml"
+    p.write_bytes(content)
+    with pytest.raises(ParameterError, match=rf"track file .*bad\.toml: {match}"):
+        load_track(p)
+
+
+def test_missing_and_directory_files(tmp_path):
+    with pytest.raises(ParameterError, match=r"track file .*nope\.toml: no such file"):
+        load_track(tmp_path / "nope.toml")
+    d = tmp_path / "dir.toml"
+    d.mkdir()
+    with pytest.raises(ParameterError, match="not a regular file"):
+        load_track(d)
+
+
+def test_relative_rail_resolves_against_the_track_file(tmp_path, monkeypatch):
+    sub = tmp_path / "sets"
+    sub.mkdir()
+    (sub / "myrail.toml").write_text(
+        'name = "r"\nmass_per_length = "60 kg/m"\nyoungs_modulus = "206 GPa"\n'
+        'second_moment = "3217 cm^4"\narea = "77 cm^2"\nshear_modulus = "79 GPa"\n'
+        'shear_coefficient = 0.4\n', encoding="utf-8")
+    (sub / "t.toml").write_text(
+        'name = "x"\nrail = "myrail.toml"\nbase = "rigid"\n[fastening]\n'
+        'stiffness = "40 MN/m"\ndamping = 0\nspacing = "0.6 m"\n', encoding="utf-8")
+    monkeypatch.chdir(tmp_path)  # the rail file is not in the working directory
+    t = load_track("sets/t.toml")
+    assert t.rail.second_moment == pytest.approx(3217e-8)
 
 
 def test_rigid_and_with():

@@ -48,7 +48,7 @@ def test_lack_of_fit_with_replicated_centre(paper):
 def test_coded_and_actual_forms_agree(paper, rng):
     for s in paper["surfaces"].values():
         poly = s.to_actual_units()
-        kf = rng.uniform(20, 50, 200)
+        kf = rng.uniform(20e6, 50e6, 200)  # SI [N/m]
         a = rng.uniform(0.5, 0.65, 200)
         assert np.allclose(poly(fastening_stiffness=kf, fastening_spacing=a),
                            s.predict(fastening_stiffness=kf, fastening_spacing=a),
@@ -72,19 +72,22 @@ def test_actual_form_of_a_known_polynomial():
 
 def test_predict_outside_domain_warns_with_factor_and_unit(paper):
     s = paper["surfaces"]["A"]
-    with pytest.warns(DomainWarning, match=r"fastening_stiffness .* 20…50 MN/m"):
-        s.predict(fastening_stiffness=40.73e6, fastening_spacing=0.6)
+    with pytest.warns(DomainWarning, match=r"fastening_stiffness = 60…60 MN/m .* 20…50 MN/m"):
+        s.predict(fastening_stiffness=60e6, fastening_spacing=0.6)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
+        s.predict(fastening_stiffness=40.73e6, fastening_spacing=0.6)
+    # a bare number is SI: 40.73 alone is 40.73 N/m, refused with the unit probably meant
+    with pytest.raises(ValueError, match=r"40\.73 N/m is outside .*did you mean 40\.73 MN/m"):
         s.predict(fastening_stiffness=40.73, fastening_spacing=0.6)
 
 
 def test_predict_accepts_unit_strings(paper):
     s = paper["surfaces"]["A"]
     a = s.predict(fastening_stiffness="40730 kN/m", fastening_spacing="600 mm")
-    b = s.predict(fastening_stiffness=40.73, fastening_spacing=0.6)
+    b = s.predict(fastening_stiffness=40.73e6, fastening_spacing=0.6)
     assert a == pytest.approx(b)
-    with pytest.raises(ValueError, match="cannot convert"):
+    with pytest.raises(ValueError, match="is a pressure, but this field is a stiffness"):
         s.predict(fastening_stiffness="40 MPa", fastening_spacing=0.6)
     with pytest.raises(TypeError, match="unknown factor"):
         s.predict(kf=40, fastening_spacing=0.6)

@@ -8,7 +8,14 @@ import xarray as xr
 
 from railseat.irregularity import IrregularityComponent
 from railseat.lsr.static import static_reactions
-from railseat.simulation import RunConfig, load_run, prepare_run, simulate, write_netcdf
+from railseat.simulation import (
+    RunConfig,
+    load_run,
+    prepare_run,
+    result_summary,
+    simulate,
+    write_netcdf,
+)
 from railseat.solver import SimulationDiverged, integrate_reference
 
 
@@ -96,12 +103,15 @@ def test_kernel_agrees_with_reference_integration():
 
 
 def test_loss_of_contact_over_a_deep_dip(tmp_path):
-    # a 3 mm deep, 0.3 m long dip with steep flanks: the wheel leaves the rail
+    # a 3 mm deep, 0.4 m long dip with 5 cm cosine flanks: the wheel cannot follow it
+    # (free fall over the dip's 18 ms at 80 km/h is ~1.6 mm) and leaves the rail
     x = np.arange(0, 80, 0.01)
-    z = np.where((x > 40.0) & (x < 40.3), 3e-3, 0.0)
+    ramp = np.clip(np.minimum(x - 40.0, 40.4 - x) / 0.05, 0, 1)
+    z = 3e-3 * 0.5 * (1 - np.cos(np.pi * ramp))
     p = tmp_path / "dip.csv"
     np.savetxt(p, np.column_stack([x, z]), delimiter=",", header="x,z", comments="")
-    cfg = RunConfig(irregularity=(IrregularityComponent(spectrum="csv", file=str(p)),),
+    cfg = RunConfig(irregularity=(IrregularityComponent(spectrum="csv", file=str(p),
+                                                        sign="dip"),),
                     n_measured=4)
     ds = simulate(cfg)
     P = ds.wheel_rail_force.values
@@ -109,6 +119,46 @@ def test_loss_of_contact_over_a_deep_dip(tmp_path):
     assert np.all(lost > 0)  # every wheel flew over the dip for a while
     assert np.all(np.isfinite(P)) and np.all(P >= 0)
     assert P.max() > 1.3 * ds.static_wheel_load.max()  # and landed with an impact
+    # the loss of contact is recorded in the result and warned about in its summary
+    assert ds.attrs["lost_contact_wheel_steps"] == lost.sum()  # every step is stored
+    assert 39.9 < ds.attrs["lost_contact_first_x_m"] < 40.4
+    summary = result_summary(ds)
+    assert "loss of wheel–rail contact" in summary["warnings"][0]
+
+
+@pytest.mark.parametrize("depth", [0.2])
+def test_a_wheel_in_a_hole_stops_the_run(tmp_path, depth):
+    # a hole 0.5 m long: the wheel drops in and hits the far edge with a force far beyond
+    # what Hertz contact on a linear track models (> 10 × the static wheel load)
+    x = np.arange(0, 80, 0.01)
+    z = np.where((x > 40.0) & (x < 40.5), depth, 0.0)
+    p = tmp_path / "hole.csv"
+    np.savetxt(p, np.column_stack([x, z]), delimiter=",", header="x,z", comments="")
+    cfg = RunConfig(irregularity=(IrregularityComponent(spectrum="csv", file=str(p),
+                                                        sign="dip"),), n_measured=2)
+    with pytest.raises(SimulationDiverged, match="runaway"):
+        simulate(cfg)
+
+
+def test_contact_newton_failure_is_named():
+    # one Newton iteration a step cannot converge the contact forces: the run must say so
+    # (step, time, wheel) instead of going on with unconverged forces
+    from railseat.simulation import prepare_run
+    from railseat.solver import ContactNotConverged
+
+    cfg = RunConfig(n_measured=1, chunk_steps=50)
+    run = prepare_run(cfg)
+    run.system.newton_max_iter = 1
+    out = {"F": np.zeros((50, run.stored.size)), "P": np.zeros((50, 4)),
+           "wr": np.zeros((50, run.stored.size)), "zv": np.zeros((50, 10)),
+           "eta": np.zeros((50, 4))}
+    run.system.run(50, 1, out, 0)
+    assert run.system.stats[1] > 0
+    from railseat.simulation import _check_contact_newton
+
+    with pytest.raises(ContactNotConverged, match=r"did not converge in 1 Newton iterations "
+                                                  r"at step \d+ \(t = .* s\), wheel \d"):
+        _check_contact_newton(run.system, run.x_wheel0, cfg)
 
 
 def test_runaway_gives_clear_error(tmp_path):
@@ -117,7 +167,8 @@ def test_runaway_gives_clear_error(tmp_path):
     z = np.where((x > 40.0) & (x < 40.5), 0.3, 0.0)
     p = tmp_path / "hole.csv"
     np.savetxt(p, np.column_stack([x, z]), delimiter=",", header="x,z", comments="")
-    cfg = RunConfig(irregularity=(IrregularityComponent(spectrum="csv", file=str(p)),),
+    cfg = RunConfig(irregularity=(IrregularityComponent(spectrum="csv", file=str(p),
+                                                        sign="dip"),),
                     n_measured=2, chunk_steps=200)
     with pytest.raises(SimulationDiverged, match=r"dt = 0\.000495 s.*highest natural frequency"):
         simulate(cfg)

@@ -53,7 +53,8 @@ def test_resume_after_interruption_recomputes_nothing_finished(tmp_path):
 
 def test_failing_run_is_recorded_and_study_completes(tmp_path):
     bad = TINY.model_copy(update={"irregularity": (
-        IrregularityComponent(spectrum="csv", file=str(tmp_path / "missing.csv")),)})
+        IrregularityComponent(spectrum="csv", file=str(tmp_path / "missing.csv"),
+                              sign="dip"),)})
     specs = _specs()[:2] + [RunSpec("bad", bad)]
     res = run_study(specs, tmp_path, workers=2)
     assert res.failed == ["bad"]
@@ -116,7 +117,7 @@ def test_prediction_model_roundtrip_and_regression(tmp_path):
     # reproduces the regression it was built from (Table 5 → our eq. 7)
     res = liu2021.reproduce_from_table(None)
     rng = np.random.default_rng(1)
-    kf, a = rng.uniform(20, 50, 50), rng.uniform(0.5, 0.65, 50)
+    kf, a = rng.uniform(20e6, 50e6, 50), rng.uniform(0.5, 0.65, 50)  # SI
     for name in ("A", "B"):
         assert np.allclose(back.coefficient(name, fastening_stiffness=kf, fastening_spacing=a),
                            res["surfaces"][name].predict(fastening_stiffness=kf,
@@ -127,16 +128,16 @@ def test_prediction_model_roundtrip_and_regression(tmp_path):
 
 def test_prediction_outputs_and_domain_warning():
     m = builtin_model()
-    p = m.predict(fastening_stiffness=40.73, fastening_spacing=0.6, axle_load=14800,
+    p = m.predict(fastening_stiffness=40.73e6, fastening_spacing=0.6, axle_load=14800,
                   dynamic_factor=1.5)
     assert float(p.peak_lsr) == pytest.approx(np.exp(float(p.A)) / 100)
     assert float(p.max_rail_seat_load) == pytest.approx(
         float(p.peak_lsr) * 14800 * 9.81 / 2 * 1.5)
     assert p.lsr(1.0) == pytest.approx(lsr_function(1.0, float(p.A), float(p.B)))
     with pytest.warns(DomainWarning, match="fastening_stiffness"):
-        m.predict(fastening_stiffness=60.0, fastening_spacing=0.6)
+        m.predict(fastening_stiffness=60e6, fastening_spacing=0.6)
     with pytest.raises(ValueError, match="dynamic_factor"):
-        m.predict(fastening_stiffness=40.0, fastening_spacing=0.6, dynamic_factor=0.5)
+        m.predict(fastening_stiffness=40e6, fastening_spacing=0.6, dynamic_factor=0.5)
     with pytest.raises(ValueError, match="format"):
         PredictionModel.from_dict({"factors": []})
 
@@ -169,5 +170,5 @@ def test_reproduce_quick(tmp_path):
     model = PredictionModel.load(tmp_path / "design" / "prediction_model.json")
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        p = model.predict(fastening_stiffness=35.0, fastening_spacing=0.575)
+        p = model.predict(fastening_stiffness="35 MN/m", fastening_spacing=0.575)
     assert float(p.A) == pytest.approx(res["design"]["table"]["A"].iloc[-2:].mean(), abs=0.02)

@@ -13,6 +13,7 @@ from railseat.lsr.classical import winkler_beta, winkler_rail_seat_lsr
 from railseat.lsr.static import static_curve, static_lsr, static_reactions
 from railseat.params import load_track
 from railseat.track import build_track, timoshenko_element, timoshenko_shape
+from railseat.units import without_plausibility_checks
 
 
 @pytest.fixture(scope="module")
@@ -111,7 +112,8 @@ def test_euler_rigid_base_tends_to_winkler(track, kf, a):
 
 
 def test_timoshenko_tends_to_euler(track):
-    stiff = track.rigid().with_(rail={**track.rail.model_dump(), "shear_modulus": 1e22})
+    with without_plausibility_checks():  # a numerical limit, not a rail
+        stiff = track.rigid().with_(rail={**track.rail.model_dump(), "shear_modulus": 1e22})
     e = static_lsr(track.rigid(), [0.0, 0.3], rail_model="euler").ratio
     t = static_lsr(stiff, [0.0, 0.3], rail_model="timoshenko").ratio
     assert np.allclose(t, e, atol=1e-9)
@@ -164,7 +166,8 @@ def test_continuous_subsoil_option(track):
     centre = model.fastening_x[model.n_bays // 2]
     u = model.solve_static(model.load_vector(centre, 1.0))
     n_rail = 2 * model.rail_x.size
-    K_tb_only = build_track(cont.with_(subsoil={"stiffness": 1e-300})).K
+    with without_plausibility_checks():  # isolate the trackbed's own matrix
+        K_tb_only = build_track(cont.with_(subsoil={"stiffness": 1e-300})).K
     f_sub = (model.K - K_tb_only) @ u
     assert f_sub[n_rail::2].sum() == pytest.approx(1.0, rel=1e-9)
 

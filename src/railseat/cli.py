@@ -1,8 +1,16 @@
-"""The ``railseat`` command line (typer + rich). Every result-printing command has --json."""
+"""The ``railseat`` command line (typer + rich). Every result-printing command has --json.
+
+Units rule (README, "Reliability"): every dimensional option takes "number unit"
+(``--speed "80 km/h"``) or a bare SI number. Errors are one plain-text line on stderr; a
+bad input exits with status 2, a failed computation with 1, Ctrl-C with 130 — never a
+Python traceback (set ``RAILSEAT_DEBUG=1`` to see one for an unexpected error).
+"""
 
 from __future__ import annotations
 
+import functools
 import json
+import os
 from pathlib import Path
 from typing import Annotated
 
@@ -10,6 +18,8 @@ import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
+
+from railseat.io import check_output, check_output_dir
 
 app = typer.Typer(
     help="railseat: load sharing ratio (LSR) and rail seat loads under moving trains. "
@@ -20,8 +30,62 @@ app = typer.Typer(
 reproduce_app = typer.Typer(help="Reproduce published case studies.", no_args_is_help=True)
 app.add_typer(reproduce_app, name="reproduce")
 
-console = Console()
-err_console = Console(stderr=True)
+# markup off: messages and file names with brackets ("[m/s]", "run[1].nc") print as they are
+console = Console(markup=False, highlight=False)
+err_console = Console(stderr=True, markup=False, highlight=False)
+
+
+def _error(message: str) -> None:
+    """One plain-text error line on stderr."""
+    typer.echo(f"error: {message}", err=True)
+
+
+def _warn(message: str) -> None:
+    typer.echo(f"warning: {message}", err=True)
+
+
+def _handled(fn):
+    """Run a command with railseat's error-to-exit mapping (errors.exit_code)."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        from railseat.errors import exit_code
+
+        try:
+            return fn(*args, **kwargs)
+        except (typer.Exit, typer.Abort, SystemExit):
+            raise
+        except KeyboardInterrupt:
+            _error("interrupted: finished work is kept, nothing half-written is left; "
+                   "run the same command again to resume")
+            raise typer.Exit(130) from None
+        except Exception as exc:
+            import click
+
+            if isinstance(exc, click.ClickException):
+                raise
+            if os.environ.get("RAILSEAT_DEBUG"):
+                raise
+            code = exit_code(exc)
+            msg = str(exc) or type(exc).__name__
+            from railseat.errors import RailseatError
+
+            if not isinstance(exc, RailseatError | ValueError | OSError | LookupError):
+                msg = (f"unexpected {type(exc).__name__}: {msg} (a bug in railseat: please "
+                       "report it with RAILSEAT_DEBUG=1 output)")
+            _error(msg)
+            raise typer.Exit(code) from None
+
+    return wrapper
+
+
+def command(typer_app: typer.Typer, name: str):
+    """``@typer_app.command(name)`` with the error mapping."""
+
+    def deco(fn):
+        return typer_app.command(name)(_handled(fn))
+
+    return deco
 
 
 def _jsonable(obj):
@@ -63,7 +127,7 @@ class _Progress:
             TimeRemainingColumn,
         )
 
-        self.bar = Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+        self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
                             MofNCompleteColumn(), TextColumn("failed: {task.fields[failed]}"),
                             TimeRemainingColumn(), console=err_console, transient=True)
         self.label = label
@@ -98,7 +162,7 @@ Scheduler = Annotated[str | None, typer.Option("--scheduler", help="address of a
                                                "dask scheduler, e.g. tcp://host:8786")]
 
 
-@reproduce_app.command("liu2021")
+@command(reproduce_app, "liu2021")
 def reproduce_liu2021(
     from_table: Annotated[bool, typer.Option(
         "--from-table", help="Rebuild eqs. (7)-(8) and the error analysis from Table 5 alone "
@@ -122,14 +186,10 @@ def reproduce_liu2021(
         import time
 
         t0 = time.perf_counter()
-        try:
-            with _Progress("runs") as prog:
-                res = liu2021.reproduce(outdir, quick=quick, progress=prog,
-                                        **_executor_options(workers, dask_local, scheduler))
-        except KeyboardInterrupt:
-            err_console.print("[yellow]interrupted: finished runs are kept; run the same "
-                              "command again to resume[/yellow]")
-            raise typer.Exit(130) from None
+        check_output_dir(outdir)
+        with _Progress("runs") as prog:
+            res = liu2021.reproduce(outdir, quick=quick, progress=prog,
+                                    **_executor_options(workers, dask_local, scheduler))
         wall = time.perf_counter() - t0
         des, sens = res["design"], res["sensitivity"]
         if as_json:
@@ -147,7 +207,7 @@ def reproduce_liu2021(
             typer.echo(json.dumps(_jsonable(out), indent=2))
             return
         console.print(Path(res["report"]).read_text(encoding="utf-8"))
-        console.print(f"[bold]wrote {res['report']}[/bold] ({wall:.1f} s)")
+        console.print(f"wrote {res['report']} ({wall:.1f} s)")
         return
 
     res = liu2021.reproduce_from_table(outdir)
@@ -171,20 +231,20 @@ def reproduce_liu2021(
         }
         typer.echo(json.dumps(_jsonable(out), indent=2))
         return
-    console.print(f"[bold]Liu et al. 2021[/bold] — {liu2021.CITATION}")
+    console.print(f"Liu et al. 2021 — {liu2021.CITATION}")
     d = res["design"]
     console.print(f"Orthogonal design: m = {d.m}, m_c = {d.n_runs - 2 * d.m - d.center_runs}, "
                   f"m_0 = {d.center_runs}, N = {d.n_runs}, star arm γ = {d.gamma:.4f} (eq. 5)")
     console.print(_df_table(res["coding"], "Table 4 — factor level coding (rebuilt)"))
     for name, s in surfaces.items():
-        console.print(f"[bold]eq. 7{'a' if name == 'A' else 'b'}[/bold]  {s.equation()}"
+        console.print(f"eq. 7{'a' if name == 'A' else 'b'}  {s.equation()}"
                       f"  (adj. R² = {s.adj_r_squared:.3f})")
     pub7 = res["published"]["eq7"]
     for name in surfaces:
         console.print(f"   paper: {name}^ = " + ", ".join(
             f"{c}: {pub7.loc[name, c]:g}" for c in pub7.columns))
     for name, s in surfaces.items():
-        console.print(f"[bold]eq. 8{'a' if name == 'A' else 'b'}[/bold]  "
+        console.print(f"eq. 8{'a' if name == 'A' else 'b'}  "
                       f"{s.to_actual_units().equation(digits=4)}")
     err = res["errors"].xs("relative_error", axis=1, level=1) * 100
     err.columns = [f"δ{c} [%]" for c in err.columns]
@@ -204,31 +264,19 @@ StudyArg = Annotated[Path | None, typer.Argument(help="Study file (TOML); defaul
 
 
 def _load_study_or_exit(path):
-    from railseat.params import ParameterError
     from railseat.studies import load_study
 
-    try:
-        return load_study(path)
-    except ParameterError as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2) from None
+    return load_study(path)
 
 
 def _run_study_command(label: str, fn, *args, **kwargs):
-    """Run a study with a progress bar; Ctrl-C and failures become clear exits."""
-    try:
-        with _Progress(label) as prog:
-            return fn(*args, progress=prog, **kwargs)
-    except KeyboardInterrupt:
-        err_console.print("[yellow]interrupted: finished runs are kept; rerun to "
-                          "resume[/yellow]")
-        raise typer.Exit(130) from None
-    except (RuntimeError, ValueError) as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(1) from None
+    """Run a study with a progress bar (errors and Ctrl-C: see :func:`_handled`)."""
+    check_output_dir(args[1])
+    with _Progress(label) as prog:
+        return fn(*args, progress=prog, **kwargs)
 
 
-@app.command("sensitivity")
+@command(app, "sensitivity")
 def sensitivity_cmd(
     study: StudyArg = None,
     outdir: Annotated[Path | None, typer.Option("-o", "--outdir")] = None,
@@ -257,7 +305,7 @@ def sensitivity_cmd(
         console.print(f"wrote {p}")
 
 
-@app.command("design")
+@command(app, "design")
 def design_cmd(
     study: StudyArg = None,
     outdir: Annotated[Path | None, typer.Option("-o", "--outdir")] = None,
@@ -290,22 +338,18 @@ def design_cmd(
 
 
 def _model_or_exit(model: str):
-    from railseat.prediction import PredictionModel, builtin_model
+    from railseat.prediction import PredictionModel
 
-    try:
-        return builtin_model(model) if not model.endswith(".json") else \
-            PredictionModel.load(model)
-    except ValueError as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2) from None
+    return PredictionModel.load(model)
 
 
 def _factor_values(model, stiffness: str | None, spacing: str | None, extra: list[str] | None,
                    track: str) -> dict:
-    """Factor values in the model's units from SI numbers or unit strings."""
+    """Factor values [SI] for every factor of ``model``: from the options (bare SI numbers
+    or "number unit"), else from the track set. A factor the model does not have is an
+    error, not ignored."""
     from railseat.params import load_track
-    from railseat.study import parameters as P
-    from railseat.units import UNITS, to_si
+    from railseat.study.regression import factor_value
 
     given = {}
     if stiffness is not None:
@@ -317,6 +361,12 @@ def _factor_values(model, stiffness: str | None, spacing: str | None, extra: lis
             raise typer.BadParameter(f"--factor wants NAME=VALUE, got {item!r}")
         k, v = item.split("=", 1)
         given[k.strip()] = v.strip()
+    names = [f.name for f in model.factors]
+    unknown = sorted(set(given) - set(names))
+    if unknown:
+        raise typer.BadParameter(
+            f"this prediction model has the factors {names}; it does not use {unknown} "
+            "(give only the model's factors)")
     tr = load_track(track)
     defaults = {"fastening_stiffness": tr.fastening.stiffness,
                 "fastening_spacing": tr.fastening.spacing,
@@ -324,76 +374,70 @@ def _factor_values(model, stiffness: str | None, spacing: str | None, extra: lis
     out = {}
     for f in model.factors:
         if f.name in given:
-            dim = UNITS[P.PARAMETERS[f.name][0]][1] if f.name in P.PARAMETERS else None
-            si = to_si(given[f.name] if not _is_number(given[f.name]) else float(given[f.name]),
-                       dim, name=f.name)
+            # checked here (unit, plausibility) so that the error names the option
+            out[f.name] = float(factor_value(f, given[f.name])) * f.si_per_unit
         elif f.name in defaults:
-            si = defaults[f.name]
+            out[f.name] = defaults[f.name]
         else:
             raise typer.BadParameter(f"give a value for factor {f.name!r} "
                                      f"(--factor {f.name}=VALUE, SI or with unit)")
-        out[f.name] = si / UNITS[f.unit][0]
     return out
-
-
-def _is_number(v) -> bool:
-    try:
-        float(v)
-        return True
-    except (TypeError, ValueError):
-        return False
 
 
 ModelArg = Annotated[str, typer.Argument(help="prediction model JSON file, or 'liu2021' "
                                          "(the paper's model rebuilt from Table 5)")]
-StiffOpt = Annotated[str | None, typer.Option("--fastening-stiffness", help="k_f: SI [N/m] "
-                                              "or with unit ('40 MN/m')")]
-SpacingOpt = Annotated[str | None, typer.Option("--fastening-spacing", help="a: SI [m] or with "
-                                                "unit")]
-FactorOpt = Annotated[list[str] | None, typer.Option("--factor", help="other factor, "
-                                                     "NAME=VALUE (SI or with unit)")]
+StiffOpt = Annotated[str | None, typer.Option("--fastening-stiffness", help="k_f: bare SI "
+                                              "[N/m] or with unit ('40 MN/m')")]
+SpacingOpt = Annotated[str | None, typer.Option("--fastening-spacing", help="a: bare SI [m] "
+                                                "or with unit ('600 mm')")]
+FactorOpt = Annotated[list[str] | None, typer.Option("--factor", help="other factor of the "
+                                                     "model, NAME=VALUE (SI or with unit)")]
 TrackOpt = Annotated[str, typer.Option("--track", help="track set giving defaults for "
                                        "missing factors")]
 
 
-@app.command("predict")
+def _domain_warnings(fn):
+    import warnings
+
+    from railseat.study.regression import DomainWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DomainWarning)
+        out = fn()
+    msgs = [str(w.message) for w in caught if issubclass(w.category, DomainWarning)]
+    for m in msgs:
+        _warn(m)
+    return out, msgs
+
+
+@command(app, "predict")
 def predict_cmd(
     model: ModelArg,
     fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
     factor: FactorOpt = None,
-    axle_load: Annotated[str | None, typer.Option("--axle-load", help="static axle load: SI "
-                                                  "[kg] or with unit ('14.8 t')")] = None,
-    dynamic_factor: Annotated[float, typer.Option(help="wheel load multiplier ≥ 1")] = 1.0,
+    axle_load: Annotated[str | None, typer.Option("--axle-load", help="static axle load: bare "
+                                                  "SI [kg] or with unit ('14.8 t')")] = None,
+    dynamic_factor: Annotated[float, typer.Option(help="wheel load multiplier, 1…5")] = 1.0,
     track: TrackOpt = "shijiazhuang-line1-monolithic",
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
     """A, B, the LSR curve, the peak LSR and the maximum rail seat load from a model."""
-    import warnings
-
-    from railseat.study.regression import DomainWarning
-    from railseat.units import to_si
-
     m = _model_or_exit(model)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
-    ma = None
-    if axle_load is not None:
-        ma = float(axle_load) if _is_number(axle_load) else to_si(axle_load, "mass",
-                                                                  name="axle_load")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", DomainWarning)
-        p = m.predict(**vals, axle_load=ma, dynamic_factor=dynamic_factor)
+    p, caught = _domain_warnings(lambda: m.predict(**vals, axle_load=axle_load,
+                                                   dynamic_factor=dynamic_factor))
     x = np.arange(-3, 4)
-    out = {"factors": {f.name: {"value": vals[f.name], "unit": f.unit} for f in m.factors},
+    out = {"factors": {f.name: {"value": vals[f.name] / f.si_per_unit, "unit": f.unit,
+                                "value_si": vals[f.name]} for f in m.factors},
            **p.as_dict(), "lsr_at_fastenings": dict(zip(x.tolist(), p.lsr(x).tolist(),
                                                         strict=True)),
            "fastenings_over_1_percent": int((p.lsr(x) > 0.01).sum()),
-           "warnings": [str(w.message) for w in caught]}
-    for w in caught:
-        err_console.print(f"[yellow]warning: {w.message}[/yellow]")
+           "warnings": caught}
     if as_json:
         typer.echo(json.dumps(_jsonable(out), indent=2))
         return
-    console.print("  ".join(f"{f.symbol} = {vals[f.name]:g} {f.unit}" for f in m.factors))
+    console.print("  ".join(f"{f.symbol} = {vals[f.name] / f.si_per_unit:g} {f.unit}"
+                            for f in m.factors))
     console.print(f"A = {float(p.A):.4f}, B = {float(p.B):.4f}; peak LSR "
                   f"{100 * float(p.peak_lsr):.2f} % of the wheel load; "
                   f"{out['fastenings_over_1_percent']} fastenings carry > 1 %")
@@ -405,68 +449,74 @@ def predict_cmd(
                       f"{dynamic_factor:g})")
 
 
-@app.command("rsl")
+#: Relative tolerance when a simulation's speed or fastening spacing is compared with the
+#: options of ``rsl --wheel-loads``.
+_MATCH_TOL = 1e-6
+
+
+@command(app, "rsl")
 def rsl_cmd(
     model: ModelArg,
     consist: Annotated[str, typer.Option(help="consist or vehicle set")] = "a-type-6car",
-    speed: Annotated[str, typer.Option(help="train speed: km/h, or with unit ('22 m/s')")] =
-    "80",
+    speed: Annotated[str | None, typer.Option(
+        help="train speed: bare SI [m/s] or with unit ('80 km/h'); default 80 km/h, or the "
+        "speed of the --wheel-loads run")] = None,
     fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
     factor: FactorOpt = None, track: TrackOpt = "shijiazhuang-line1-monolithic",
     wheel_loads: Annotated[Path | None, typer.Option(
         "--wheel-loads", help="simulation result (netCDF) whose dynamic wheel–rail forces "
         "are used instead of the static wheel loads")] = None,
-    n_fastenings: Annotated[int, typer.Option(help="row of fastenings")] = 1,
-    dt: Annotated[float, typer.Option(help="time step of the history [s]")] = 1e-3,
+    n_fastenings: Annotated[int, typer.Option(help="row of fastenings", min=1, max=1000)] = 1,
+    dt: Annotated[str, typer.Option(help="time step of the history: bare SI [s] or with "
+                                    "unit ('1 ms'); at least 10 steps per fastening "
+                                    "spacing travelled")] = "1 ms",
     output: Annotated[Path, typer.Option("-o", "--output", help="rsl.nc or rsl.csv")] =
     Path("rsl.nc"),
     plot: Annotated[Path | None, typer.Option("--plot", help="PNG of the history")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print a summary as JSON.")] = False,
 ) -> None:
     """Rail seat load time history of a fastening (or a row) for a whole train."""
-    import warnings
-
-    import xarray as xr
-
-    from railseat.params import ParameterError, load_consist
+    from railseat.io import atomic_write_text, open_result
+    from railseat.params import load_consist
     from railseat.rsl import rsl_history, wheel_loads_from_simulation
     from railseat.simulation import write_netcdf
-    from railseat.units import to_si
+    from railseat.units import quantity, to_si
     from railseat.vehicle import build_vehicle
 
+    check_output(output, (".nc", ".csv"), "--output")
+    if plot is not None:
+        check_output(plot, _FIGURE_SUFFIXES, "--plot")
     m = _model_or_exit(model)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        p = m.predict(**vals)
-    for w in caught:
-        err_console.print(f"[yellow]warning: {w.message}[/yellow]")
-    v = float(speed) / 3.6 if _is_number(speed) else to_si(speed, "speed", name="speed")
-    if "fastening_spacing" in vals:
-        spacing = vals["fastening_spacing"] * _unit_factor(m, "fastening_spacing")
-    else:
+    p, _ = _domain_warnings(lambda: m.predict(**vals))
+    spacing = vals.get("fastening_spacing")
+    if spacing is None:
         from railseat.params import load_track
 
         spacing = load_track(track).fastening.spacing
-    try:
-        if wheel_loads is not None:
-            with xr.open_dataset(wheel_loads, engine="h5netcdf") as sim:
-                t, off, P = wheel_loads_from_simulation(sim.load())
-            ds = rsl_history(float(p.A), float(p.B), spacing, off, v, P, time=t,
-                             n_fastenings=n_fastenings)
-        else:
-            veh = build_vehicle(load_consist(consist))
-            ds = rsl_history(float(p.A), float(p.B), spacing, veh.wheel_offsets, v,
-                             veh.static_wheel_loads(), n_fastenings=n_fastenings, dt=dt)
-    except (ParameterError, ValueError, OSError) as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2) from None
-    if output.suffix == ".csv":
+    sim = open_result(wheel_loads, "--wheel-loads") if wheel_loads is not None else None
+    if sim is not None:
+        v_sim, a_sim = float(sim.attrs["speed"]), float(sim.attrs["fastening_spacing"])
+        v = v_sim if speed is None else quantity("speed", speed, label="--speed")
+        if abs(v - v_sim) > _MATCH_TOL * v_sim:
+            raise typer.BadParameter(f"--speed {v:g} m/s differs from the speed of the "
+                                     f"--wheel-loads run, {v_sim:g} m/s")
+        if abs(spacing - a_sim) > _MATCH_TOL * a_sim:
+            raise typer.BadParameter(f"fastening spacing {spacing:g} m differs from the "
+                                     f"spacing of the --wheel-loads run, {a_sim:g} m")
+        t, off, P = wheel_loads_from_simulation(sim)
+        ds = rsl_history(float(p.A), float(p.B), spacing, off, v, P, time=t,
+                         n_fastenings=n_fastenings)
+    else:
+        v = quantity("speed", speed if speed is not None else "80 km/h", label="--speed")
+        step = to_si(dt, "time", name="--dt")
+        veh = build_vehicle(load_consist(consist))
+        ds = rsl_history(float(p.A), float(p.B), spacing, veh.wheel_offsets, v,
+                         veh.static_wheel_loads(), n_fastenings=n_fastenings, dt=step)
+    if output.suffix.lower() == ".csv":
         df = ds.rail_seat_load.to_pandas()
         df.columns = [f"fastening_{c}_N" for c in df.columns]
         df.index.name = "time_s"
-        from railseat.study.runner import atomic_write_text
-
         atomic_write_text(output, df.to_csv())
     else:
         write_netcdf(ds, output)
@@ -486,22 +536,13 @@ def rsl_cmd(
         console.print(f"{k}: {val}")
 
 
-def _unit_factor(model, name: str) -> float:
-    """SI value of one unit of the model's factor ``name``."""
-    from railseat.units import UNITS
-
-    f = next(f for f in model.factors if f.name == name)
-    return UNITS[f.unit][0]
+_FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
 def _load_track_or_exit(track: str):
-    from railseat.params import ParameterError, load_track
+    from railseat.params import load_track
 
-    try:
-        return load_track(track)
-    except ParameterError as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2) from None
+    return load_track(track)
 
 
 TrackArg = Annotated[str, typer.Argument(
@@ -509,12 +550,12 @@ TrackArg = Annotated[str, typer.Argument(
     "(shijiazhuang-line1-monolithic, bian2014-model-test).")]
 
 
-@app.command("static")
+@command(app, "static")
 def static_cmd(
     track: TrackArg = "shijiazhuang-line1-monolithic",
-    position: Annotated[list[float] | None, typer.Option(
-        "--position", help="Extra load position(s) relative to a fastening [m]; "
-        "repeat for several.")] = None,
+    position: Annotated[list[str] | None, typer.Option(
+        "--position", help="Extra load position(s) relative to a fastening: bare SI [m] or "
+        "with unit ('300 mm'); repeat for several.")] = None,
     rigid: Annotated[bool, typer.Option("--rigid", help="Fastenings on a rigid base.")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
     plot: Annotated[Path | None, typer.Option("--plot", help="Write the static LSR curve "
@@ -522,17 +563,21 @@ def static_cmd(
 ) -> None:
     """Static loading method: fastening shares under a static wheel load."""
     from railseat.lsr.static import static_curve, static_lsr
+    from railseat.units import to_si
 
+    if plot is not None:
+        check_output(plot, _FIGURE_SUFFIXES, "--plot")
     tr = _load_track_or_exit(track)
     if rigid:
         tr = tr.rigid()
     a = tr.fastening.spacing
-    positions = [0.0, a / 2] + list(position or [])
-    try:
-        res = static_lsr(tr, positions)
-    except ValueError as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2) from None
+    extra = [to_si(p, "length", name="--position") for p in position or []]
+    for p in extra:
+        if abs(p) > 10 * a:
+            raise typer.BadParameter(f"--position {p:g} m is more than 10 fastening spacings "
+                                     f"({10 * a:g} m) from the fastening")
+    positions = [0.0, a / 2] + extra
+    res = static_lsr(tr, positions)
     labels = ["above a fastening", "mid-span"] + [f"D = {p:g} m" for p in positions[2:]]
     data = []
     for j, lab in enumerate(labels):
@@ -551,7 +596,7 @@ def static_cmd(
         typer.echo(json.dumps(_jsonable({"track": tr.name, "base": tr.base,
                                          "spacing_m": a, "cases": data}), indent=2))
         return
-    console.print(f"[bold]Static loading method[/bold] — track {tr.name} ({tr.base} base), "
+    console.print(f"Static loading method — track {tr.name} ({tr.base} base), "
                   f"k_f = {tr.fastening.stiffness / 1e6:g} MN/m, a = {a:g} m")
     for d in data:
         t = Table(title=f"load {d['load_position']}: {d['fastenings_over_1_percent']} "
@@ -566,7 +611,7 @@ def static_cmd(
         console.print(f"wrote {plot}")
 
 
-@app.command("classical")
+@command(app, "classical")
 def classical_cmd(
     track: TrackArg = "shijiazhuang-line1-monolithic",
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
@@ -610,56 +655,36 @@ def _run_with_progress(cfg, label: str):
 
     from railseat.simulation import simulate
 
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(),
+    with Progress(TextColumn("{task.description}"), BarColumn(),
                   TextColumn("{task.percentage:>5.1f} %"), TimeRemainingColumn(),
                   console=err_console, transient=True) as bar:
         task = bar.add_task(label, total=1.0)
         return simulate(cfg, progress=lambda f: bar.update(task, completed=f))
 
 
-@app.command("simulate")
+@command(app, "simulate")
 def simulate_cmd(
     run_file: Annotated[Path | None, typer.Argument(help="Run file (TOML); every field "
                                                     "defaults to the paper's reference case "
                                                     "(one A-type car, 80 km/h).")] = None,
-    output: Annotated[Path, typer.Option("-o", "--output", help="netCDF result file.")] =
+    output: Annotated[Path, typer.Option("-o", "--output", help="netCDF result file (.nc).")] =
     Path("run.nc"),
     as_json: Annotated[bool, typer.Option("--json", help="Print a summary as JSON.")] = False,
 ) -> None:
     """Vertical vehicle–track coupled simulation (moving loading method) → netCDF."""
     import time
 
-    from railseat.params import ParameterError
-    from railseat.simulation import load_run, write_netcdf
-    from railseat.solver import SimulationDiverged
+    from railseat.simulation import load_run, result_summary, write_netcdf
 
-    try:
-        cfg = load_run(run_file)
-    except ParameterError as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(2) from None
+    check_output(output, (".nc",), "--output")
+    cfg = load_run(run_file)
     t0 = time.perf_counter()
-    try:
-        ds = _run_with_progress(cfg, "simulating")
-    except KeyboardInterrupt:
-        err_console.print("[yellow]interrupted: nothing written[/yellow]")
-        raise typer.Exit(130) from None
-    except (SimulationDiverged, ParameterError, ValueError) as exc:
-        err_console.print(f"[red]{exc}[/red]")
-        raise typer.Exit(1) from None
+    ds = _run_with_progress(cfg, "simulating")
     wall = time.perf_counter() - t0
     write_netcdf(ds, output)
-    F = ds.fastening_force.where(ds.in_zone, drop=True)
-    summary = {
-        "output": str(output), "vehicle": cfg.vehicle, "track": cfg.track,
-        "speed_m_per_s": cfg.speed, "speed_km_per_h": cfg.speed * 3.6, "dt_s": cfg.time_step,
-        "simulated_time_s": float(ds.time[-1]), "wall_time_s": wall,
-        "n_dof_track": int(ds.attrs["n_dof_track"]), "n_steps": int(ds.attrs["n_steps"]),
-        "static_wheel_load_N": float(ds.static_wheel_load.max()),
-        "peak_fastening_force_N": float(F.max()),
-        "peak_wheel_rail_force_N": float(ds.wheel_rail_force.max()),
-        "min_wheel_rail_force_N": float(ds.wheel_rail_force.min()),
-    }
+    summary = {"output": str(output), **result_summary(ds), "wall_time_s": wall}
+    for w in summary["warnings"]:
+        _warn(w)
     if as_json:
         typer.echo(json.dumps(_jsonable(summary), indent=2))
         return
@@ -667,11 +692,13 @@ def simulate_cmd(
     t.add_column("quantity")
     t.add_column("value", justify="right")
     for k, v in summary.items():
+        if k == "warnings":
+            continue
         t.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
     console.print(t)
 
 
-@app.command("bench")
+@command(app, "bench")
 def bench_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
@@ -692,7 +719,7 @@ def bench_cmd(
     console.print(t)
 
 
-@app.command("lsr")
+@command(app, "lsr")
 def lsr_cmd(
     result: Annotated[Path, typer.Argument(help="Simulation result (netCDF from "
                                            "'railseat simulate').")],
@@ -708,21 +735,21 @@ def lsr_cmd(
                                                 "curve, bands and fit.")] = None,
 ) -> None:
     """LSR curve of a simulation by the moving loading method, fitted by eq. (1)."""
-    import xarray as xr
-
+    from railseat.io import atomic_write_text, open_result
     from railseat.lsr.extract import extract_lsr
 
-    if not result.exists():
-        err_console.print(f"[red]no such result file: {result}[/red]")
-        raise typer.Exit(2)
-    with xr.open_dataset(result, engine="h5netcdf") as ds:
-        try:
-            curve = extract_lsr(ds.load(), method=method, normalise=normalise, x_max=x_max)
-        except ValueError as exc:
-            err_console.print(f"[red]{exc}[/red]")
-            raise typer.Exit(2) from None
     if output is not None:
-        curve.to_dataframe().to_csv(output, index=False)
+        check_output(output, (".csv",), "--output")
+    if plot is not None:
+        check_output(plot, _FIGURE_SUFFIXES, "--plot")
+    if not 0.5 <= x_max <= 20:
+        raise typer.BadParameter(f"--x-max {x_max:g} must be in 0.5…20 fastening spacings")
+    ds = open_result(result)
+    curve = extract_lsr(ds, method=method, normalise=normalise, x_max=x_max)
+    for w in curve.warnings:
+        _warn(w)
+    if output is not None:
+        atomic_write_text(output, curve.to_dataframe().to_csv(index=False))
     if plot is not None:
         from railseat import plots
 
@@ -742,18 +769,22 @@ def lsr_cmd(
             console.print(f"wrote {p}")
 
 
-@reproduce_app.command("verification")
+@command(reproduce_app, "verification")
 def reproduce_verification(
     outdir: Annotated[Path, typer.Option("-o", "--outdir", help="Output directory.")] =
     Path("out/verification"),
-    speed: Annotated[float, typer.Option(help="train speed [km/h]")] = 100.0,
+    speed: Annotated[str, typer.Option(help="train speed: bare SI [m/s] or with unit "
+                                       "('100 km/h')")] = "100 km/h",
     irregularity: Annotated[bool, typer.Option(help="with the default irregularity")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
     """Liu et al. 2021 §2.3 (Fig. 4): moving vs static loading method, Bian et al. track."""
     from railseat.cases import liu2021
+    from railseat.units import quantity
 
-    res = liu2021.verification(outdir, speed_kmh=speed, irregularity=irregularity)
+    v = quantity("speed", speed, label="--speed")
+    check_output_dir(outdir)
+    res = liu2021.verification(outdir, speed_kmh=v * 3.6, irregularity=irregularity)
     if as_json:
         out = {k: res[k] for k in ("max_relative_difference", "max_absolute_difference",
                                    "sharing", "paper")}

@@ -9,9 +9,10 @@ The profile η(x) is positive for a **dip** of the rail surface (downward, like 
 displacement in railseat).
 
 Samples are drawn by the spectral representation method on a uniform grid (IFFT form):
-N points at Δx, L = NΔx, f_k = k/L, C_k = sqrt(2 S_f(f_k)/L)·e^{iφ_k} with φ_k ~ U(0, 2π)
+N points at Δx, L = NΔx, f_k = k/L, C_k = sqrt(2 σ_k²)·e^{iφ_k} with φ_k ~ U(0, 2π)
 inside the band, z = N·Re(ifft(C)) — exactly the trigonometric series
-z(x) = Σ_k sqrt(2 S_f(f_k) Δf) cos(2π f_k x + φ_k) on the grid, with variance Σ S_f Δf.
+z(x) = Σ_k sqrt(2 σ_k²) cos(2π f_k x + φ_k) on the grid, where σ_k² = ∫ S_f df over the
+line's bin [f_k ± Δf/2] (≈ S_f(f_k)Δf), so that the sample variance is the band integral.
 
 References
 ----------
@@ -31,12 +32,14 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import Field, model_validator
+
+from railseat.params import ParameterError, StrictModel, read_text_file
 
 __all__ = [
     "FRA_AV", "IrregularityComponent", "Profile", "Spectrum", "china_ballastless_vertical",
     "fitted7", "fra_vertical", "generate_profile", "german_vertical", "read_profile_csv",
-    "sato",
+    "sample_period", "sato",
 ]
 
 TWO_PI = 2 * np.pi
@@ -115,14 +118,12 @@ def fitted7(f: ArrayLike, coefficients: ArrayLike) -> np.ndarray:
     return A * (f**2 + B * f + C) / (f**4 + D * f**3 + E * f**2 + F * f + G)
 
 
-class IrregularityComponent(BaseModel):
+class IrregularityComponent(StrictModel):
     """One component of the irregularity, as written in a run file.
 
     ``spectrum`` selects the PSD; band limits are wavelengths [m]; ``scale`` multiplies
     the PSD (1 = as published).
     """
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
 
     spectrum: Literal["fra", "german", "china-ballastless", "sato", "fitted7", "csv"]
     track_class: int | None = Field(None, ge=1, le=6, description="FRA class 1–6 [-]")
@@ -130,7 +131,11 @@ class IrregularityComponent(BaseModel):
     A: float | None = Field(None, gt=0, description="Sato coefficient [m²·(rad/m)²]")
     coefficients: tuple[float, float, float, float, float, float, float] | None = Field(
         None, description="fitted7 coefficients A…G (mm², 1/m)")
-    file: str | None = Field(None, description="CSV file with columns x [m], z [m] (csv)")
+    file: str | None = Field(None, description="CSV file with columns x [m], z [m] (csv); "
+                             "x along the model from its left end, uniformly sampled")
+    sign: Literal["dip", "height"] | None = Field(
+        None, description="csv: what a positive z is — 'dip' (the rail surface lower, "
+        "railseat's convention) or 'height' (the rail surface higher; railseat uses −z)")
     wavelength_min: float | None = Field(None, gt=0, description="shortest wavelength [m]")
     wavelength_max: float | None = Field(None, gt=0, description="longest wavelength [m]")
     scale: float = Field(1.0, gt=0, description="PSD multiplier [-]")
@@ -141,6 +146,9 @@ class IrregularityComponent(BaseModel):
                 "fitted7": "coefficients", "csv": "file"}.get(self.spectrum)
         if need and getattr(self, need) is None:
             raise ValueError(f"irregularity spectrum {self.spectrum!r} needs {need!r}")
+        if self.spectrum == "csv" and self.sign is None:
+            raise ValueError("irregularity spectrum 'csv' needs 'sign': 'dip' if a positive "
+                             "z lowers the rail surface, 'height' if it raises it")
         lo, hi = self.band()
         if self.spectrum != "csv" and not lo < hi:
             raise ValueError(f"wavelength_min {lo} m must be < wavelength_max {hi} m")
@@ -179,6 +187,20 @@ class Spectrum:
         f = np.geomspace(1 / self.wavelength_max, 1 / self.wavelength_min, n)
         return float(np.trapezoid(self.psd_f_fn(f), f))
 
+    def bin_variances(self, f: np.ndarray, df: float, n: int = 200001) -> np.ndarray:
+        """∫ S_f over [f_k − Δf/2, f_k + Δf/2] ∩ band for each line f_k [m²].
+
+        The lines of a spectral representation carry these, so that the variance of a
+        sample is the band integral exactly, however coarse the frequency grid (the
+        rectangle rule S(f_k)·Δf errs by ~Δf/f_low on the steep long-wave end).
+        """
+        fg = np.geomspace(1 / self.wavelength_max, 1 / self.wavelength_min, n)
+        S = self.psd_f_fn(fg)
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (S[1:] + S[:-1]) * np.diff(fg))])
+        lo = np.interp(np.asarray(f) - df / 2, fg, cum, left=0.0, right=cum[-1])
+        hi = np.interp(np.asarray(f) + df / 2, fg, cum, left=0.0, right=cum[-1])
+        return hi - lo
+
     @classmethod
     def from_component(cls, c: IrregularityComponent) -> Spectrum:
         lo, hi = c.band()
@@ -216,23 +238,78 @@ class Profile:
         return np.interp(np.asarray(x, float), self.x, self.z, left=0.0, right=0.0)
 
 
-def read_profile_csv(path: str | Path, dx: float | None = None) -> Profile:
+#: Relative tolerance on the uniform sampling of a measured profile.
+CSV_SPACING_TOL = 0.01
+
+
+def read_profile_csv(path: str | Path, sign: Literal["dip", "height"] = "dip") -> Profile:
     """Read a measured profile: CSV with header columns ``x`` [m] and ``z`` [m].
 
-    Resampled to a uniform grid (``dx`` or the median spacing).
+    The profile keeps its own sampling, which must be uniform (within 1 % of the median
+    spacing); unsorted or duplicate x, gaps, non-numbers and fewer than two rows are
+    refused with the row that breaks the rule. ``sign = "height"`` turns a rail-surface
+    height (up +) into railseat's dip (down +).
     """
+    import io
+
     import pandas as pd
 
-    df = pd.read_csv(path)
+    text = read_text_file(path, "irregularity profile")
+    try:
+        df = pd.read_csv(io.StringIO(text))
+    except (ValueError, pd.errors.ParserError) as exc:
+        raise ParameterError(f"irregularity profile {path}: not a CSV table ({exc})") from None
     missing = {"x", "z"} - set(df.columns)
     if missing:
-        raise ValueError(f"{path}: profile CSV needs columns x [m] and z [m]; missing {missing}")
-    x, z = df["x"].to_numpy(float), df["z"].to_numpy(float)
-    if x.size < 2 or not np.all(np.diff(x) > 0) or not np.all(np.isfinite(z)):
-        raise ValueError(f"{path}: x must increase strictly and z must be finite")
-    dx = float(np.median(np.diff(x))) if dx is None else dx
-    grid = np.arange(x[0], x[-1] + 0.5 * dx, dx)
-    return Profile(float(x[0]), dx, np.interp(grid, x, z), {"source": str(path)})
+        raise ParameterError(f"irregularity profile {path}: needs columns x [m] and z [m]; "
+                             f"missing {sorted(missing)}")
+    try:
+        x, z = df["x"].to_numpy(float), df["z"].to_numpy(float)
+    except ValueError:
+        raise ParameterError(f"irregularity profile {path}: x and z must be numbers") from None
+    where = f"irregularity profile {path}"
+    if x.size < 2:
+        raise ParameterError(f"{where}: needs at least two rows")
+    bad = np.flatnonzero(~(np.isfinite(x) & np.isfinite(z)))
+    if bad.size:
+        raise ParameterError(f"{where}: row {bad[0] + 2} is not a finite number")
+    d = np.diff(x)
+    if np.any(d == 0):
+        i = int(np.flatnonzero(d == 0)[0])
+        raise ParameterError(f"{where}: duplicate x = {x[i]:g} m (rows {i + 2}, {i + 3})")
+    if np.any(d < 0):
+        i = int(np.flatnonzero(d < 0)[0])
+        raise ParameterError(f"{where}: x is not sorted (row {i + 3}: {x[i + 1]:g} m after "
+                             f"{x[i]:g} m)")
+    dx = float(np.median(d))
+    off = np.flatnonzero(np.abs(d - dx) > CSV_SPACING_TOL * dx)
+    if off.size:
+        i = int(off[0])
+        raise ParameterError(f"{where}: not uniformly sampled (median spacing {dx:g} m, but "
+                             f"{d[i]:g} m between x = {x[i]:g} and {x[i + 1]:g} m: a gap?)")
+    eta = -z if sign == "height" else z
+    return Profile(float(x[0]), dx, eta, {"source": str(path), "sign": sign})
+
+
+#: The period of a generated profile is at least this many times its longest wavelength,
+#: and at least MIN_PERIOD: the spectral representation then holds every wave of the band
+#: with a fine frequency grid, whatever the length of the model.
+PERIOD_FACTOR = 4
+MIN_PERIOD = 1024.0
+
+
+def sample_period(components, length: float) -> float:
+    """Period [m] of the random profile for a model of ``length`` [m].
+
+    ``max(PERIOD_FACTOR·λ_max, MIN_PERIOD)``, doubled until it covers ``length``. It does
+    not depend on the track (spacing, length) within one doubling, so that runs of a study
+    that change the track draw the same profile (common random numbers).
+    """
+    lam = max((c.band()[1] for c in components if c.spectrum != "csv"), default=1.0)
+    period = max(PERIOD_FACTOR * lam, MIN_PERIOD)
+    while period < length:
+        period *= 2
+    return period
 
 
 def generate_profile(components: list[IrregularityComponent] | tuple, length: float,
@@ -253,8 +330,23 @@ def generate_profile(components: list[IrregularityComponent] | tuple, length: fl
     """
     if not length > 0 or not dx > 0:
         raise ValueError(f"generate_profile: length ({length} m) and dx ({dx} m) must be > 0")
-    n = int(np.ceil(length / dx)) + 1
-    n += n % 2
+    measured = [read_profile_csv(c.file, c.sign) for c in components if c.spectrum == "csv"]
+    if measured:
+        # a measured profile keeps its own grid; the spectral parts are drawn on it
+        if len(measured) > 1:
+            raise ParameterError("only one measured (csv) profile per run")
+        m = measured[0]
+        end = m.x0 + (m.z.size - 1) * m.dx
+        if m.x0 > x0 + 1e-9 or end < x0 + length - 1e-9:
+            raise ParameterError(
+                f"irregularity profile {m.info['source']} covers x = {m.x0:g}…{end:g} m, "
+                f"but the run needs {x0:g}…{x0 + length:g} m (x from the left end of the "
+                "model); give a longer profile")
+        x0, dx = m.x0, m.dx
+        n = m.z.size + m.z.size % 2
+    else:
+        n = int(np.ceil(length / dx)) + 1
+        n += n % 2
     L = n * dx
     z = np.zeros(n)
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
@@ -263,8 +355,10 @@ def generate_profile(components: list[IrregularityComponent] | tuple, length: fl
     f = k / L
     for comp, child in zip(components, children, strict=True):
         if comp.spectrum == "csv":
-            prof = read_profile_csv(comp.file)
-            z += comp.scale**0.5 * prof(x0 + dx * np.arange(n))
+            zm = measured[0].z
+            z[: zm.size] += comp.scale**0.5 * zm
+            if zm.size < n:
+                z[zm.size:] = z[zm.size - 1]
             continue
         spec = comp.spectrum_object()
         if spec.wavelength_min < 4 * dx:
@@ -277,7 +371,7 @@ def generate_profile(components: list[IrregularityComponent] | tuple, length: fl
                              "lower wavelength_max or lengthen the sample")
         rng = np.random.default_rng(child)
         phase = rng.uniform(0, TWO_PI, k.size)
-        amp = np.sqrt(2 * spec.psd_f(f) / L)
+        amp = np.sqrt(2 * spec.bin_variances(f, 1 / L))
         C = np.zeros(n, dtype=complex)
         C[: k.size] = amp * np.exp(1j * phase)
         z += n * np.fft.ifft(C).real

@@ -19,14 +19,13 @@ def _plt():
 
 def save(fig, path: str | Path, dpi: int = 150) -> Path:
     """Write a figure atomically (temporary file, then rename) and close it."""
+    from railseat.io import atomic_write
+
     plt = _plt()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{path.suffix}")
-    fig.savefig(tmp, dpi=dpi, bbox_inches="tight")
-    plt.close(fig)
-    tmp.replace(path)
-    return path
+    try:
+        return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight"))
+    finally:
+        plt.close(fig)
 
 
 def sensitivity_bars(sens, ax=None, labels=None):
@@ -56,8 +55,8 @@ def response_surfaces(*surfaces, n: int = 60):
         x1 = np.linspace(f1.lower, f1.upper, n)
         x2 = np.linspace(f2.lower, f2.upper, n)
         X1, X2 = np.meshgrid(x1, x2)
-        extra = {f.name: f.center for f in s.factors[2:]}
-        Z = s.predict(**{f1.name: X1, f2.name: X2}, **extra)
+        extra = {f.name: f.center * f.si_per_unit for f in s.factors[2:]}
+        Z = s.predict(**{f1.name: X1 * f1.si_per_unit, f2.name: X2 * f2.si_per_unit}, **extra)
         cs = ax.contourf(X1, X2, Z, levels=15, cmap="viridis")
         ax.contour(X1, X2, Z, levels=15, colors="k", linewidths=0.3)
         fig.colorbar(cs, ax=ax, label=s.response)

@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from railseat.errors import InputError
 from railseat.lsr.fit import lsr_function
 from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
 from railseat.study.regression import ResponseSurface, gather_values, warn_outside_domain
@@ -102,41 +103,59 @@ class PredictionModel:
         }
 
     def save(self, path: str | Path) -> Path:
-        from railseat.study.runner import atomic_write_text
+        from railseat.io import atomic_write_text
 
         atomic_write_text(Path(path), json.dumps(self.to_dict(), indent=2))
         return Path(path)
 
     @classmethod
-    def from_dict(cls, data: dict) -> PredictionModel:
-        if data.get("format") != "railseat-prediction-model/1":
-            raise ValueError("not a railseat prediction model file (format key missing or "
-                             f"unknown: {data.get('format')!r})")
-        factors = tuple(Factor(f["name"], f["unit"], f["lower"], f["upper"],
-                               f.get("symbol", "")) for f in data["factors"])
-        model = cls(factors, int(data["center_runs"]), data.get("fraction", "full"),
-                    {k: {t: float(c) for t, c in v.items()}
-                     for k, v in data["coefficients"].items()},
-                    {k: float(v) for k, v in data["r_squared"].items()},
-                    data.get("provenance", {}))
+    def from_dict(cls, data: dict, where: str = "prediction model") -> PredictionModel:
+        if not isinstance(data, dict) or data.get("format") != "railseat-prediction-model/1":
+            found = data.get("format") if isinstance(data, dict) else type(data).__name__
+            raise InputError(f"{where}: not a railseat prediction model (format "
+                             f"'railseat-prediction-model/1' expected, found {found!r})")
+        try:
+            factors = tuple(Factor(f["name"], f["unit"], f["lower"], f["upper"],
+                                   f.get("symbol", "")) for f in data["factors"])
+            model = cls(factors, int(data["center_runs"]), data.get("fraction", "full"),
+                        {k: {t: float(c) for t, c in v.items()}
+                         for k, v in data["coefficients"].items()},
+                        {k: float(v) for k, v in data["r_squared"].items()},
+                        data.get("provenance", {}))
+        except (KeyError, TypeError, ValueError, AttributeError) as exc:
+            raise InputError(f"{where}: wrong schema ({type(exc).__name__}: {exc})") from None
         expected = set(model.design.term_names())
         for resp in ("A", "B"):
-            if set(model.coefficients.get(resp, {})) != expected:
-                raise ValueError(f"prediction model: coefficients of {resp} must have the terms "
+            coef = model.coefficients.get(resp, {})
+            if set(coef) != expected:
+                raise InputError(f"{where}: coefficients of {resp} must have the terms "
                                  f"{sorted(expected)}")
+            if not all(np.isfinite(v) for v in coef.values()):
+                raise InputError(f"{where}: coefficients of {resp} must be finite numbers")
         return model
 
     @classmethod
-    def load(cls, path: str | Path) -> PredictionModel:
+    def load(cls, name_or_path: str | Path) -> PredictionModel:
+        """A model by built-in name (``"liu2021"``) or from a JSON file it was saved to."""
+        from railseat.params import read_text_file
+
+        if str(name_or_path) in BUILTIN_MODELS and not Path(name_or_path).exists():
+            return builtin_model(str(name_or_path))
+        p = Path(name_or_path)
+        if p.suffix.lower() != ".json" and not p.exists():
+            raise InputError(f"no prediction model {str(name_or_path)!r}: give a .json file "
+                             f"or one of {sorted(BUILTIN_MODELS)}")
+        text = read_text_file(p, "prediction model")
         try:
-            data = json.loads(Path(path).read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
-            raise ValueError(f"cannot read prediction model {path}: {exc}") from None
-        return cls.from_dict(data)
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise InputError(f"prediction model {p}: not valid JSON ({exc})") from None
+        return cls.from_dict(data, f"prediction model {p}")
 
     # ------------------------------------------------------------------ predict
     def coefficient(self, response: str, *args, check_domain: bool = True, **kwargs):
-        """A or B at actual factor values (keywords by factor name, in factor units)."""
+        """A or B at actual factor values (keywords by factor name; a bare number is SI,
+        ``fastening_stiffness=40.73e6`` or ``"40.73 MN/m"``)."""
         vals = gather_values(self.factors, args, kwargs)
         if check_domain:
             warn_outside_domain(self.factors, vals)
@@ -154,21 +173,23 @@ class PredictionModel:
         Parameters
         ----------
         **kwargs
-            Factor values by name in the factors' units (strings with units accepted).
-        axle_load : float, optional
-            Static axle load [kg]; the wheel load is axle_load·g/2 [N].
+            Factor values by name: bare numbers SI (N/m, m …), or strings with units.
+        axle_load : float or str, optional
+            Static axle load [kg] or with unit (``"16 t"``); the wheel load is
+            axle_load·g/2 [N].
         dynamic_factor : float
             Multiplier of the wheel load (≥ 1), e.g. from a dynamic-factor formula.
         """
-        if not dynamic_factor >= 1.0:
-            raise ValueError(f"dynamic_factor must be ≥ 1, got {dynamic_factor}")
+        from railseat.units import quantity
+
+        if isinstance(dynamic_factor, bool) or not isinstance(dynamic_factor, int | float) \
+                or not 1.0 <= dynamic_factor <= 5.0:
+            raise InputError(f"dynamic_factor must be a number in 1…5, got {dynamic_factor!r}")
         A = self.coefficient("A", *args, check_domain=check_domain, **kwargs)
         B = self.coefficient("B", *args, check_domain=False, **kwargs)
         peak = lsr_function(0.0, A, 0.0)
         if axle_load is not None:
-            if not axle_load > 0:
-                raise ValueError(f"axle_load must be > 0 kg, got {axle_load}")
-            P = axle_load * GRAVITY / 2
+            P = quantity("axle_load", axle_load) * GRAVITY / 2
             rsl = peak * P * dynamic_factor
         else:
             P, rsl = None, None
@@ -176,10 +197,15 @@ class PredictionModel:
                           dynamic_factor=dynamic_factor)
 
 
+#: Built-in prediction models (name → data folder).
+BUILTIN_MODELS = ("liu2021",)
+
+
 def builtin_model(name: str = "liu2021") -> PredictionModel:
     """The paper's own prediction model, rebuilt from its Table 5 and shipped as JSON."""
-    if name != "liu2021":
-        raise ValueError(f"unknown built-in prediction model {name!r}; available: ['liu2021']")
+    if name not in BUILTIN_MODELS:
+        raise InputError(f"unknown built-in prediction model {name!r}; available: "
+                         f"{list(BUILTIN_MODELS)}")
     text = (files("railseat") / "data" / "liu2021" / "prediction_model.json").read_text(
         encoding="utf-8")
     return PredictionModel.from_dict(json.loads(text))

@@ -15,10 +15,15 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
+from railseat.errors import InputError
 from railseat.lsr.fit import lsr_function
 from railseat.lsr.superpose import superpose_rsl
 
-__all__ = ["rsl_history", "wheel_loads_from_simulation"]
+__all__ = ["MIN_STEPS_PER_BAY", "rsl_history", "wheel_loads_from_simulation"]
+
+#: Fewest time steps of a history per fastening spacing travelled: the LSR peak
+#: (width ≈ a/√(2B) ≈ a) is then sampled to better than 1 % of its height.
+MIN_STEPS_PER_BAY = 10
 
 
 def wheel_loads_from_simulation(result: xr.Dataset) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -53,11 +58,17 @@ def rsl_history(A: float, B: float, spacing: float, wheel_offsets, speed: float,
     """
     off = np.asarray(wheel_offsets, float)
     if not speed > 0:
-        raise ValueError(f"speed must be > 0 m/s, got {speed}")
+        raise InputError(f"speed must be > 0 m/s, got {speed}")
     if not spacing > 0:
-        raise ValueError(f"spacing must be > 0 m, got {spacing}")
+        raise InputError(f"spacing must be > 0 m, got {spacing}")
     if int(n_fastenings) != n_fastenings or n_fastenings < 1:
-        raise ValueError(f"n_fastenings must be an integer ≥ 1, got {n_fastenings}")
+        raise InputError(f"n_fastenings must be an integer ≥ 1, got {n_fastenings}")
+    dt_max = spacing / (MIN_STEPS_PER_BAY * speed)
+    if time is None and not 0 < dt <= dt_max:
+        raise InputError(
+            f"dt = {dt:g} s: the history must sample the passage of a wheel over one "
+            f"fastening spacing ({spacing:g} m at {speed:g} m/s) in at least "
+            f"{MIN_STEPS_PER_BAY} steps; use 0 < dt ≤ {dt_max:.3g} s")
     P = np.asarray(wheel_loads, float)
     xf = spacing * np.arange(n_fastenings)
     span = -off.min()

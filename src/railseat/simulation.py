@@ -18,8 +18,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import uuid
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,13 +25,23 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import xarray as xr
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field
+from pydantic import BeforeValidator, Field
 
-from railseat.irregularity import IrregularityComponent, generate_profile
-from railseat.params import ParameterError, load_consist, load_track, read_toml_file, validate
-from railseat.solver import CoupledSystem, SimulationDiverged
+from railseat import solver as S
+from railseat.io import RESULT_FORMAT_VERSION, RESULT_TITLE, atomic_write
+from railseat.irregularity import IrregularityComponent, generate_profile, sample_period
+from railseat.params import (
+    ParameterError,
+    StrictModel,
+    load_consist,
+    load_track,
+    read_toml_file,
+    resolve_path,
+    validate,
+)
+from railseat.solver import ContactNotConverged, CoupledSystem, SimulationDiverged
 from railseat.track import build_track
-from railseat.units import to_si
+from railseat.units import QUANTITIES, to_si
 from railseat.vehicle import MovingLoads, build_vehicle
 
 __all__ = ["PreparedRun", "RunConfig", "SimulationResult", "load_run", "prepare_run",
@@ -53,39 +61,61 @@ DEFAULT_IRREGULARITY = (
 )
 
 
-def _speed(v: Any) -> Any:
-    return to_si(v, "speed", name="speed") if isinstance(v, str) else v
+def _q(quantity: str, name: str):
+    """Field validator: a bare SI number or "number unit", plausible for ``quantity``."""
+    return BeforeValidator(lambda v: to_si(v, plausible=QUANTITIES[quantity], name=name))
 
 
-class RunConfig(BaseModel):
-    """One simulation run. SI units; strings with units are accepted (``"80 km/h"``)."""
+def _q_or_none(quantity: str, name: str):
+    return BeforeValidator(lambda v: None if v is None else
+                           to_si(v, plausible=QUANTITIES[quantity], name=name))
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+
+def _q_tuple(quantity: str, name: str):
+    def convert(v):
+        if isinstance(v, str | bool) or not isinstance(v, list | tuple):
+            raise ValueError(f"{name}: expected a list of values, got {v!r}")
+        return tuple(to_si(x, plausible=QUANTITIES[quantity], name=name) for x in v)
+
+    return BeforeValidator(convert)
+
+
+class RunConfig(StrictModel):
+    """One simulation run. A bare number is SI; a string may carry its unit
+    (``speed = "80 km/h"``). Every field has the paper's reference-case default."""
 
     vehicle: str = Field("a-type-1car", description="consist or vehicle set (name or TOML "
                          "file), or 'moving-loads'")
-    moving_loads: tuple[float, ...] = Field((72.6e3,), description="moving-loads: force of "
-                                            "each load [N]")
-    moving_load_offsets: tuple[float, ...] = Field((0.0,), description="moving-loads: offsets "
-                                                   "behind the first load (≤ 0) [m]")
-    mass_factor: float = Field(1.0, gt=0, description="every rigid-body mass × factor [-]")
+    moving_loads: Annotated[tuple[float, ...], _q_tuple("moving_load", "moving_loads")] = Field(
+        (72.6e3,), min_length=1, description="moving-loads: force of each load [N]")
+    moving_load_offsets: Annotated[tuple[float, ...], BeforeValidator(
+        lambda v: tuple(to_si(x, "length", name="moving_load_offsets") for x in v)
+        if isinstance(v, list | tuple) else v)] = Field(
+        (0.0,), min_length=1, description="moving-loads: offsets behind the first load "
+        "(≤ 0) [m]")
+    mass_factor: float = Field(1.0, gt=0.1, lt=10, description="every rigid-body mass × "
+                               "factor [-]")
     track: str = Field("shijiazhuang-line1-monolithic", description="track set (name or TOML)")
     track_overrides: dict[str, Any] = Field(default_factory=dict,
                                             description="nested changes of the track set")
-    speed: Annotated[float, BeforeValidator(_speed)] = Field(
-        80 / 3.6, gt=0, lt=150, description="train speed [m/s]")
-    dt: float | None = Field(None, gt=0, le=1e-3, description="time step [s]; default "
+    speed: Annotated[float, _q("speed", "speed")] = Field(
+        80 / 3.6, gt=0, description="train speed [m/s]; plausible "
+        f"{QUANTITIES['speed'].describe()}")
+    dt: Annotated[float | None, _q_or_none("dt", "dt")] = Field(
+        None, gt=0, description="time step [s]; default "
                              "(None): the vehicle advances 11 mm a step, at most 0.5 ms "
                              "(0.495 ms at 80 km/h), justified by the halving test")
     alpha: float = Field(-0.05, ge=-1 / 3, le=0, description="HHT-α parameter [-]")
     irregularity: tuple[IrregularityComponent, ...] = Field(
         DEFAULT_IRREGULARITY, description="irregularity components; empty = smooth track")
     seed: int = Field(0, ge=0, description="root seed of the irregularity")
-    ramp_length: float = Field(5.0, ge=0, description="irregularity ramp-in length [m]")
+    ramp_length: Annotated[float, _q("length", "ramp_length")] = Field(
+        5.0, ge=0, description="irregularity ramp-in length [m]")
     n_measured: int = Field(10, ge=1, le=400, description="number of measured fastenings")
     measure_all: bool = Field(False, description="store every fastening of the model, not "
                               "only the measurement zone")
-    margin: float = Field(10.0, ge=3, description="rail beyond the vehicle at each end [m]")
+    margin: Annotated[float, _q("length", "margin")] = Field(
+        10.0, ge=3, description="rail beyond the vehicle at each end [m]")
     elements_per_bay: int = Field(4, ge=1, le=32, description="rail elements per bay")
     rail_model: Literal["timoshenko", "euler"] = "timoshenko"
     contact_profile: Literal["conical", "worn"] = "conical"
@@ -105,8 +135,25 @@ class RunConfig(BaseModel):
 def load_run(path: str | Path | None = None, **overrides) -> RunConfig:
     """Read a run file (TOML); missing fields take the paper's reference-case defaults."""
     data = read_toml_file(path, "run file")
+    if path is not None:
+        data = resolve_run_paths(data, Path(path).resolve().parent)
     data.update(overrides)
     return validate(RunConfig, data, f"run file {path}" if path else "run configuration")
+
+
+def resolve_run_paths(data: dict, base: Path) -> dict:
+    """Relative file names in a run table (``vehicle``, ``track``, irregularity ``file``)
+    resolved against ``base``, the folder of the file that holds them."""
+    out = dict(data)
+    for key in ("vehicle", "track"):
+        if isinstance(out.get(key), str):
+            out[key] = resolve_path(out[key], base)
+    irr = out.get("irregularity")
+    if isinstance(irr, list):
+        out["irregularity"] = [
+            {**c, "file": resolve_path(c["file"], base)}
+            if isinstance(c, dict) and isinstance(c.get("file"), str) else c for c in irr]
+    return out
 
 
 def _vehicle(cfg: RunConfig):
@@ -114,9 +161,35 @@ def _vehicle(cfg: RunConfig):
         return MovingLoads(tuple(cfg.moving_loads), tuple(cfg.moving_load_offsets))
     consist = load_consist(cfg.vehicle)
     if cfg.mass_factor != 1.0:
-        consist = consist.model_copy(update={"cars": [c.scaled_masses(cfg.mass_factor)
-                                                      for c in consist.cars]})
+        consist = consist.replace(cars=[c.scaled_masses(cfg.mass_factor)
+                                        for c in consist.cars])
     return build_vehicle(consist)
+
+
+def run_profile(components, length: float, seed: int):
+    """The irregularity profile of a run over a model of ``length`` [m].
+
+    The grid spacing follows the shortest wavelength (λ_min/10, at most 2 cm) and the
+    period :func:`railseat.irregularity.sample_period`: the whole band is drawn (no wave
+    cut at the model length), and changing the track does not change the profile.
+    """
+    spectral = [c for c in components if c.spectrum != "csv"]
+    lam_min = min((c.band()[0] for c in spectral), default=0.2)
+    dx = min(lam_min / 10, 0.02)
+    has_csv = any(c.spectrum == "csv" for c in components)
+    period = length if has_csv else sample_period(components, length)
+    profile = generate_profile(list(components), period, dx=dx,
+                               seed=np.random.SeedSequence(seed))
+    band_var = sum(c.spectrum_object().variance() for c in spectral)
+    x = profile.x
+    inside = x <= length
+    profile.info.update({
+        "period_m": None if has_csv else float(profile.z.size * profile.dx),
+        "band_rms_m": float(np.sqrt(band_var)),
+        "sample_rms_m": float(np.sqrt(np.mean(profile.z ** 2))),
+        "model_rms_m": float(np.sqrt(np.mean(profile.z[inside] ** 2))),
+    })
+    return profile
 
 
 @dataclass
@@ -163,16 +236,7 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
 
     profile = None
     if cfg.irregularity:
-        spectral = [c for c in cfg.irregularity if c.spectrum != "csv"]
-        lam_min = min((c.band()[0] for c in spectral), default=0.2)
-        dx = min(lam_min / 10, 0.02)
-        comps = [c if c.spectrum == "csv" or c.band()[1] <= model.length
-                 else c.model_copy(update={"wavelength_max": model.length})
-                 for c in cfg.irregularity]
-        profile = generate_profile(comps, max(model.length, 1.0), dx=dx,
-                                   seed=np.random.SeedSequence(cfg.seed))
-        profile.info["requested_wavelength_max"] = max((c.band()[1] for c in spectral),
-                                                       default=0.0)
+        profile = run_profile(cfg.irregularity, model.length, cfg.seed)
 
     p0 = veh.static_wheel_loads()
     u0 = model.solve_static(model.load_vector(x_wheel0, p0))
@@ -239,6 +303,7 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
         done += m
         if _runaway(system, out, k_prev, k, peak_static):
             raise SimulationDiverged(_divergence_message(model, cfg, done))
+        _check_contact_newton(system, x_wheel0, cfg)
         if progress is not None:
             progress(done / n_steps)
     n_out = k
@@ -267,7 +332,7 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
             "wheel_offset": ("wheel", offsets, {"units": "m"}),
         },
         attrs={
-            "title": "railseat vertical vehicle-track simulation",
+            "title": RESULT_TITLE, "result_format_version": RESULT_FORMAT_VERSION,
             "config": cfg.to_json(),
             "track_parameters": json.dumps(track.model_dump()),
             "seed": cfg.seed,
@@ -277,6 +342,9 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
             "dt": cfg.time_step, "speed": cfg.speed, "fastening_spacing": a,
             "n_dof_track": model.n_dof, "n_dof_vehicle": nv, "n_steps": n_steps,
             "newton_iterations_per_step": float(system.stats[0] / max(done, 1)),
+            **_contact_attrs(system, x_wheel0, cfg, measured, a),
+            "irregularity_band_rms_m": float(profile.info.get("band_rms_m", 0.0))
+            if profile else 0.0,
             "zone_first_fastening": int(measured[0]), "zone_last_fastening": int(measured[-1]),
             "vehicle": cfg.vehicle,
         },
@@ -287,9 +355,81 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
     return ds
 
 
-#: Runaway limits: a wheel–rail force above this multiple of the static wheel load, a rail
-#: deflection above RUNAWAY_RAIL_M, a vehicle displacement above RUNAWAY_VEHICLE_M.
-RUNAWAY_FORCE_FACTOR = 50.0
+def _check_contact_newton(system, x_wheel0, cfg: RunConfig) -> None:
+    st = system.stats
+    if st[S.STAT_NOT_CONVERGED] > 0:
+        step = int(st[S.STAT_FIRST_NOT_CONVERGED])
+        j = int(st[S.STAT_NOT_CONVERGED_WHEEL])
+        t = step * cfg.time_step
+        raise ContactNotConverged(
+            f"the wheel–rail contact forces did not converge in {system.newton_max_iter} "
+            f"Newton iterations at step {step} (t = {t:.6g} s), wheel {j} at "
+            f"x = {x_wheel0[j] + cfg.speed * t:.4g} m; reduce dt (now {cfg.time_step:g} s) "
+            "or check the irregularity there")
+
+
+def _contact_attrs(system, x_wheel0, cfg: RunConfig, measured, a: float) -> dict:
+    """Loss of contact as result attributes: how often, first where and when."""
+    st = system.stats
+    n_lost = int(st[S.STAT_LOST_CONTACT])
+    out = {"lost_contact_wheel_steps": n_lost,
+           "lost_contact_fraction": n_lost / max(1, system.steps_done * x_wheel0.size)}
+    if n_lost:
+        step, j = int(st[S.STAT_FIRST_LOST_CONTACT]), int(st[S.STAT_LOST_CONTACT_WHEEL])
+        t = step * cfg.time_step
+        x = float(x_wheel0[j] + cfg.speed * t)
+        out.update({"lost_contact_first_time_s": t, "lost_contact_first_wheel": j,
+                    "lost_contact_first_x_m": x})
+    return out
+
+
+def result_summary(ds: xr.Dataset) -> dict:
+    """The key figures of a simulation result, with warnings a user must see (loss of
+    contact, an irregularity band that the model length cuts)."""
+    F = ds.fastening_force.where(ds.in_zone, drop=True)
+    P = ds.wheel_rail_force
+    cfg = json.loads(ds.attrs["config"])
+    warnings = []
+    n_lost = int(ds.attrs.get("lost_contact_wheel_steps", 0))
+    if n_lost:
+        lost_zone = _lost_in_zone(ds)
+        warnings.append(
+            f"loss of wheel–rail contact in {n_lost} wheel-steps "
+            f"({100 * float(ds.attrs['lost_contact_fraction']):.2g} % of all), first wheel "
+            f"{ds.attrs['lost_contact_first_wheel']} at x = "
+            f"{ds.attrs['lost_contact_first_x_m']:.4g} m, t = "
+            f"{ds.attrs['lost_contact_first_time_s']:.4g} s"
+            + ("; some of it while a wheel is over the measured fastenings" if lost_zone
+               else ""))
+    return {
+        "vehicle": cfg["vehicle"], "track": cfg["track"],
+        "speed_m_per_s": float(ds.attrs["speed"]), "speed_km_per_h": float(ds.attrs["speed"]) * 3.6,
+        "dt_s": float(ds.attrs["dt"]), "simulated_time_s": float(ds.time[-1]),
+        "n_dof_track": int(ds.attrs["n_dof_track"]), "n_steps": int(ds.attrs["n_steps"]),
+        "static_wheel_load_N": float(ds.static_wheel_load.max()),
+        "peak_fastening_force_N": float(F.max()),
+        "peak_wheel_rail_force_N": float(P.max()), "min_wheel_rail_force_N": float(P.min()),
+        "lost_contact_wheel_steps": n_lost,
+        "newton_iterations_per_step": float(ds.attrs["newton_iterations_per_step"]),
+        "warnings": warnings,
+    }
+
+
+def _lost_in_zone(ds: xr.Dataset) -> bool:
+    """Whether a stored sample has a wheel off the rail within 3a of a measured fastening."""
+    a = float(ds.attrs["fastening_spacing"])
+    xz = ds.fastening_x.where(ds.in_zone, drop=True).values
+    P = ds.wheel_rail_force.values
+    xw = ds.wheel_position.values
+    near = (xw[..., None] >= xz.min() - 3 * a) & (xw[..., None] <= xz.max() + 3 * a)
+    return bool(np.any((P == 0) & near[..., 0]))
+
+
+#: Runaway limits: a wheel–rail force above this multiple of the static wheel load (a
+#: Hertz contact on a linear track is not a model of such an impact: wheel flats and
+#: dipped joints give 2–4 times the static load), a rail deflection above RUNAWAY_RAIL_M,
+#: a vehicle displacement above RUNAWAY_VEHICLE_M.
+RUNAWAY_FORCE_FACTOR = 10.0
 RUNAWAY_RAIL_M = 0.05
 RUNAWAY_VEHICLE_M = 1.0
 
@@ -332,16 +472,4 @@ def _divergence_message(model, cfg: RunConfig, step: int) -> str:
 
 def write_netcdf(ds: xr.Dataset, path: str | Path) -> Path:
     """Write a result atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
-    try:
-        ds.to_netcdf(tmp, engine="h5netcdf", mode="w")
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
-
-
-
+    return atomic_write(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf", mode="w"))

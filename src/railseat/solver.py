@@ -41,11 +41,32 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
-__all__ = ["SimulationDiverged", "CoupledSystem", "hht_parameters", "integrate_reference"]
+from railseat.errors import RuntimeFailure
+
+__all__ = ["ContactNotConverged", "CoupledSystem", "SimulationDiverged", "hht_parameters",
+           "integrate_reference"]
 
 
-class SimulationDiverged(RuntimeError):
+class SimulationDiverged(RuntimeFailure):
     """The integration produced NaN/inf or a runaway response."""
+
+
+class ContactNotConverged(RuntimeFailure):
+    """The Newton iteration of the wheel–rail contact forces did not converge in a step."""
+
+
+#: Newton iterations allowed per step for the contact forces (about 3 are needed).
+NEWTON_MAX_ITER = 50
+
+#: Layout of ``CoupledSystem.stats`` (filled by the kernel).
+STAT_NEWTON_ITERATIONS = 0
+STAT_NOT_CONVERGED = 1  # steps whose contact Newton did not converge
+STAT_FIRST_NOT_CONVERGED = 2  # its first step (−1: none)
+STAT_NOT_CONVERGED_WHEEL = 3  # the wheel with the largest last correction there
+STAT_LOST_CONTACT = 4  # wheel-steps with no contact (P = 0)
+STAT_FIRST_LOST_CONTACT = 5  # first step with a wheel off the rail (−1: none)
+STAT_LOST_CONTACT_WHEEL = 6  # that wheel
+N_STATS = 7
 
 
 def hht_parameters(alpha: float) -> tuple[float, float]:
@@ -56,7 +77,14 @@ def hht_parameters(alpha: float) -> tuple[float, float]:
 
 
 # --------------------------------------------------------------------------- kernels
-@numba.njit(cache=True, fastmath=True)
+#: Fast-math flags of the two linear-algebra kernels: reassociation and fused multiply-add
+#: only (they let LLVM vectorise the sums; the kernel matches the numpy reference to 1e-7,
+#: tests/test_simulation.py). Not "nnan"/"ninf": a NaN or infinity must propagate so that
+#: the divergence check sees it.
+_FAST = {"reassoc", "contract"}
+
+
+@numba.njit(cache=True, fastmath=_FAST)
 def _csr_matvec2(Kd, Cd, indices, indptr, x, y, out):
     """out = K x + C y for two matrices stored on the same CSR pattern."""
     n = indptr.size - 1
@@ -70,7 +98,7 @@ def _csr_matvec2(Kd, Cd, indices, indptr, x, y, out):
         out[i] = s + s2
 
 
-@numba.njit(cache=True, fastmath=True)
+@numba.njit(cache=True, fastmath=_FAST)
 def _env_solve(cval, cptr, cfirst, rval, rptr, rlast, b, x):
     """Solve UᵀU x = b with U upper triangular in envelope (skyline) storage.
 
@@ -208,7 +236,7 @@ def _run_chunk(
     x0g, dxg, zg, ramp,
     # output
     out_every, kf, cf, meas_rail, meas_base,
-    out_F, out_P, out_wr, out_zv, out_eta, out_i0, stats,
+    out_F, out_P, out_wr, out_zv, out_eta, out_i0, stats, newton_max_iter, step0,
 ):
     n = u.size
     nw = x_wheel0.size
@@ -302,7 +330,9 @@ def _run_chunk(
                                 fr += Ns[j, q] * Xw[rdofs[k, r], off] * Ns[k, r]
                     Phi[j, k] = c1 * (fr + Sv_inv[wd, wheel_dof[k]])
             # Newton on p − P(δ* − Φp) = 0
-            for _it in range(50):
+            converged = False
+            worst = 0
+            for _it in range(newton_max_iter):
                 for j in range(nw):
                     for k in range(nw):
                         J[j, k] = 1.0 if j == k else 0.0
@@ -326,11 +356,25 @@ def _run_chunk(
                     p[j] -= dp[j]
                     if p[j] < 0:
                         p[j] = 0.0
-                    err = max(err, abs(dp[j]))
+                    if abs(dp[j]) > err:
+                        err = abs(dp[j])
+                        worst = j
                     scale = max(scale, abs(p[j]))
                 stats[0] += 1.0
                 if err < 1e-10 * scale:
+                    converged = True
                     break
+            if not converged:
+                stats[1] += 1.0
+                if stats[2] < 0:
+                    stats[2] = step0 + step + 1
+                    stats[3] = worst
+            for j in range(nw):
+                if p[j] == 0.0:
+                    stats[4] += 1.0
+                    if stats[5] < 0:
+                        stats[5] = step0 + step + 1
+                        stats[6] = j
             # vehicle update: a_v = av0 − (1+α) Σ_j S_v⁻¹[:, w_j] p_j
             for i in range(nv):
                 s = av0[i]
@@ -559,7 +603,10 @@ class CoupledSystem:
         self.p_dofs = self.perm_inv[np.asarray(p_dofs, np.int64)].copy()
         self.p_N = np.asarray(p_N, float).copy()
         self.t = 0.0
-        self.stats = np.zeros(2)  # [Newton iterations, -]
+        self.stats = np.zeros(N_STATS)  # see STAT_* (kernel counters)
+        self.stats[[STAT_FIRST_NOT_CONVERGED, STAT_FIRST_LOST_CONTACT]] = -1
+        self.newton_max_iter = NEWTON_MAX_ITER
+        self.steps_done = 0
         # kernel layouts: K and C on one CSR pattern (pattern of K + C), banded factor
         pattern = (abs(self.K) + abs(self.C)).tocsr()
         pattern.sort_indices()
@@ -587,9 +634,10 @@ class CoupledSystem:
             self.profile_x0, self.profile_dx, self.profile_z, self.ramp,
             int(out_every), self.kf, self.cf, self.meas_rail, self.meas_base,
             outputs["F"], outputs["P"], outputs["wr"], outputs["zv"], outputs["eta"],
-            int(i0), self.stats,
+            int(i0), self.stats, int(self.newton_max_iter), int(self.steps_done),
         )
         self.t += n_steps * self.dt
+        self.steps_done += int(n_steps)
         return k
 
 

@@ -25,6 +25,7 @@ import numpy as np
 import pandas as pd
 from pydantic import BaseModel, ConfigDict, Field
 
+from railseat.io import atomic_write_text
 from railseat.params import read_toml_file, validate
 from railseat.prediction import PredictionModel
 from railseat.simulation import RunConfig
@@ -115,7 +116,7 @@ def sensitivity_study(base, outdir: str | Path, change: float = 0.10,
                      ("sensitivity_coefficients.csv", coeffs),
                      ("sensitivity_indices.csv", sens.table),
                      ("sensitivity_lsr_eq2.csv", eq2)):
-        df.to_csv(outdir / name)
+        atomic_write_text(outdir / name, df.to_csv())
         files.append(outdir / name)
     from railseat import plots
 
@@ -143,7 +144,7 @@ def design_specs(base, factors=DEFAULT_FACTORS, center_runs: int = 2, fraction: 
         for f, v in zip(d.factors, row, strict=True):
             cfg = P.apply(cfg, f.name, P.to_si_value(f.name, v, f.unit))
         if kind == "centre":
-            cfg = cfg.model_copy(update={"seed": base.seed + k_centre})
+            cfg = cfg.replace(seed=base.seed + k_centre)
             k_centre += 1
         specs.append(RunSpec(f"run{i + 1}", cfg))
     return d, specs
@@ -184,7 +185,7 @@ def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs:
     for name, df in (("design_table5.csv", table), ("design_curve_errors.csv", curve_err),
                      ("design_coding_table4.csv", d.coding_table()),
                      ("design_errors.csv", errors)):
-        df.to_csv(outdir / name)
+        atomic_write_text(outdir / name, df.to_csv())
         files.append(outdir / name)
     files.append(model.save(outdir / "prediction_model.json"))
     from railseat import plots
@@ -211,7 +212,7 @@ def _prediction_errors(model, d, specs, res, outdir: Path) -> pd.DataFrame:
 
     rows = []
     for i, s in enumerate(specs):
-        vals = dict(zip([f.name for f in d.factors], d.actual[i], strict=True))
+        vals = {f.name: v * f.si_per_unit for f, v in zip(d.factors, d.actual[i], strict=True)}
         p = model.predict(**vals, check_domain=False)
         A, B = float(p.A), float(p.B)
         r = res.records[s.label]["result"]

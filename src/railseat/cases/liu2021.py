@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from railseat.io import atomic_write_text
 from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
 from railseat.study.regression import ResponseSurface, fit_response_surface, relative_errors
 
@@ -140,16 +141,16 @@ def reproduce_from_table(outdir: str | Path | None = None) -> dict:
         outdir.mkdir(parents=True, exist_ok=True)
         files_written = []
         p = outdir / "table4_coding.csv"
-        d.coding_table().to_csv(p)
+        atomic_write_text(p, d.coding_table().to_csv())
         files_written.append(p)
         p = outdir / "design.csv"
         frame = d.to_dataframe()
         frame["A"] = t5["A"].to_numpy()
         frame["B"] = t5["B"].to_numpy()
-        frame.to_csv(p)
+        atomic_write_text(p, frame.to_csv())
         files_written.append(p)
         p = outdir / "regression_errors.csv"
-        errors.to_csv(p)
+        atomic_write_text(p, errors.to_csv())
         files_written.append(p)
         p = outdir / "response_surfaces.png"
         plots.save(plots.response_surfaces(surfaces["A"], surfaces["B"]), p)
@@ -219,7 +220,7 @@ def verification(outdir: str | Path | None = None, speed_kmh: float = 100.0,
         outdir = Path(outdir)
         outdir.mkdir(parents=True, exist_ok=True)
         p = outdir / "verification_fig4.csv"
-        table.to_csv(p, index=False)
+        atomic_write_text(p, table.to_csv(index=False))
         out["files"].append(p)
         p = outdir / "verification_fig4.png"
         plots.save(plots.verification_figure(table), p)
@@ -383,8 +384,6 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         "`design/fig11a_regression_errors.png`.",
         "",
     ]
-    from railseat.study.runner import atomic_write_text
-
     path = outdir / "report.md"
     atomic_write_text(path, "\n".join(lines))
     return path

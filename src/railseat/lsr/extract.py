@@ -55,7 +55,8 @@ class LSRCurve:
     mean, p05, p95 : numpy.ndarray
         Mean and 5th/95th percentile curves across fastenings on ``grid`` [-].
     fit : LSRFit or None
-        eq. (1) fitted on the pooled points with 0 < LSR and |x| ≤ x_max.
+        eq. (1) fitted with 0 < LSR and |x| ≤ x_max: on the pooled points (``single``,
+        ``bogie-half``) or on the least-squares influence line (``deconvolve``).
     asymmetry : float or None
         ``deconvolve`` only: ‖g(x) − g(−x)‖₂ / ‖g‖₂ over the grid [-].
     peak_offset : float or None
@@ -77,6 +78,11 @@ class LSRCurve:
     asymmetry: float | None = None
     peak_offset: float | None = None
     info: dict = field(default_factory=dict)
+
+    @property
+    def warnings(self) -> list[str]:
+        """Conditions of the extraction a user must know (loss of contact in the zone)."""
+        return list(self.info.get("warnings", []))
 
     def __call__(self, x) -> np.ndarray:
         """Mean curve interpolated at x (0 outside the grid) [-]."""
@@ -172,6 +178,30 @@ def _fit(x, y, x_max):
     return fit_lsr(x[m], y[m])
 
 
+def _sample_checks(F, xf, xw, Pd, a, x_max, normalise) -> list[str]:
+    """Refuse NaN samples and, for dynamic normalisation, samples without contact; report
+    loss of contact while a wheel is over the measured fastenings."""
+    from railseat.errors import InputError
+
+    n_bad = int(np.count_nonzero(~np.isfinite(F))) + int(np.count_nonzero(~np.isfinite(Pd)))
+    if n_bad:
+        raise InputError(f"extract_lsr: the result has {n_bad} NaN/inf samples of the "
+                         "fastening or wheel–rail force; it is damaged or from a diverged "
+                         "run")
+    near = np.any(np.abs(xw[:, None, :] - xf[None, :, None]) <= (x_max + 0.1) * a, axis=1)
+    lost = (Pd <= 0) & near
+    n_lost = int(np.count_nonzero(lost))
+    if n_lost and normalise == "dynamic":
+        raise InputError(f"extract_lsr: normalise='dynamic' divides by the wheel–rail force, "
+                         f"which is 0 (loss of contact) in {n_lost} samples near the measured "
+                         "fastenings; use normalise='static'")
+    if n_lost:
+        return [f"loss of wheel–rail contact in {n_lost} samples while a wheel is within "
+                f"{x_max:g}a of a measured fastening: the LSR there is that of the unloaded "
+                "wheel"]
+    return []
+
+
 def extract_lsr(result, method: str = "bogie-half", normalise: str = "static",
                 x_max: float = 3.0, grid_step: float = 0.05, clean_distance: float | None = None,
                 ) -> LSRCurve:
@@ -199,6 +229,7 @@ def extract_lsr(result, method: str = "bogie-half", normalise: str = "static",
     if not x_max > 0:
         raise ValueError(f"extract_lsr: x_max must be > 0, got {x_max}")
     F, xf, xw, Pd, P0, a, fid = _arrays(result)
+    checks = _sample_checks(F, xf, xw, Pd, a, x_max, normalise)
     nw = xw.shape[1]
     grid = np.round(np.arange(-x_max, x_max + 0.5 * grid_step, grid_step), 12)
     D = xw[:, None, :] - xf[None, :, None]  # (T, nf, nw)
@@ -206,7 +237,10 @@ def extract_lsr(result, method: str = "bogie-half", normalise: str = "static",
     info: dict = {}
     x_take = x_max + 2 * grid_step  # samples slightly beyond x_max so the grid ends are covered
     if method == "deconvolve":
-        return _deconvolve(F, D, load, a, fid, grid, x_max, normalise)
+        curve = _deconvolve(F, D, load, a, fid, grid, x_max, normalise)
+        curve.info["warnings"] = checks
+        return curve
+    info["warnings"] = checks
     xs, ys, fs = [], [], []
     if method == "single":
         cd = 3 * a if clean_distance is None else clean_distance

@@ -12,46 +12,92 @@ Built-in sets: rails ``chn60`` (default), ``60e1``; tracks
 
 from __future__ import annotations
 
+import re
 import tomllib
 from importlib.resources import files
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    ValidationInfo,
+    model_validator,
+)
 
-from railseat.units import to_si
+from railseat.errors import InputError
+from railseat.units import QUANTITIES, to_si
 
 __all__ = [
     "Consist", "Fastening", "ParameterError", "RailSection", "Subsoil", "Track", "Trackbed",
-    "Vehicle", "available", "load_consist", "load_rail", "load_track", "load_vehicle",
-    "read_toml_file", "validate",
+    "StrictModel", "Vehicle", "available", "load_consist", "load_rail", "load_track",
+    "load_vehicle", "parse_toml", "read_text_file", "read_toml_file", "resolve_path",
+    "validate",
 ]
 
 _ROOT = files("railseat") / "params"
 
 
-class ParameterError(ValueError):
+class ParameterError(InputError):
     """A parameter file or value is invalid (message names key, value, unit and range)."""
 
 
-def _si(dimension: str):
-    def convert(v: Any) -> Any:
-        if isinstance(v, str):
-            return to_si(v, dimension)
-        return v
+def _si(quantity: str):
+    def convert(v: Any, info: ValidationInfo) -> Any:
+        return to_si(v, plausible=QUANTITIES[quantity], name=info.field_name or quantity)
 
     return BeforeValidator(convert)
 
 
-def Q(dimension: str, unit: str, description: str, **constraints):  # noqa: N802
-    """An SI quantity field: accepts a float (SI) or a ``"number unit"`` string."""
-    return Annotated[float, _si(dimension), Field(description=f"{description} [{unit}]",
-                                                  json_schema_extra={"unit": unit},
-                                                  **constraints)]
+def Q(quantity: str, description: str, **constraints):  # noqa: N802
+    """An SI quantity field of the named quantity (a key of
+    :data:`railseat.units.QUANTITIES`): accepts a bare SI number or a ``"number unit"``
+    string, refuses other types, NaN/inf and values outside the plausible range."""
+    q = QUANTITIES[quantity]
+    from railseat.units import SI_UNIT
+
+    unit = SI_UNIT[q.dimension]
+    return Annotated[float, _si(quantity), Field(
+        description=f"{description} [{unit}]; plausible {q.describe()}",
+        json_schema_extra={"unit": unit, "plausible": [q.lower, q.upper]}, **constraints)]
 
 
-class _Model(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+def _is_bool_field(annotation) -> bool:
+    if annotation is bool:
+        return True
+    return bool in getattr(annotation, "__args__", ())
+
+
+class StrictModel(BaseModel):
+    """Frozen pydantic model with railseat's input rules: unknown keys are errors, NaN and
+    infinities are refused, and a boolean is never taken for a number (pydantic's lax
+    mode reads ``true`` as 1)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _no_bool_numbers(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            for key, v in data.items():
+                info = cls.model_fields.get(key)
+                if isinstance(v, bool) and info is not None \
+                        and not _is_bool_field(info.annotation) \
+                        and not any(isinstance(m, BeforeValidator) for m in info.metadata):
+                    raise ValueError(f"{key}: expected a number or text, got the boolean {v}")
+        return data
+
+    def replace(self, **changes):
+        """A validated copy with ``changes`` (``model_copy(update=…)`` skips validation)."""
+        data = self.model_dump()
+        data.update(changes)
+        return validate(type(self), data, f"{type(self).__name__}")
+
+
+_Model = StrictModel
 
 
 class RailSection(_Model):
@@ -60,11 +106,11 @@ class RailSection(_Model):
     name: str
     description: str = ""
     source: str = ""
-    mass_per_length: Q("mass per length", "kg/m", "rail mass per unit length m_r", gt=0)
-    youngs_modulus: Q("pressure", "Pa", "Young's modulus E", gt=0)
-    second_moment: Q("second moment of area", "m^4", "second moment of area I", gt=0)
-    area: Q("area", "m^2", "cross-section area A", gt=0)
-    shear_modulus: Q("pressure", "Pa", "shear modulus G", gt=0)
+    mass_per_length: Q("rail_mass_per_length", "rail mass per unit length m_r", gt=0)
+    youngs_modulus: Q("rail_youngs_modulus", "Young's modulus E", gt=0)
+    second_moment: Q("rail_second_moment", "second moment of area I", gt=0)
+    area: Q("rail_area", "cross-section area A", gt=0)
+    shear_modulus: Q("rail_shear_modulus", "shear modulus G", gt=0)
     shear_coefficient: Annotated[float, Field(gt=0, le=1, description="Timoshenko shear "
                                               "coefficient κ [-]")]
 
@@ -92,21 +138,21 @@ class RailSection(_Model):
 class Fastening(_Model):
     """Discrete rail fastenings (rail seats): Kelvin spring-dampers at spacing a."""
 
-    stiffness: Q("stiffness", "N/m", "vertical fastening stiffness k_f", gt=0, lt=1e11)
-    damping: Q("damping", "N·s/m", "vertical fastening damping c_f", ge=0, lt=1e9)
-    spacing: Q("length", "m", "fastening spacing a", gt=0.1, lt=2.0)
+    stiffness: Q("fastening_stiffness", "vertical fastening stiffness k_f", gt=0)
+    damping: Q("fastening_damping", "vertical fastening damping c_f", ge=0)
+    spacing: Q("fastening_spacing", "fastening spacing a", gt=0)
 
 
 class Trackbed(_Model):
     """Monolithic trackbed under one rail, modelled as a beam on the subsoil springs."""
 
-    youngs_modulus: Q("pressure", "Pa", "trackbed Young's modulus E_t", gt=0)
-    density: Q("density", "kg/m^3", "trackbed density ρ_t", gt=0)
+    youngs_modulus: Q("trackbed_modulus", "trackbed Young's modulus E_t", gt=0)
+    density: Q("trackbed_density", "trackbed density ρ_t", gt=0)
     damping_ratio: Annotated[float, Field(ge=0, lt=1, description="trackbed damping ratio "
                                           "ζ_t [-] (Rayleigh, matched at the two "
                                           "reference frequencies)")]
-    width: Q("length", "m", "width of trackbed working with one rail", gt=0)
-    depth: Q("length", "m", "depth of trackbed", gt=0)
+    width: Q("trackbed_dimension", "width of trackbed working with one rail", gt=0)
+    depth: Q("trackbed_dimension", "depth of trackbed", gt=0)
     rayleigh_frequencies: tuple[float, float] = Field(
         (5.0, 200.0), description="frequencies at which the Rayleigh damping equals ζ_t [Hz]"
     )
@@ -134,9 +180,9 @@ class Subsoil(_Model):
     influence on the LSR; the choice matters little for a bed this stiff.
     """
 
-    stiffness: Q("stiffness", "N/m", "equivalent subsoil spring stiffness k_s per fastening "
-                 "position", gt=0)
-    damping: Q("damping", "N·s/m", "subsoil damping c_s per fastening position", ge=0)
+    stiffness: Q("subsoil_stiffness", "equivalent subsoil spring stiffness k_s per "
+                 "fastening position", gt=0)
+    damping: Q("subsoil_damping", "subsoil damping c_s per fastening position", ge=0)
     distribution: Literal["discrete", "continuous"] = Field(
         "discrete", description="springs at the fastening positions, or smeared (Winkler)")
 
@@ -176,24 +222,23 @@ class Vehicle(_Model):
     name: str
     description: str = ""
     source: str = ""
-    carbody_mass: Q("mass", "kg", "carbody mass M_c", gt=0)
-    carbody_pitch_inertia: Q("mass moment of inertia", "kg·m²", "carbody pitch inertia J_c",
-                             gt=0)
-    bogie_mass: Q("mass", "kg", "bogie frame mass M_t", gt=0)
-    bogie_pitch_inertia: Q("mass moment of inertia", "kg·m²", "bogie pitch inertia J_t", gt=0)
-    wheelset_mass: Q("mass", "kg", "wheelset mass M_w", gt=0)
-    axle_box_mass: Q("mass", "kg", "mass of one axle box M_b (two per wheelset)", ge=0)
-    primary_stiffness: Q("stiffness", "N/m", "primary vertical stiffness k_1 per axle box",
+    carbody_mass: Q("carbody_mass", "carbody mass M_c", gt=0)
+    carbody_pitch_inertia: Q("carbody_pitch_inertia", "carbody pitch inertia J_c", gt=0)
+    bogie_mass: Q("bogie_mass", "bogie frame mass M_t", gt=0)
+    bogie_pitch_inertia: Q("bogie_pitch_inertia", "bogie pitch inertia J_t", gt=0)
+    wheelset_mass: Q("wheelset_mass", "wheelset mass M_w", gt=0)
+    axle_box_mass: Q("axle_box_mass", "mass of one axle box M_b (two per wheelset)", ge=0)
+    primary_stiffness: Q("suspension_stiffness", "primary vertical stiffness k_1 per axle box",
                          gt=0)
-    primary_damping: Q("damping", "N·s/m", "primary vertical damping c_1 per axle box", ge=0)
-    secondary_stiffness: Q("stiffness", "N/m", "secondary vertical stiffness k_2 per bogie "
+    primary_damping: Q("suspension_damping", "primary vertical damping c_1 per axle box", ge=0)
+    secondary_stiffness: Q("suspension_stiffness", "secondary vertical stiffness k_2 per bogie "
                            "side", gt=0)
-    secondary_damping: Q("damping", "N·s/m", "secondary vertical damping c_2 per bogie side",
+    secondary_damping: Q("suspension_damping", "secondary vertical damping c_2 per bogie side",
                          ge=0)
-    bogie_centre_distance: Q("length", "m", "distance between bogie centres 2l_c", gt=0)
-    wheelbase: Q("length", "m", "bogie wheelbase 2l_t", gt=0)
-    car_length: Q("length", "m", "car length over couplers", gt=0)
-    wheel_radius: Q("length", "m", "nominal wheel radius R", gt=0.1, lt=1.0)
+    bogie_centre_distance: Q("vehicle_length", "distance between bogie centres 2l_c", gt=0)
+    wheelbase: Q("vehicle_length", "bogie wheelbase 2l_t", gt=0)
+    car_length: Q("vehicle_length", "car length over couplers", gt=0)
+    wheel_radius: Q("wheel_radius", "nominal wheel radius R", gt=0)
 
     @property
     def total_mass(self) -> float:
@@ -271,18 +316,63 @@ def validate(model: type[BaseModel], data: dict, where: str):
                 lines.append(f"{key}: unknown key (misspelt?) with value {value!r}")
             else:
                 msg = e["msg"].removeprefix("Value error, ")
-                lines.append(f"{key} = {value!r}: {msg}" + (f" — {desc}" if desc else ""))
+                last = str(e["loc"][-1]) if e["loc"] else ""
+                inner = re.match(r"^([A-Za-z_]\w*)(: | = )", msg)
+                if last and (msg.startswith(f"{last} = ") or msg.startswith(f"{last}: ")):
+                    line = key + msg[len(last):]  # the message already shows the value
+                elif inner and e["type"] == "value_error" and isinstance(value, dict) \
+                        and inner.group(1) in value:
+                    line = f"{key}.{msg}" if key else msg  # a model-level check of one key
+                else:
+                    line = f"{key} = {value!r}: {msg}"
+                lines.append(line + (f" — {desc}" if desc else ""))
         raise ParameterError(f"invalid {where}:\n  " + "\n  ".join(lines)) from None
+
+
+def read_text_file(path: str | Path, what: str) -> str:
+    """Text of a user file (UTF-8); every failure is one :class:`ParameterError` that names
+    the file and the problem (missing, a folder, unreadable, binary, not UTF-8, empty)."""
+    p = Path(path)
+    if not p.exists():
+        raise ParameterError(f"{what} {p}: no such file")
+    if not p.is_file():
+        raise ParameterError(f"{what} {p}: not a regular file")
+    try:
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ParameterError(f"{what} {p}: cannot read ({exc.strerror or exc})") from None
+    if b"\x00" in raw:
+        raise ParameterError(f"{what} {p}: a binary file, not text")
+    try:
+        text = raw.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(f"{what} {p}: not UTF-8 text (byte {exc.start})") from None
+    if not text.strip():
+        raise ParameterError(f"{what} {p}: the file is empty")
+    return text
+
+
+def parse_toml(text: str, where: str) -> dict:
+    """TOML text to a dict; a syntax error names the file (``where``) and the line."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(f"{where}: not valid TOML: {exc}") from None
 
 
 def read_toml_file(path: str | Path | None, what: str) -> dict:
     """Read a user TOML file (run or study file) into a dict; ``None`` gives ``{}``."""
     if path is None:
         return {}
-    try:
-        return tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise ParameterError(f"{what} {path}: {exc}") from None
+    return parse_toml(read_text_file(path, what), f"{what} {path}")
+
+
+def resolve_path(value: str, base: Path | None) -> str:
+    """A relative file path written in a file is relative to that file's folder."""
+    p = Path(value)
+    if base is None or p.is_absolute() or p.suffix.lower() not in (".toml", ".csv"):
+        return value
+    return str((base / p).resolve())
 
 
 def available(kind: Literal["rails", "tracks", "vehicles", "consists"]) -> list[str]:
@@ -293,8 +383,9 @@ def available(kind: Literal["rails", "tracks", "vehicles", "consists"]) -> list[
 
 def _read(kind: str, name_or_path: str | Path) -> tuple[dict, str]:
     p = Path(name_or_path)
-    if p.suffix == ".toml" and p.exists():
-        text, where = p.read_text(encoding="utf-8"), str(p)
+    if p.suffix.lower() == ".toml" or p.exists():
+        where = f"{kind[:-1]} file {p}"
+        text = read_text_file(p, f"{kind[:-1]} file")
     else:
         res = _ROOT / kind / f"{str(name_or_path).lower()}.toml"
         if not res.is_file():
@@ -303,10 +394,7 @@ def _read(kind: str, name_or_path: str | Path) -> tuple[dict, str]:
                 f"of {available(kind)}"  # type: ignore[arg-type]
             )
         text, where = res.read_text(encoding="utf-8"), f"built-in {kind[:-1]} {name_or_path!r}"
-    try:
-        return tomllib.loads(text), where
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError(f"{where}: not valid TOML: {exc}") from None
+    return parse_toml(text, where), where
 
 
 def load_vehicle(name_or_path: str | Path = "a-type-metro") -> Vehicle:
@@ -321,13 +409,26 @@ def load_consist(name_or_path: str | Path = "a-type-1car") -> Consist:
     ``cars`` lists vehicle set names (or inline tables). A single vehicle name is also
     accepted and gives a one-car consist.
     """
-    try:
-        data, where = _read("consists", name_or_path)
-    except ParameterError:
+    p = Path(name_or_path)
+    is_file = p.suffix.lower() == ".toml" or p.exists()
+    if not is_file and not (_ROOT / "consists" / f"{str(name_or_path).lower()}.toml").is_file():
+        if not (_ROOT / "vehicles" / f"{str(name_or_path).lower()}.toml").is_file():
+            raise ParameterError(
+                f"no consist or vehicle {str(name_or_path)!r}: give a .toml file or one of "
+                f"{available('consists') + available('vehicles')}")
         v = load_vehicle(name_or_path)
         return Consist(name=v.name, cars=[v], roles=[""])
-    data["cars"] = [load_vehicle(c).model_dump() if isinstance(c, str) else c
-                    for c in data.get("cars", [])]
+    data, where = _read("consists", name_or_path)
+    if "cars" not in data:  # a vehicle file
+        v = validate(Vehicle, data, where.replace("consist file", "vehicle file"))
+        return Consist(name=v.name, cars=[v], roles=[""])
+    base = p.parent if is_file else None
+    cars = data.get("cars")
+    if not isinstance(cars, list):
+        raise ParameterError(f"{where}: 'cars' must be a list of vehicle names, files or "
+                             f"tables, got {cars!r}")
+    data["cars"] = [load_vehicle(resolve_path(c, base)).model_dump() if isinstance(c, str)
+                    else c for c in cars]
     return validate(Consist, data, where)
 
 
@@ -344,9 +445,11 @@ def load_track(name_or_path: str | Path = "shijiazhuang-line1-monolithic", **ove
     ``overrides`` replace top-level tables or keys (see :meth:`Track.with_`).
     """
     data, where = _read("tracks", name_or_path)
+    p = Path(name_or_path)
+    base = p.parent if (p.suffix.lower() == ".toml" or p.exists()) else None
     rail = data.get("rail", "chn60")
     if isinstance(rail, str):
-        data["rail"] = load_rail(rail).model_dump()
+        data["rail"] = load_rail(resolve_path(rail, base)).model_dump()
     track = validate(Track, data, where)
     return track.with_(**overrides) if overrides else track
 

@@ -83,6 +83,13 @@ class Factor:
     upper: float
     symbol: str = ""
 
+    @property
+    def si_per_unit(self) -> float:
+        """SI value of one ``unit`` (1 for a unit railseat does not convert)."""
+        from railseat.units import UNITS
+
+        return UNITS[self.unit][0] if self.unit in UNITS else 1.0
+
     def __post_init__(self) -> None:
         if not self.name.isidentifier():
             raise ValueError(f"Factor name {self.name!r} must be a Python identifier")

@@ -8,7 +8,7 @@ Every parameter has an SI unit; :func:`apply` returns a copy of a
 from __future__ import annotations
 
 from railseat.params import load_consist, load_track
-from railseat.units import UNITS
+from railseat.units import UNITS, quantity
 
 __all__ = ["PARAMETERS", "apply", "value", "to_si_value"]
 
@@ -68,15 +68,14 @@ def value(cfg, name: str) -> float:
 def apply(cfg, name: str, new_value: float):
     """Copy of ``cfg`` with parameter ``name`` set to ``new_value`` [SI]."""
     _check(name)
-    if not new_value > 0:
-        raise ValueError(f"{name} must be > 0 {PARAMETERS[name][0]}, got {new_value}")
+    new_value = quantity(name, new_value)  # type, unit, finiteness and plausibility
     if name == "speed":
-        return cfg.model_copy(update={"speed": float(new_value)})
+        return cfg.replace(speed=new_value)
     if name == "axle_load":
-        return cfg.model_copy(update={"mass_factor": float(new_value) / _base_axle_load(cfg)})
+        return cfg.replace(mass_factor=new_value / _base_axle_load(cfg))
     table, key = _TRACK_KEYS[name]
     overrides = {k: dict(v) if isinstance(v, dict) else v for k, v in cfg.track_overrides.items()}
-    overrides.setdefault(table, {})[key] = float(new_value)
-    new = cfg.model_copy(update={"track_overrides": overrides})
+    overrides.setdefault(table, {})[key] = new_value
+    new = cfg.replace(track_overrides=overrides)
     load_track(new.track, **overrides)  # validates (raises ParameterError with the key)
     return new

@@ -26,7 +26,8 @@ from railseat.study.design import Factor, OrthogonalDesign
 
 __all__ = [
     "ActualPolynomial", "DomainWarning", "ResponseSurface",
-    "fit_response_surface", "gather_values", "relative_errors", "warn_outside_domain",
+    "factor_value", "fit_response_surface", "gather_values", "relative_errors",
+    "warn_outside_domain",
 ]
 
 
@@ -50,8 +51,9 @@ def warn_outside_domain(factors: tuple[Factor, ...], values: dict[str, np.ndarra
 
 def gather_values(factors: tuple[Factor, ...], args: tuple, kwargs: dict
                   ) -> dict[str, np.ndarray]:
-    """Factor values by name (positional, dict or keywords; unit strings converted to each
-    factor's unit); unknown or missing factors raise ``TypeError``."""
+    """Factor values by name (positional, dict or keywords), each converted to its factor's
+    unit by :func:`factor_value` (bare numbers are SI); unknown or missing factors raise
+    ``TypeError``."""
     names = [f.name for f in factors]
     if args and kwargs:
         raise TypeError("give factor values either positionally or by name, not both")
@@ -68,18 +70,36 @@ def gather_values(factors: tuple[Factor, ...], args: tuple, kwargs: dict
     missing = [n for n in names if n not in kwargs]
     if missing:
         raise TypeError(f"missing value for factor(s) {missing}")
-    out = {}
-    for f in factors:
-        v = kwargs[f.name]
-        if isinstance(v, str):
-            from railseat.units import UNITS, parse_quantity
+    return {f.name: factor_value(f, kwargs[f.name]) for f in factors}
 
-            number, unit = parse_quantity(v)
-            if unit not in UNITS or f.unit not in UNITS or UNITS[unit][1] != UNITS[f.unit][1]:
-                raise ValueError(f"{f.name}: cannot convert {v!r} to {f.unit}")
-            v = number * UNITS[unit][0] / UNITS[f.unit][0]
-        out[f.name] = np.asarray(v, dtype=float)
-    return out
+
+def factor_value(f: Factor, value) -> np.ndarray:
+    """``value`` of factor ``f`` in the factor's unit, from a bare SI number (or array) or
+    a ``"number unit"`` string (the units rule); a named quantity
+    (:data:`railseat.units.QUANTITIES`) is checked for plausibility."""
+    from railseat.units import QUANTITIES, UNITS, UnitError, to_si, unit_factor
+
+    known = f.unit in UNITS
+    scale = unit_factor(f.unit) if known else 1.0
+    dim = UNITS[f.unit][1] if known else None
+    plaus = QUANTITIES.get(f.name)
+    if plaus is not None and dim is not None and plaus.dimension != dim:
+        plaus = None
+    if isinstance(value, str | bool | int | float | np.floating | np.integer):
+        if not known and isinstance(value, str):
+            raise UnitError(f"{f.name}: factor unit {f.unit!r} is not one railseat converts; "
+                            "give a bare number")
+        return np.asarray(to_si(value, dim, name=f.name, plausible=plaus) / scale)
+    arr = np.asarray(value)
+    if arr.dtype == bool or arr.dtype.kind not in "iuf":
+        raise UnitError(f"{f.name}: expected numbers, got an array of {arr.dtype}")
+    arr = arr.astype(float)
+    if not np.all(np.isfinite(arr)):
+        raise UnitError(f"{f.name}: the values must be finite numbers")
+    if plaus is not None and arr.size:
+        for v in (arr.min(), arr.max()):
+            to_si(float(v), dim, name=f.name, plausible=plaus)
+    return arr / scale
 
 
 @dataclass(frozen=True)
@@ -98,7 +118,8 @@ class ActualPolynomial:
         return self.predict(*args, **kwargs)
 
     def predict(self, *args, check_domain: bool = True, **kwargs) -> np.ndarray:
-        """Evaluate at actual factor values (keywords by factor name, in factor units)."""
+        """Evaluate at actual factor values (keywords by factor name; bare numbers SI,
+        strings with units)."""
         vals = gather_values(self.factors, args, kwargs)
         if check_domain:
             warn_outside_domain(self.factors, vals)

@@ -1,0 +1,147 @@
+"""Safe files: every writer of railseat goes through :func:`atomic_write`, every output
+path through :func:`check_output`, every result file through :func:`open_result`.
+
+Rules (README, "Reliability"): an output path is checked before any work starts (its
+folder exists and is writable, the path is not a folder, a device, a socket or a link to
+one, and its extension names a format railseat writes); nothing is written in place (a
+temporary file in the same folder, flushed to disk, then renamed over the target), so a
+failure or Ctrl-C leaves either the old file or the new one, never half of one.
+"""
+
+from __future__ import annotations
+
+import os
+import stat
+import uuid
+from collections.abc import Callable, Iterable
+from pathlib import Path
+
+from railseat.errors import InputError
+
+__all__ = ["RESULT_FORMAT_VERSION", "atomic_write", "atomic_write_text", "check_output",
+           "check_output_dir", "open_result"]
+
+#: Version of the layout of railseat's netCDF results; a reader refuses other versions.
+RESULT_FORMAT_VERSION = 2
+
+#: Title attribute railseat writes into every simulation result.
+RESULT_TITLE = "railseat vertical vehicle-track simulation"
+
+
+def _refuse_special(path: Path, what: str) -> None:
+    try:
+        st = path.stat()
+    except FileNotFoundError:
+        return
+    except OSError as exc:
+        raise InputError(f"{what} {path}: cannot be checked ({exc.strerror or exc})") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise InputError(f"{what} {path}: is a folder; give a file name")
+    if not stat.S_ISREG(st.st_mode):
+        raise InputError(f"{what} {path}: exists and is not a regular file (a device, pipe "
+                         "or socket); railseat replaces only regular files")
+
+
+def check_output(path: str | Path, suffixes: Iterable[str], what: str = "output") -> Path:
+    """Check an output file path before any work: returns it as a :class:`Path`.
+
+    Raises :class:`~railseat.errors.InputError` when the extension is not one of
+    ``suffixes`` (e.g. ``(".nc", ".csv")``), the folder does not exist or is not writable,
+    or the path is a folder or a special file.
+    """
+    p = Path(path)
+    allowed = tuple(s.lower() for s in suffixes)
+    if p.suffix.lower() not in allowed:
+        raise InputError(f"{what} {p}: unknown format {p.suffix or '(no extension)'!r}; "
+                         f"the extension must be one of {', '.join(allowed)}")
+    _refuse_special(p, what)
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{what} {p}: the folder {parent} does not exist")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"{what} {p}: the folder {parent} is not writable")
+    return p
+
+
+def check_output_dir(path: str | Path, what: str = "output folder") -> Path:
+    """An output folder: created if missing (with its parents); refused if it is a file or
+    not writable."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise InputError(f"{what} {p}: exists and is not a folder")
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"{what} {p}: cannot be created ({exc.strerror or exc})") from None
+    if not os.access(p, os.W_OK | os.X_OK):
+        raise InputError(f"{what} {p}: is not writable")
+    return p
+
+
+def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
+    """Write ``path`` through ``write(tmp)`` on a temporary file in the same folder, flush
+    it to disk and rename it over ``path``. On any failure (Ctrl-C included) the temporary
+    file is removed and ``path`` is untouched. A folder or special file at ``path`` is
+    never replaced."""
+    path = Path(path)
+    _refuse_special(path, "output")
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp{path.suffix}")
+    try:
+        write(tmp)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        _refuse_special(path, "output")
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def atomic_write_text(path: str | Path, text: str) -> Path:
+    """:func:`atomic_write` of UTF-8 text."""
+    return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
+
+
+def open_result(path: str | Path, what: str = "simulation result"):
+    """Open a netCDF result railseat wrote, loaded into memory (an ``xarray.Dataset``).
+
+    Refuses, naming the file and the problem: a missing or empty file, a file that is not
+    netCDF/HDF5 (or is truncated), a netCDF that railseat did not write, a result of
+    another format version, and a result without the variables the readers need.
+    """
+    import xarray as xr
+
+    p = Path(path)
+    if not p.exists():
+        raise InputError(f"{what} {p}: no such file")
+    if not p.is_file():
+        raise InputError(f"{what} {p}: not a regular file")
+    if p.stat().st_size == 0:
+        raise InputError(f"{what} {p}: the file is empty")
+    with open(p, "rb") as fh:
+        head = fh.read(8)
+    if head != b"\x89HDF\r\n\x1a\n":
+        raise InputError(f"{what} {p}: not a netCDF-4 file (railseat writes netCDF-4/HDF5)")
+    try:
+        with xr.open_dataset(p, engine="h5netcdf") as ds:
+            ds = ds.load()
+    except Exception as exc:  # h5py/h5netcdf raise many kinds on damaged files
+        raise InputError(f"{what} {p}: cannot be read, damaged or truncated "
+                         f"({type(exc).__name__}: {exc})") from None
+    if ds.attrs.get("title") != RESULT_TITLE:
+        raise InputError(f"{what} {p}: a netCDF file that railseat did not write (no "
+                         "'railseat vertical vehicle-track simulation' title)")
+    version = ds.attrs.get("result_format_version")
+    if version is None or int(version) != RESULT_FORMAT_VERSION:
+        raise InputError(f"{what} {p}: result format version {version}, this railseat reads "
+                         f"version {RESULT_FORMAT_VERSION}; rerun 'railseat simulate'")
+    need = {"fastening_force", "wheel_rail_force", "wheel_position", "static_wheel_load"}
+    missing = need - set(ds.variables)
+    if missing:
+        raise InputError(f"{what} {p}: incomplete result, missing {sorted(missing)}")
+    return ds
