@@ -19,6 +19,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from railseat.errors import InputError
 from railseat.io import check_output, check_output_dir
 
 app = typer.Typer(
@@ -60,10 +61,6 @@ def _handled(fn):
                    "run the same command again to resume")
             raise typer.Exit(130) from None
         except Exception as exc:
-            import click
-
-            if isinstance(exc, click.ClickException):
-                raise
             if os.environ.get("RAILSEAT_DEBUG"):
                 raise
             code = exit_code(exc)
@@ -210,6 +207,7 @@ def reproduce_liu2021(
         console.print(f"wrote {res['report']} ({wall:.1f} s)")
         return
 
+    check_output_dir(outdir)
     res = liu2021.reproduce_from_table(outdir)
     surfaces = res["surfaces"]
     if as_json:
@@ -358,13 +356,13 @@ def _factor_values(model, stiffness: str | None, spacing: str | None, extra: lis
         given["fastening_spacing"] = spacing
     for item in extra or []:
         if "=" not in item:
-            raise typer.BadParameter(f"--factor wants NAME=VALUE, got {item!r}")
+            raise InputError(f"--factor wants NAME=VALUE, got {item!r}")
         k, v = item.split("=", 1)
         given[k.strip()] = v.strip()
     names = [f.name for f in model.factors]
     unknown = sorted(set(given) - set(names))
     if unknown:
-        raise typer.BadParameter(
+        raise InputError(
             f"this prediction model has the factors {names}; it does not use {unknown} "
             "(give only the model's factors)")
     tr = load_track(track)
@@ -379,7 +377,7 @@ def _factor_values(model, stiffness: str | None, spacing: str | None, extra: lis
         elif f.name in defaults:
             out[f.name] = defaults[f.name]
         else:
-            raise typer.BadParameter(f"give a value for factor {f.name!r} "
+            raise InputError(f"give a value for factor {f.name!r} "
                                      f"(--factor {f.name}=VALUE, SI or with unit)")
     return out
 
@@ -416,7 +414,8 @@ def predict_cmd(
     fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
     factor: FactorOpt = None,
     axle_load: Annotated[str | None, typer.Option("--axle-load", help="static axle load: bare "
-                                                  "SI [kg] or with unit ('14.8 t')")] = None,
+                                                  "SI [kg], a mass ('14.8 t') or a force "
+                                                  "('145 kN')")] = None,
     dynamic_factor: Annotated[float, typer.Option(help="wheel load multiplier, 1…5")] = 1.0,
     track: TrackOpt = "shijiazhuang-line1-monolithic",
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
@@ -499,10 +498,10 @@ def rsl_cmd(
         v_sim, a_sim = float(sim.attrs["speed"]), float(sim.attrs["fastening_spacing"])
         v = v_sim if speed is None else quantity("speed", speed, label="--speed")
         if abs(v - v_sim) > _MATCH_TOL * v_sim:
-            raise typer.BadParameter(f"--speed {v:g} m/s differs from the speed of the "
+            raise InputError(f"--speed {v:g} m/s differs from the speed of the "
                                      f"--wheel-loads run, {v_sim:g} m/s")
         if abs(spacing - a_sim) > _MATCH_TOL * a_sim:
-            raise typer.BadParameter(f"fastening spacing {spacing:g} m differs from the "
+            raise InputError(f"fastening spacing {spacing:g} m differs from the "
                                      f"spacing of the --wheel-loads run, {a_sim:g} m")
         t, off, P = wheel_loads_from_simulation(sim)
         ds = rsl_history(float(p.A), float(p.B), spacing, off, v, P, time=t,
@@ -574,7 +573,7 @@ def static_cmd(
     extra = [to_si(p, "length", name="--position") for p in position or []]
     for p in extra:
         if abs(p) > 10 * a:
-            raise typer.BadParameter(f"--position {p:g} m is more than 10 fastening spacings "
+            raise InputError(f"--position {p:g} m is more than 10 fastening spacings "
                                      f"({10 * a:g} m) from the fastening")
     positions = [0.0, a / 2] + extra
     res = static_lsr(tr, positions)
@@ -743,7 +742,7 @@ def lsr_cmd(
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
     if not 0.5 <= x_max <= 20:
-        raise typer.BadParameter(f"--x-max {x_max:g} must be in 0.5…20 fastening spacings")
+        raise InputError(f"--x-max {x_max:g} must be in 0.5…20 fastening spacings")
     ds = open_result(result)
     curve = extract_lsr(ds, method=method, normalise=normalise, x_max=x_max)
     for w in curve.warnings:

@@ -175,12 +175,12 @@ class PredictionModel:
         **kwargs
             Factor values by name: bare numbers SI (N/m, m …), or strings with units.
         axle_load : float or str, optional
-            Static axle load [kg] or with unit (``"16 t"``); the wheel load is
-            axle_load·g/2 [N].
+            Static axle load: a mass [kg] or with unit (``"16 t"``), or its force
+            (``"157 kN"``); the wheel load is axle_load·g/2 [N].
         dynamic_factor : float
             Multiplier of the wheel load (≥ 1), e.g. from a dynamic-factor formula.
         """
-        from railseat.units import quantity
+        from railseat.units import axle_load_mass
 
         if isinstance(dynamic_factor, bool) or not isinstance(dynamic_factor, int | float) \
                 or not 1.0 <= dynamic_factor <= 5.0:
@@ -189,7 +189,7 @@ class PredictionModel:
         B = self.coefficient("B", *args, check_domain=False, **kwargs)
         peak = lsr_function(0.0, A, 0.0)
         if axle_load is not None:
-            P = quantity("axle_load", axle_load) * GRAVITY / 2
+            P = axle_load_mass(axle_load) * GRAVITY / 2
             rsl = peak * P * dynamic_factor
         else:
             P, rsl = None, None

@@ -25,7 +25,7 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 import xarray as xr
-from pydantic import BeforeValidator, Field
+from pydantic import BeforeValidator, Field, model_validator
 
 from railseat import solver as S
 from railseat.io import RESULT_FORMAT_VERSION, RESULT_TITLE, atomic_write
@@ -121,6 +121,24 @@ class RunConfig(StrictModel):
     contact_profile: Literal["conical", "worn"] = "conical"
     output_every: int = Field(1, ge=1, description="store every n-th step")
     chunk_steps: int = Field(2000, ge=1, description="steps between progress updates")
+
+    @model_validator(mode="after")
+    def _resolve(self):
+        """The track (with its overrides) and the vehicle must load: checked here, so that
+        a bad value is named with the run file, before any work starts."""
+        track = load_track(self.track, **self.track_overrides) if self.track_overrides \
+            else load_track(self.track)
+        if self.vehicle != "moving-loads":
+            load_consist(self.vehicle)
+            if self.dt is None and self.time_step > 5e-4 + 1e-15:  # pragma: no cover
+                raise ValueError("internal: default time step above 0.5 ms")
+        if self.vehicle == "moving-loads" and len(self.moving_loads) != len(
+                self.moving_load_offsets):
+            raise ValueError(f"moving_loads ({len(self.moving_loads)}) and "
+                             f"moving_load_offsets ({len(self.moving_load_offsets)}) must have "
+                             "one entry per load")
+        del track
+        return self
 
     def to_json(self) -> str:
         return self.model_dump_json()

@@ -30,7 +30,7 @@ from numbers import Real
 from railseat.errors import InputError
 
 __all__ = ["QUANTITIES", "UNITS", "Quantity", "UnitError", "parse_quantity", "quantity",
-           "to_si", "unit_factor", "without_plausibility_checks"]
+           "axle_load_mass", "to_si", "unit_factor", "without_plausibility_checks"]
 
 _PLAUSIBILITY = ContextVar("railseat_plausibility_checks", default=True)
 
@@ -242,7 +242,10 @@ def to_si(value, dimension: str | None = None, *, name: str = "value",
 
 
 def _implausible(name, value, number, unit, si, q: Quantity) -> str:
-    shown = value if isinstance(value, str) else f"{value!r} {unit}"
+    if isinstance(value, str) and _normalise_unit(parse_quantity(value)[1]) != "1":
+        shown = value.strip()
+    else:
+        shown = f"{number:g} {unit}"
     msg = f"{name} = {shown} is outside the plausible range {q.describe()}"
     hints = [u for u in _units_of(q.dimension)
              if u != unit and q.lower <= number * UNITS[u][0] <= q.upper]
@@ -252,6 +255,21 @@ def _implausible(name, value, number, unit, si, q: Quantity) -> str:
     elif unit == SI_UNIT.get(q.dimension) and not isinstance(value, str):
         msg += f" (a bare number is SI, {unit})"
     return msg
+
+
+#: Standard gravity [m/s²] (an axle load given as a force is divided by it).
+STANDARD_GRAVITY = 9.81
+
+
+def axle_load_mass(value, *, label: str = "axle_load") -> float:
+    """An axle load as a mass [kg], from a mass (``"16 t"``, bare kg) or from the static
+    force of the axle (``"157 kN"``, divided by g = 9.81 m/s²)."""
+    if isinstance(value, str):
+        number, unit = parse_quantity(value)
+        if unit in UNITS and UNITS[unit][1] == "force":
+            kg = number * UNITS[unit][0] / STANDARD_GRAVITY
+            return to_si(kg, "mass", name=label, plausible=QUANTITIES["axle_load"])
+    return to_si(value, "mass", name=label, plausible=QUANTITIES["axle_load"])
 
 
 def quantity(name: str, value, *, label: str | None = None) -> float:

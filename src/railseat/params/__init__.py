@@ -320,12 +320,16 @@ def validate(model: type[BaseModel], data: dict, where: str):
                 inner = re.match(r"^([A-Za-z_]\w*)(: | = )", msg)
                 if last and (msg.startswith(f"{last} = ") or msg.startswith(f"{last}: ")):
                     line = key + msg[len(last):]  # the message already shows the value
+                elif not key:
+                    line = msg  # a check of the whole table
                 elif inner and e["type"] == "value_error" and isinstance(value, dict) \
                         and inner.group(1) in value:
                     line = f"{key}.{msg}" if key else msg  # a model-level check of one key
                 else:
                     line = f"{key} = {value!r}: {msg}"
                 lines.append(line + (f" — {desc}" if desc else ""))
+        if len(lines) == 1:
+            raise ParameterError(f"invalid {where}: {lines[0]}") from None
         raise ParameterError(f"invalid {where}:\n  " + "\n  ".join(lines)) from None
 
 

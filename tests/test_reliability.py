@@ -1,0 +1,212 @@
+"""No silent wrong answer: every class of bad input and fault gives a named error.
+
+Each case runs the command as a user would (typer's runner on the real ``app``; a few
+through the installed entry point in a subprocess) and checks the exit status (2: input,
+1: runtime), that the message names the problem in plain text, that no Python traceback is
+printed and that no output file is left behind.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from railseat.cli import app
+
+runner = CliRunner()
+
+
+def _err(r) -> str:
+    return r.stderr if r.stderr_bytes is not None else r.output
+
+
+def _refused(args, match, code=2):
+    r = runner.invoke(app, args)
+    err = _err(r)
+    assert r.exit_code == code, (r.exit_code, r.output)
+    assert "Traceback" not in r.output + err
+    assert match in err, err
+    assert err.startswith("error: "), err
+    return err
+
+
+@pytest.fixture
+def files(tmp_path):
+    d = {}
+
+    def put(name, content):
+        p = tmp_path / name
+        p.write_bytes(content if isinstance(content, bytes) else content.encode())
+        d[name] = str(p)
+        return str(p)
+
+    put("binary.toml", b"\x00\x01\x02binary")
+    put("empty.toml", b"")
+    put("latin1.toml", "vehicle = 'k\u00f6ln'".encode("latin-1"))
+    put("bool.toml", "speed = true\n")
+    put("fast.toml", 'speed = "500 m/s"\n')
+    put("dtneg.toml", "dt = -1\n")
+    put("list.toml", "speed = [1, 2]\n")
+    put("nan.toml", 'speed = "nan"\n')
+    put("kf25.toml", "track_overrides = { fastening = { stiffness = 25 } }\n")
+    put("typo.toml", "sped = 80\n")
+    put("notrack.toml", 'track = "nope.toml"\n')
+    put("foreign.nc", b"\x89HDF\r\n\x1a\n" + b"\x00" * 64)
+    put("text.nc", "hello\n")
+    put("model.json", '{"a": 1}')
+    put("bad.json", "not json")
+    d["dir"] = str(tmp_path)
+    return d
+
+
+@pytest.mark.parametrize("name, match", [
+    ("binary.toml", "a binary file, not text"),
+    ("empty.toml", "the file is empty"),
+    ("latin1.toml", "not UTF-8"),
+    ("bool.toml", "speed: expected a number or a 'number unit' string, got bool True"),
+    ("fast.toml", "speed = 500 m/s is outside the plausible range 0.1–540 km/h; "
+                  "did you mean 500 km/h?"),
+    ("dtneg.toml", "dt = -1 s is outside the plausible range"),
+    ("list.toml", "speed: expected a number or a 'number unit' string, got list"),
+    ("nan.toml", "speed: 'nan' is not a finite number"),
+    ("kf25.toml", "fastening.stiffness = 25 N/m is outside the plausible range 1–1000 MN/m; "
+                  "did you mean 25 MN/m?"),
+    ("typo.toml", "sped: unknown key"),
+    ("notrack.toml", "nope.toml: no such file"),
+])
+def test_bad_run_files(files, tmp_path, name, match):
+    out = tmp_path / "run.nc"
+    err = _refused(["simulate", files[name], "-o", str(out)], match)
+    assert name in err or "nope.toml" in err  # the file is named
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("output, match", [
+    ("run.xlsx", "unknown format '.xlsx'"),
+    ("nodir/run.nc", "does not exist"),
+    ("sub.nc", "is a folder"),
+    ("dev.nc", "not a regular file"),
+])
+def test_outputs_are_checked_before_work(tmp_path, output, match):
+    (tmp_path / "sub.nc").mkdir()
+    os.symlink("/dev/null", tmp_path / "dev.nc")
+    _refused(["simulate", "-o", str(tmp_path / output)], match)
+    assert os.path.islink(tmp_path / "dev.nc")  # the device link is not replaced
+
+
+@pytest.mark.parametrize("name, match", [
+    ("foreign.nc", "cannot be read, damaged or truncated"),
+    ("text.nc", "not a netCDF-4 file"),
+    ("missing.nc", "no such file"),
+])
+def test_bad_results_for_lsr(files, tmp_path, name, match):
+    _refused(["lsr", files.get(name, str(tmp_path / name))], match)
+
+
+def test_foreign_netcdf_is_refused(tmp_path):
+    import xarray as xr
+
+    p = tmp_path / "other.nc"
+    xr.Dataset({"x": ("t", np.arange(3.0))}).to_netcdf(p, engine="h5netcdf")
+    _refused(["lsr", str(p)], "a netCDF file that railseat did not write")
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--factor", "speed=100 km/h"], "does not use ['speed']"),
+    (["--factor", "spede=80"], "does not use ['spede']"),
+    (["--fastening-stiffness", "25"], "25 N/m is outside the plausible range 1–1000 MN/m; "
+                                      "did you mean 25 MN/m?"),
+    (["--fastening-stiffness", "abc"], "cannot read a number and a unit from 'abc'"),
+    (["--fastening-stiffness", "25 MPa"], "is a pressure, but this field is a stiffness"),
+    (["--fastening-spacing", "600"], "600 m is outside the plausible range 0.3–1.2 m; "
+                                     "did you mean 600 mm?"),
+    (["--axle-load", "16"], "axle_load = 16 kg is outside the plausible range 1–50 t; "
+                            "did you mean 16 t?"),
+    (["--dynamic-factor", "0.5"], "dynamic_factor must be a number in 1…5"),
+])
+def test_predict_refuses_bad_and_unused_options(args, match):
+    _refused(["predict", "liu2021", *args], match)
+
+
+def test_predict_units_by_value():
+    # "40.73 MN/m", "40730 kN/m" and the bare SI 40.73e6 are one and the same input
+    outs = []
+    for kf in ("40.73 MN/m", "40730 kN/m", "40.73e6"):
+        r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", kf,
+                                "--fastening-spacing", "600 mm", "--axle-load", "148 kN",
+                                "--json"])
+        assert r.exit_code == 0, r.output
+        outs.append(json.loads(r.stdout))
+    assert outs[0]["A"] == outs[1]["A"] == outs[2]["A"]
+    assert outs[0]["factors"]["fastening_stiffness"]["value"] == pytest.approx(40.73)
+    # an axle load given as a force is its weight: 148 kN = 148e3/9.81 kg, wheel load 74 kN
+    assert outs[0]["wheel_load_N"] == pytest.approx(74e3)
+    r = runner.invoke(app, ["predict", "liu2021", "--axle-load", "15.087 t", "--json"])
+    assert json.loads(r.stdout)["wheel_load_N"] == pytest.approx(15087 * 9.81 / 2)
+
+
+@pytest.mark.parametrize("name, match", [
+    ("model.json", "not a railseat prediction model"),
+    ("bad.json", "not valid JSON"),
+])
+def test_bad_prediction_models(files, name, match):
+    _refused(["predict", files[name]], match)
+
+
+def test_rsl_checks_dt_speed_and_wheel_loads(files, tmp_path):
+    out = tmp_path / "r.csv"
+    _refused(["rsl", "liu2021", "--dt", "10", "-o", str(out)],
+             "dt = 10 s: the history must sample the passage of a wheel over one fastening "
+             "spacing")
+    _refused(["rsl", "liu2021", "--speed", "-5 km/h", "-o", str(out)],
+             "outside the plausible range")
+    _refused(["rsl", "liu2021", "-o", str(tmp_path / "r.xlsx")], "unknown format '.xlsx'")
+    _refused(["rsl", "liu2021", "--wheel-loads", files["text.nc"], "-o", str(out)],
+             "not a netCDF-4 file")
+    assert not out.exists()
+
+
+def test_rsl_wheel_loads_must_match_the_run(tmp_path):
+    from railseat.simulation import RunConfig, simulate, write_netcdf
+
+    sim = tmp_path / "sim.nc"
+    write_netcdf(simulate(RunConfig(n_measured=1, irregularity=(), speed="60 km/h")), sim)
+    out = tmp_path / "r.csv"
+    _refused(["rsl", "liu2021", "--wheel-loads", str(sim), "--speed", "80 km/h", "-o",
+              str(out)], "differs from the speed of the --wheel-loads run")
+    _refused(["rsl", "liu2021", "--wheel-loads", str(sim), "--fastening-spacing", "0.55 m",
+              "-o", str(out)], "differs from the spacing of the --wheel-loads run")
+    r = runner.invoke(app, ["rsl", "liu2021", "--wheel-loads", str(sim), "-o", str(out),
+                            "--json"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["speed_m_per_s"] == pytest.approx(60 / 3.6)
+
+
+def test_messages_are_plain_text(tmp_path):
+    # rich markup would eat "[m/s]" and crash on a file name with brackets
+    p = tmp_path / "run[1].toml"
+    p.write_text('speed = "80 MPa"\n', encoding="utf-8")
+    err = _refused(["simulate", str(p), "-o", str(tmp_path / "o.nc")], "is a pressure")
+    assert "run[1].toml" in err
+
+
+def test_static_and_reproduce_options(tmp_path):
+    _refused(["static", "--position", "abc"], "cannot read a number")
+    _refused(["static", "--position", "1e9"], "more than 10 fastening spacings")
+    _refused(["reproduce", "verification", "--speed", "200", "-o", str(tmp_path)],
+             "200 m/s is outside the plausible range 0.1–540 km/h; did you mean 200 km/h?")
+
+
+def test_real_entry_point_exit_codes(files, tmp_path):
+    # the installed command, not the test runner: input error 2, one line, no traceback
+    env = {**os.environ, "RAILSEAT_DEBUG": ""}
+    r = subprocess.run([sys.executable, "-m", "railseat.cli", "simulate", files["fast.toml"],
+                        "-o", str(tmp_path / "o.nc")], capture_output=True, text=True,
+                       env=env, timeout=120)
+    assert r.returncode == 2
+    assert "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1 and "did you mean 500 km/h" in r.stderr
