@@ -49,7 +49,8 @@ def test_units():
 @pytest.mark.parametrize(
     ("changes", "match"),
     [
-        ({"fastening": {"stiffness": -4e7}}, r"fastening\.stiffness = -4e\+07 N/m is outside the plausible range 1–1000 MN/m"),
+        ({"fastening": {"stiffness": -4e7}}, r"fastening\.stiffness = -4e\+07 N/m is outside "
+                                             r"the plausible range 1–1000 MN/m"),
         ({"fastening": {"spacing": 0}}, r"fastening\.spacing = 0 m is outside the plausible "
                                          r"range 0\.3–1\.2 m"),
         ({"fastening": {"stiffness": 25}}, r"fastening\.stiffness = 25 N/m is outside the "
