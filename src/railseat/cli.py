@@ -267,6 +267,11 @@ def _load_study_or_exit(path):
     return load_study(path)
 
 
+def _study_messages(study) -> None:
+    for m in study.messages:
+        _warn(m)
+
+
 def _run_study_command(label: str, fn, *args, **kwargs):
     """Run a study with a progress bar (errors and Ctrl-C: see :func:`_handled`)."""
     check_output_dir(args[1])
@@ -290,17 +295,23 @@ def sensitivity_cmd(
                              change=sc.change, parameters=sc.parameters, method=sc.method,
                              **_executor_options(workers, dask_local, scheduler))
     t = res["sensitivity"].table.sort_values("rank")
+    _study_messages(res["study"])
     if as_json:
         typer.echo(json.dumps(_jsonable({
             "coefficients": json.loads(res["coefficients"].to_json(orient="index")),
             "sensitivity": json.loads(t.to_json(orient="index")),
             "ranking": res["sensitivity"].ranking(),
-            "files": res["files"]}), indent=2))
-        return
-    console.print(_df_table(res["coefficients"], "A and B of each condition"))
-    console.print(_df_table(t, "Sensitivity of A and B (eq. 3), ranked"))
-    for p in res["files"]:
-        console.print(f"wrote {p}")
+            "failed": res["failed"], "files": res["files"]}), indent=2))
+    else:
+        console.print(_df_table(res["coefficients"], "A and B of each condition"))
+        console.print(_df_table(t, "Sensitivity of A and B (eq. 3), ranked"))
+        for p in res["files"]:
+            console.print(f"wrote {p}")
+    if res["failed"]:
+        from railseat.study.runner import StudyRunsFailed
+
+        raise StudyRunsFailed("sensitivity study (the tables mark the missing conditions)",
+                              res["failed"])
 
 
 @command(app, "design")
@@ -319,6 +330,7 @@ def design_cmd(
                              factors=list(sc.factors),
                              center_runs=sc.center_runs, fraction=sc.fraction, method=sc.method,
                              **_executor_options(workers, dask_local, scheduler))
+    _study_messages(res["study"])
     if as_json:
         typer.echo(json.dumps(_jsonable({
             "table": json.loads(res["table"].drop(columns="kind").to_json(orient="records")),

@@ -32,7 +32,7 @@ from railseat.simulation import RunConfig
 from railseat.study import parameters as P
 from railseat.study.design import Factor, orthogonal_design
 from railseat.study.regression import fit_response_surface, relative_errors
-from railseat.study.runner import RunSpec, run_hash, run_study
+from railseat.study.runner import RunSpec, StudyRunsFailed, run_hash, run_study
 from railseat.study.sensitivity import coefficient_sensitivity, lsr_sensitivity
 
 __all__ = ["DEFAULT_FACTORS", "TABLE3_PARAMETERS", "design_specs", "design_study",
@@ -62,7 +62,8 @@ def sensitivity_specs(base, change: float = 0.10,
 
 def _ab(rec: dict, label: str) -> tuple[float, float]:
     if rec.get("status") != "done":
-        raise RuntimeError(f"run {label!r} failed: {rec.get('error')}")
+        raise StudyRunsFailed("sensitivity study (the base condition is needed for every "
+                              "index)", {label: rec.get("error")})
     r = rec["result"]
     return r["fit_A"], r["fit_B"]
 
@@ -127,7 +128,8 @@ def sensitivity_study(base, outdir: str | Path, change: float = 0.10,
     plots.save(plots.lsr_sensitivity_curves(eq2, LABELS), p)
     files.append(p)
     return {"conditions": conditions, "coefficients": coeffs, "sensitivity": sens,
-            "lsr_sensitivity": eq2, "study": res, "files": files}
+            "lsr_sensitivity": eq2, "study": res, "files": files,
+            "failed": res.failures()}
 
 
 def design_specs(base, factors=DEFAULT_FACTORS, center_runs: int = 2, fraction: str = "full"):
@@ -158,11 +160,8 @@ def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs:
     outdir = Path(outdir)
     d, specs = design_specs(base, factors, center_runs, fraction)
     res = run_study(specs, outdir, method=method, **runner)
-    failed = [s.label for s in specs if res.records[s.label].get("status") != "done"]
-    if failed:
-        errs = "; ".join(f"{lab}: {res.records[lab].get('error')}" for lab in failed)
-        raise RuntimeError(f"design study: {len(failed)} run(s) failed, the regression needs "
-                           f"all of them ({errs}); fix and rerun to resume")
+    if res.failures():
+        raise StudyRunsFailed("design study (the regression needs every run)", res.failures())
     A = np.array([res.records[s.label]["result"]["fit_A"] for s in specs])
     B = np.array([res.records[s.label]["result"]["fit_B"] for s in specs])
     R2 = np.array([res.records[s.label]["result"]["fit_r_squared"] for s in specs])

@@ -8,10 +8,17 @@ directory holds
 - ``runs/<hash>.nc`` — each finished run's result (netCDF), written atomically;
 - whatever the study writes next to them (CSV tables, PNG figures, ``report.md``).
 
-A run's hash is the SHA-256 of its full configuration (canonical JSON), so a finished run is
-never recomputed: an interrupted study (Ctrl-C, a killed process) resumes where it stopped.
-Files are written to a temporary name and renamed, so nothing half-written is ever read
-back. A failed run is recorded with its error and the others go on.
+A run's key (:func:`run_hash`) is the SHA-256 of everything that determines its result:
+the configuration (canonical JSON), the *resolved* track and vehicle parameters (so an edit
+of a referenced TOML file — or of a rail file it references — changes the key), the
+contents of every CSV profile, the package version and the result format version. A
+finished run is never recomputed: an interrupted study (Ctrl-C, a killed process) resumes
+where it stopped. Files are written to a temporary name and renamed, so nothing
+half-written is ever read back; each result's SHA-256 is kept in the manifest and checked
+on resume, and a damaged or missing result is recomputed (with a message). A failed run is
+recorded with its error and the others go on. One runner at a time per directory (a lock
+file; a second one is refused with the first one's process id). Worker processes exit when
+the runner dies (SIGKILL included) and are terminated on Ctrl-C.
 
 Executors: local processes (default; ``spawn`` start method, one worker per core) or
 dask.distributed (an existing scheduler address, or a LocalCluster of N workers) — both
@@ -20,6 +27,7 @@ through the ``concurrent.futures`` interface.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -31,17 +39,77 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from railseat.errors import InputError, RuntimeFailure
 from railseat.io import atomic_write_text
 
-__all__ = ["RunSpec", "StudyResult", "run_hash", "run_study", "atomic_write_text",
-           "executor"]
+__all__ = ["RunSpec", "StudyLocked", "StudyResult", "StudyRunsFailed", "atomic_write_text",
+           "executor", "run_hash", "run_inputs", "run_study", "study_lock"]
+
+
+def run_inputs(config) -> dict:
+    """Everything that determines a run's result, as plain data (see :func:`run_hash`)."""
+    from railseat import __version__
+    from railseat.io import RESULT_FORMAT_VERSION
+    from railseat.params import load_consist, load_track
+
+    data = {"config": json.loads(config.model_dump_json()), "railseat": __version__,
+            "result_format": RESULT_FORMAT_VERSION}
+    track = load_track(config.track, **config.track_overrides) if config.track_overrides \
+        else load_track(config.track)
+    data["track"] = track.model_dump()
+    if config.vehicle != "moving-loads":
+        data["vehicle"] = load_consist(config.vehicle).model_dump()
+    files = {}
+    for c in config.irregularity:
+        if c.file is not None:
+            p = Path(c.file)
+            files[c.file] = hashlib.sha256(p.read_bytes()).hexdigest() if p.is_file() \
+                else "missing"
+    data["files"] = files
+    return data
 
 
 def run_hash(config) -> str:
-    """SHA-256 (first 16 hex digits) of a run configuration's canonical JSON."""
-    data = json.loads(config.model_dump_json())
-    canon = json.dumps(data, sort_keys=True, separators=(",", ":"))
+    """SHA-256 (first 16 hex digits) of :func:`run_inputs` (canonical JSON)."""
+    canon = json.dumps(run_inputs(config), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(canon.encode()).hexdigest()[:16]
+
+
+def file_sha256(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+class StudyLocked(InputError):
+    """Another runner works on the study directory."""
+
+
+@contextmanager
+def study_lock(directory: Path):
+    """Exclusive lock of a study directory (``.lock``, released when the process ends)."""
+    import fcntl
+
+    path = Path(directory) / ".lock"
+    fh = open(path, "a+")  # noqa: SIM115 - held for the duration of the study
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            other = fh.read().strip() or "?"
+            raise StudyLocked(f"study directory {directory} is in use by another railseat "
+                              f"process (pid {other}); wait for it to finish or stop "
+                              "it") from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(str(os.getpid()))
+        fh.flush()
+        yield
+    finally:
+        fh.close()
 
 
 @dataclass(frozen=True)
@@ -51,7 +119,7 @@ class RunSpec:
     label: str
     config: object  # RunConfig
 
-    @property
+    @functools.cached_property
     def hash(self) -> str:
         return run_hash(self.config)
 
@@ -65,9 +133,26 @@ class StudyResult:
     computed: int = 0
     reused: int = 0
     failed: list[str] = field(default_factory=list)
+    recomputed: list[str] = field(default_factory=list)  # damaged or missing results
+    messages: list[str] = field(default_factory=list)
+
+    def failures(self) -> dict[str, str]:
+        """label → error of every run that is not done."""
+        return {lab: str(rec.get("error", rec.get("status")))
+                for lab, rec in self.records.items() if rec.get("status") != "done"}
 
     def summary(self, label: str) -> dict:
         return self.records[label]["result"]
+
+
+class StudyRunsFailed(RuntimeFailure):
+    """Runs of a study failed; ``failures`` maps each label to its error."""
+
+    def __init__(self, what: str, failures: dict[str, str]):
+        self.failures = dict(failures)
+        lines = "; ".join(f"{lab}: {err}" for lab, err in failures.items())
+        super().__init__(f"{what}: {len(failures)} run(s) failed ({lines}); fix the cause and "
+                         "rerun the same command to resume")
 
 
 def _run_one(config_json: str, path: str, method: str) -> dict:
@@ -85,10 +170,27 @@ def _run_one(config_json: str, path: str, method: str) -> dict:
     summary["wall_time_s"] = time.perf_counter() - t0
     summary["peak_fastening_force_N"] = float(ds.fastening_force.where(ds.in_zone).max())
     summary["static_wheel_load_N"] = float(ds.static_wheel_load.max())
+    summary["lost_contact_wheel_steps"] = int(ds.attrs.get("lost_contact_wheel_steps", 0))
+    summary["warnings"] = curve.warnings
     ds.attrs["lsr_summary"] = json.dumps({k: v for k, v in summary.items()
                                           if not k.startswith("curve_")})
     write_netcdf(ds, path)
+    summary["result_sha256"] = file_sha256(Path(path))
     return summary
+
+
+def _worker_init(parent: int) -> None:
+    """Worker processes end when the runner is gone (killed with SIGKILL, say): a daemon
+    thread polls the parent's process id."""
+    import threading
+
+    def watch():
+        while True:
+            if os.getppid() != parent:
+                os._exit(1)
+            time.sleep(0.5)
+
+    threading.Thread(target=watch, daemon=True).start()
 
 
 @contextmanager
@@ -99,10 +201,17 @@ def executor(kind: str = "local", workers: int | None = None, scheduler: str | N
         from concurrent.futures import ProcessPoolExecutor
 
         n = workers or os.cpu_count() or 1
-        ex = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"))
+        ex = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
+                                 initializer=_worker_init, initargs=(os.getpid(),))
         try:
             yield ex
-        finally:
+        except BaseException:
+            # Ctrl-C or an error: stop the workers now, not after their current runs
+            for proc in list(getattr(ex, "_processes", {}).values()):
+                proc.terminate()
+            ex.shutdown(wait=False, cancel_futures=True)
+            raise
+        else:
             ex.shutdown(wait=True, cancel_futures=True)
     elif kind == "dask":
         try:
@@ -114,7 +223,7 @@ def executor(kind: str = "local", workers: int | None = None, scheduler: str | N
             cluster = None
         else:
             cluster = LocalCluster(n_workers=workers or 1, threads_per_worker=1,
-                                   processes=True, dashboard_address=None)
+                                   processes=True, dashboard_address=":0")  # any free port
             client = Client(cluster)
         try:
             yield client.get_executor()
@@ -127,9 +236,33 @@ def executor(kind: str = "local", workers: int | None = None, scheduler: str | N
 
 
 def _load_manifest(path: Path) -> dict:
-    if path.exists():
-        return json.loads(path.read_text(encoding="utf-8"))
-    return {"runs": {}}
+    """The manifest, or a fresh one; a damaged manifest is set aside (not trusted, not
+    lost) and the study starts again."""
+    if not path.exists():
+        return {"runs": {}}
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        if not isinstance(data, dict) or not isinstance(data.get("runs"), dict):
+            raise ValueError("no 'runs' table")
+        return data
+    except (ValueError, UnicodeDecodeError) as exc:
+        aside = path.with_name(f"manifest.damaged.{int(time.time())}.json")
+        os.replace(path, aside)
+        data = {"runs": {}, "messages": [f"manifest {path} was damaged ({exc}); set aside as "
+                                         f"{aside.name}, every run is recomputed"]}
+        return data
+
+
+def _result_ok(rec: dict, path: Path) -> str | None:
+    """None when the stored result is whole, else why not."""
+    if not path.exists():
+        return "result file missing"
+    want = (rec.get("result") or {}).get("result_sha256")
+    if want is None:
+        return "no checksum in the manifest"
+    if file_sha256(path) != want:
+        return "result file damaged (checksum mismatch)"
+    return None
 
 
 def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = "bogie-half",
@@ -159,8 +292,17 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
     labels = [s.label for s in specs]
     if len(set(labels)) != len(labels):
         raise ValueError("run_study: run labels must be unique")
+    with study_lock(directory):
+        return _run_study_locked(specs, directory, method, kind, workers, scheduler, progress,
+                                 executor_override, __version__)
+
+
+def _run_study_locked(specs, directory, method, kind, workers, scheduler, progress,
+                      executor_override, __version__) -> StudyResult:
     mpath = directory / "manifest.json"
     manifest = _load_manifest(mpath)
+    messages = manifest.pop("messages", [])
+    recomputed = []
     manifest["railseat_version"] = __version__
     manifest["method"] = method
     runs = manifest["runs"]
@@ -169,25 +311,30 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
         atomic_write_text(mpath, json.dumps(manifest, indent=1))
 
     todo, reused = [], 0
+    hashes = {s.label: s.hash for s in specs}
     for s in specs:
-        h = s.hash
+        h = hashes[s.label]
         rec = runs.get(h)
-        if rec and rec.get("status") == "done" and (directory / "runs" / f"{h}.nc").exists() \
-                and rec.get("method") == method:
-            reused += 1
-            rec.setdefault("labels", [])
-            if s.label not in rec["labels"]:
-                rec["labels"].append(s.label)
-            continue
+        if rec and rec.get("status") == "done" and rec.get("method") == method:
+            why = _result_ok(rec, directory / "runs" / f"{h}.nc")
+            if why is None:
+                reused += 1
+                rec.setdefault("labels", [])
+                if s.label not in rec["labels"]:
+                    rec["labels"].append(s.label)
+                continue
+            messages.append(f"run {s.label} ({h}): {why}; recomputed")
+            recomputed.append(s.label)
         runs[h] = {"labels": [s.label], "config": json.loads(s.config.model_dump_json()),
                    "status": "pending", "method": method}
         todo.append(s)
     # identical configurations (same hash) are computed once
     unique: dict[str, RunSpec] = {}
     for s in todo:
-        unique.setdefault(s.hash, s)
-        if s.label not in runs[s.hash]["labels"]:
-            runs[s.hash]["labels"].append(s.label)
+        h = hashes[s.label]
+        unique.setdefault(h, s)
+        if s.label not in runs[h]["labels"]:
+            runs[h]["labels"].append(s.label)
     save()
     total, done, failed, failed_hashes = len(unique), 0, [], set()
     if progress:
@@ -228,6 +375,6 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
                 ctx.__exit__(None, None, None)
     records = {}
     for s in specs:
-        records[s.label] = runs[s.hash]
+        records[s.label] = runs[hashes[s.label]]
     return StudyResult(directory, records, computed=done - len(failed_hashes), reused=reused,
-                       failed=sorted(set(failed)))
+                       failed=sorted(set(failed)), recomputed=recomputed, messages=messages)

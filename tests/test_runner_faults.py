@@ -1,0 +1,163 @@
+"""The study runner under faults: stale inputs, damaged files, two runners, a killed runner."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from railseat.cli import app
+from railseat.simulation import RunConfig
+from railseat.study.runner import RunSpec, StudyLocked, run_hash, run_study, study_lock
+
+TRACK = Path(__file__).parent.parent / "src/railseat/params/tracks/bian2014-model-test.toml"
+
+
+def _tiny(**kw):
+    return RunConfig(n_measured=1, margin=4.0, irregularity=(), dt=5e-4, **kw)
+
+
+def test_editing_a_referenced_track_file_recomputes(tmp_path):
+    track = tmp_path / "mytrack.toml"
+    track.write_text(TRACK.read_text(encoding="utf-8"), encoding="utf-8")
+    specs = [RunSpec("a", _tiny(track=str(track)))]
+    first = run_study(specs, tmp_path / "study", workers=1)
+    assert first.computed == 1
+    assert run_study(specs, tmp_path / "study", workers=1).reused == 1
+    # the same run file, another fastening stiffness in the file it references
+    text = track.read_text(encoding="utf-8").replace("28.5 MN/m", "35 MN/m")
+    assert "35 MN/m" in text
+    track.write_text(text, encoding="utf-8")
+    specs = [RunSpec("a", _tiny(track=str(track)))]
+    again = run_study(specs, tmp_path / "study", workers=1)
+    assert again.computed == 1 and again.reused == 0
+    peak = [first.summary("a")["peak_fastening_force_N"],
+            again.summary("a")["peak_fastening_force_N"]]
+    assert peak[1] > peak[0]  # a stiffer fastening carries more: the new file was used
+
+
+def test_key_covers_csv_contents_and_version(tmp_path, monkeypatch):
+    import numpy as np
+
+    from railseat.irregularity import IrregularityComponent
+
+    p = tmp_path / "prof.csv"
+    x = np.arange(0, 200, 0.01)
+    p.write_text("x,z\n" + "\n".join(f"{v:.2f},0" for v in x), encoding="utf-8")
+    cfg = _tiny().replace(irregularity=(IrregularityComponent(spectrum="csv", file=str(p),
+                                                              sign="dip"),))
+    h0 = run_hash(cfg)
+    p.write_text("x,z\n" + "\n".join(f"{v:.2f},1e-4" for v in x), encoding="utf-8")
+    assert run_hash(cfg) != h0
+    import railseat
+
+    h1 = run_hash(cfg)
+    monkeypatch.setattr(railseat, "__version__", "9.9.9")
+    assert run_hash(cfg) != h1
+
+
+def test_damaged_result_is_detected_and_recomputed(tmp_path):
+    specs = [RunSpec("a", _tiny())]
+    run_study(specs, tmp_path, workers=1)
+    nc = next((tmp_path / "runs").glob("*.nc"))
+    data = nc.read_bytes()
+    nc.write_bytes(data[: len(data) // 2])  # truncated, as by a full disk
+    res = run_study(specs, tmp_path, workers=1)
+    assert res.recomputed == ["a"] and res.computed == 1
+    assert "damaged" in res.messages[0]
+    assert res.summary("a")["result_sha256"]
+
+
+def test_damaged_manifest_is_set_aside(tmp_path):
+    specs = [RunSpec("a", _tiny())]
+    run_study(specs, tmp_path, workers=1)
+    (tmp_path / "manifest.json").write_text("{ not json", encoding="utf-8")
+    res = run_study(specs, tmp_path, workers=1)
+    assert res.computed == 1
+    assert list(tmp_path.glob("manifest.damaged.*.json"))
+    assert "damaged" in res.messages[0]
+
+
+def test_second_runner_on_one_directory_is_refused(tmp_path):
+    with study_lock(tmp_path), pytest.raises(StudyLocked, match=r"in use by another .*pid"):
+        run_study([RunSpec("a", _tiny())], tmp_path, workers=1)
+    # and once the first has finished, the directory is free again
+    assert run_study([RunSpec("a", _tiny())], tmp_path, workers=1).computed == 1
+
+
+def test_study_command_exits_nonzero_and_lists_failures(tmp_path):
+    study = tmp_path / "study.toml"
+    study.write_text(textwrap.dedent("""
+        [base]
+        n_measured = 1
+        [[base.irregularity]]
+        spectrum = "csv"
+        file = "missing.csv"
+        sign = "dip"
+    """), encoding="utf-8")
+    r = CliRunner().invoke(app, ["design", str(study), "-o", str(tmp_path / "out"),
+                                 "--workers", "1"])
+    assert r.exit_code == 1, r.output
+    err = r.stderr
+    assert "design study" in err and "run(s) failed" in err and "run1:" in err
+    assert "missing.csv: no such file" in err  # the reason, resolved against the study file
+    assert "Traceback" not in err
+
+
+def _children(pid: int) -> list[int]:
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                ppid = int((d / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+            if ppid == pid:
+                out.append(int(d.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+def test_killed_runner_leaves_no_worker_behind(tmp_path):
+    script = tmp_path / "run.py"
+    script.write_text(textwrap.dedent(f"""
+        from railseat.simulation import RunConfig
+        from railseat.study.runner import RunSpec, run_study
+        if __name__ == "__main__":
+            specs = [RunSpec(f"r{{i}}", RunConfig(n_measured=200, seed=i)) for i in range(4)]
+            run_study(specs, {str(tmp_path / "study")!r}, workers=2)
+    """), encoding="utf-8")
+    proc = subprocess.Popen([sys.executable, str(script)])
+    try:
+        workers = []
+        for _ in range(300):
+            workers = _children(proc.pid)
+            if len(workers) >= 2:
+                break
+            time.sleep(0.1)
+        assert workers, "the runner did not start its workers"
+        time.sleep(1.0)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        deadline = time.time() + 15
+        while time.time() < deadline and any(_alive(w) for w in workers):
+            time.sleep(0.2)
+        assert not any(_alive(w) for w in workers), "workers outlived the killed runner"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    manifest = json.loads((tmp_path / "study" / "manifest.json").read_text())
+    assert all(r["status"] in ("pending", "done") for r in manifest["runs"].values())
