@@ -106,7 +106,8 @@ def test_study_command_exits_nonzero_and_lists_failures(tmp_path):
     assert r.exit_code == 1, r.output
     err = r.stderr
     assert "design study" in err and "run(s) failed" in err and "run1:" in err
-    assert "missing.csv: no such file" in err  # the reason, resolved against the study file
+    # the reason, with the path resolved against the study file's folder
+    assert f"{tmp_path / 'missing.csv'}: no such file" in err
     assert "Traceback" not in err
 
 

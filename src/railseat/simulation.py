@@ -117,7 +117,9 @@ class RunConfig(StrictModel):
     margin: Annotated[float, _q("length", "margin")] = Field(
         10.0, ge=3, description="rail beyond the vehicle at each end [m]")
     elements_per_bay: int = Field(4, ge=1, le=32, description="rail elements per bay")
-    rail_model: Literal["timoshenko", "euler"] = "timoshenko"
+    rail_model: Literal["timoshenko", "rayleigh", "euler"] = Field(
+        "timoshenko", description="rail beam: Timoshenko (shear and rotary inertia), Rayleigh "
+        "(Euler–Bernoulli bending with rotary inertia) or pure Euler–Bernoulli")
     contact_profile: Literal["conical", "worn"] = "conical"
     output_every: int = Field(1, ge=1, description="store every n-th step")
     chunk_steps: int = Field(2000, ge=1, description="steps between progress updates")

@@ -23,10 +23,10 @@ from typing import Literal
 
 import numpy as np
 import pandas as pd
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import Field
 
 from railseat.io import atomic_write_text
-from railseat.params import read_toml_file, validate
+from railseat.params import StrictModel, read_toml_file, validate
 from railseat.prediction import PredictionModel
 from railseat.simulation import RunConfig
 from railseat.study import parameters as P
@@ -254,11 +254,13 @@ def _prediction_errors(model, d, specs, res, outdir: Path) -> pd.DataFrame:
 #     speed = "80 km/h"
 
 
-class StudyConfig(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+class StudyConfig(StrictModel):
+    """A study file: the base run (a run-file table) and the study's own settings."""
+
     outdir: str | None = None
     method: Literal["single", "bogie-half", "deconvolve"] = "bogie-half"
-    change: float = Field(0.10, gt=-1, description="relative change of each parameter [-]")
+    change: float = Field(0.10, gt=-0.5, lt=1.0, description="relative change of each "
+                          "parameter [-] (the paper: +10 %)")
     parameters: tuple[str, ...] = ("speed", "axle_load", "fastening_stiffness",
                                    "fastening_damping", "fastening_spacing", "trackbed_modulus",
                                    "subsoil_stiffness")
@@ -270,6 +272,10 @@ class StudyConfig(BaseModel):
 
 def load_study(path: str | Path | None = None, **overrides) -> StudyConfig:
     """Read a study file (TOML); missing fields take the paper's study on the reference case."""
+    from railseat.simulation import resolve_run_paths
+
     data = read_toml_file(path, "study file")
+    if path is not None and isinstance(data.get("base"), dict):
+        data["base"] = resolve_run_paths(data["base"], Path(path).resolve().parent)
     data.update({k: v for k, v in overrides.items() if v is not None})
     return validate(StudyConfig, data, f"study file {path}" if path else "study")

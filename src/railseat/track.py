@@ -6,7 +6,8 @@ positive in compression.
 
 - **Rail**: 2-node Timoshenko elements, DOFs [w₁, θ₁, w₂, θ₂], the shear-locking-free
   element of Friedman & Kosmatka (1993) with interdependent interpolation; Φ = 12EI/(κGAL²).
-  Φ = 0 gives the Euler–Bernoulli element (option ``rail_model="euler"``).
+  Φ = 0 gives the Euler–Bernoulli element: ``rail_model="rayleigh"`` keeps the rotary
+  inertia ρI, ``rail_model="euler"`` drops it (the pure Euler–Bernoulli beam).
 - **Fastenings**: Kelvin elements (k_f, c_f) at x_i = i·a between the rail node at x_i and
   the trackbed node below it (or a fixed base when ``track.base == "rigid"``).
 - **Trackbed**: Euler–Bernoulli beam (E_t, ρ_t, b×h section) with one element per bay and
@@ -31,8 +32,11 @@ import scipy.sparse as sp
 from railseat.params import Track
 
 __all__ = [
-    "TrackModel", "build_track", "timoshenko_element", "timoshenko_shape", "euler_element",
+    "RAIL_MODELS", "TrackModel", "build_track", "timoshenko_element", "timoshenko_shape", "euler_element",
 ]
+
+#: Rail beam theories of :func:`build_track`.
+RAIL_MODELS = ("timoshenko", "rayleigh", "euler")
 
 
 def timoshenko_element(EI: float, kGA: float, rhoA: float, rhoI: float, L: float,
@@ -278,10 +282,12 @@ def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = N
         Default 60 (36 m at a = 0.6 m, ≫ 2× the rail's characteristic length ≈ 0.8 m).
     elements_per_bay : int, optional
         Rail elements between adjacent fastenings; default 4 (element length a/4).
-    rail_model : {"timoshenko", "euler"}
+    rail_model : {"timoshenko", "rayleigh", "euler"}
+        Timoshenko (shear and rotary inertia), Rayleigh (Euler–Bernoulli bending with the
+        rail's rotary inertia ρI) or pure Euler–Bernoulli (no shear, no rotary inertia).
     """
-    if rail_model not in ("timoshenko", "euler"):
-        raise ValueError(f"rail_model must be 'timoshenko' or 'euler', got {rail_model!r}")
+    if rail_model not in RAIL_MODELS:
+        raise ValueError(f"rail_model must be one of {RAIL_MODELS}, got {rail_model!r}")
     if int(n_bays) != n_bays or n_bays < 2:
         raise ValueError(f"n_bays must be an integer ≥ 2, got {n_bays}")
     epb = 4 if elements_per_bay is None else elements_per_bay
@@ -292,10 +298,11 @@ def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = N
     L = a / epb
     n_el = n_bays * epb
     n_rail_nodes = n_el + 1
-    euler = rail_model == "euler"
+    euler = rail_model in ("euler", "rayleigh")
     phi = 0.0 if euler else 12 * rail.bending_stiffness / (rail.shear_stiffness * L * L)
+    rho_i = 0.0 if rail_model == "euler" else rail.rotary_inertia
     Ke, Me = timoshenko_element(rail.bending_stiffness, rail.shear_stiffness,
-                                rail.mass_per_length, rail.rotary_inertia, L, euler=euler)
+                                rail.mass_per_length, rho_i, L, euler=euler)
     triplets: list[tuple] = []  # (rows, cols, k, c, m) of every contribution
 
     def add(r, c, k, cdamp=0.0, m=0.0):
