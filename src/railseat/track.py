@@ -32,7 +32,8 @@ import scipy.sparse as sp
 from railseat.params import Track
 
 __all__ = [
-    "RAIL_MODELS", "TrackModel", "build_track", "timoshenko_element", "timoshenko_shape", "euler_element",
+    "RAIL_MODELS", "TrackModel", "build_track", "euler_element", "timoshenko_element",
+    "timoshenko_shape",
 ]
 
 #: Rail beam theories of :func:`build_track`.
