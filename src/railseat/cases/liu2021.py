@@ -242,9 +242,10 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     """The whole case study from simulations: verification, sensitivity, design, report.
 
     ``quick`` runs a coarse version (4 measured fastenings) in well under a minute; the full
-    version measures 40 fastenings. Both use the default time step. Every run is cached in
-    the study directories, so a rerun (or a resumed
-    interrupted run) recomputes nothing that finished.
+    version measures 40 fastenings. Both use the default time step. Every run of the two
+    studies is cached in the study directories, so a rerun (or a resumed interrupted run)
+    recomputes none of them that finished; the verification run (one simulation of a few
+    seconds) is recomputed each time.
     """
     from railseat.simulation import RunConfig
     from railseat.studies import design_study, sensitivity_study
@@ -362,22 +363,24 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         f"{100 * des['curve_errors']['bogie_max_abs_error'].max():.2f} % (run 6: "
         f"{100 * des['curve_errors'].loc[6, 'bogie_max_abs_error']:.2f} %; paper: < 5 %), "
         "with the static wheel loads "
-        f"{100 * des['curve_errors']['bogie_static_max_abs_error'].max():.2f} % — the "
-        "difference is the dynamic wheel load from the irregularity, which a static "
-        "superposition cannot know.",
+        f"{100 * des['curve_errors']['bogie_static_max_abs_error'].max():.2f} %"
+        + (" — larger: the dynamic wheel load from the irregularity is what a static "
+           "superposition cannot know." if des['curve_errors']['bogie_static_max_abs_error']
+           .max() > des['curve_errors']['bogie_max_abs_error'].max() else
+           " — not larger in this run: the dynamic part of the wheel load did not matter."),
         "",
         "## Remarks",
         "",
         "- The prediction model of this run is `design/prediction_model.json` "
         "(`railseat predict`, `railseat rsl`). The paper's own model, rebuilt from its "
         "Table 5, ships as the built-in model `liu2021`.",
-        "- railseat's simulated A and B vary smoothly with k_f and a, so the quadratic "
-        "regression fits them almost exactly (R² ≈ 1); the paper's Table 5 scatters more "
-        "about its regression (R² 0.93 / 0.86). With one degree of freedom of pure error "
-        "(two centre runs) the cause cannot be told from the table.",
-        "- The bogie-half method keeps the partner wheel's small uplift in each half "
-        "(≈ 1.5 % of the wheel load near the peak); `railseat lsr --method deconvolve` removes "
-        "it.",
+        f"- The quadratic regression of this run has R² = {sA.r_squared:.3f} (A) and "
+        f"{sB.r_squared:.3f} (B); the paper's Table 5 gives "
+        f"{pub7.loc['A', 'R2']:.3f} and {pub7.loc['B', 'R2']:.3f}. With "
+        f"{des['design'].kind.count('centre')} centre runs the pure-error estimate has "
+        f"{des['design'].kind.count('centre') - 1} degree(s) of freedom.",
+        "- The bogie-half method keeps the partner wheel's small uplift in each half; "
+        "`railseat lsr --method deconvolve` removes it.",
         "",
         "Figures: `verification/verification_fig4.png`, `sensitivity/fig10a_sensitivity_lsr.png`, "
         "`sensitivity/fig10b_sensitivity_A_B.png`, `design/design_response_surfaces.png`, "

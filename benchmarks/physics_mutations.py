@@ -1,0 +1,141 @@
+"""Change each physical ingredient of railseat in turn and check that a test fails.
+
+    python benchmarks/physics_mutations.py            # every mutation (10–20 minutes)
+    python benchmarks/physics_mutations.py fastening_damping hht_beta   # some of them
+
+Each mutation edits one line of a copy of the repository (in a temporary folder, never the
+working tree), runs the test suite on that copy with ``pytest -x`` and reports whether a
+test failed ("caught") or the suite passed ("MISSED"). A mutation whose line is not found
+is reported as "stale" (the code moved: update the mutation). The exit status is 1 when
+any mutation is missed or stale.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+# name: (file, text, replacement, what it changes)
+MUTATIONS = {
+    "fastening_damping": (
+        "src/railseat/track.py", "add(i, j, sgn * f.stiffness, sgn * f.damping)",
+        "add(i, j, sgn * f.stiffness, 0.0 * sgn * f.damping)",
+        "fastening damping removed (trackbed base)"),
+    "fastening_damping_rigid": (
+        "src/railseat/track.py", "add(fast_rail, fast_rail, f.stiffness, f.damping)",
+        "add(fast_rail, fast_rail, f.stiffness, 0.5 * f.damping)",
+        "fastening damping halved (rigid base)"),
+    "trackbed_damping": (
+        "src/railseat/track.py", "add(r, c, kv, al * mv + be * kv, mv)",
+        "add(r, c, kv, 0.0 * (al * mv + be * kv), mv)", "trackbed Rayleigh damping removed"),
+    "trackbed_mass": (
+        "src/railseat/track.py", "add(r, c, kv, al * mv + be * kv, mv)",
+        "add(r, c, kv, al * mv + be * kv, 0.1 * mv)", "trackbed mass × 0.1"),
+    "subsoil_damping": (
+        "src/railseat/track.py", "add(fast_base, fast_base, ss.stiffness, ss.damping)",
+        "add(fast_base, fast_base, ss.stiffness, 0.0 * ss.damping)", "subsoil damping removed"),
+    "subsoil_stiffness": (
+        "src/railseat/track.py", "add(fast_base, fast_base, ss.stiffness, ss.damping)",
+        "add(fast_base, fast_base, 0.5 * ss.stiffness, ss.damping)", "subsoil stiffness / 2"),
+    "rail_rotary_inertia": (
+        "src/railseat/track.py", 'rho_i = 0.0 if rail_model == "euler" else rail.rotary_inertia',
+        'rho_i = 0.0', "rail rotary inertia dropped from the Timoshenko rail"),
+    "rail_shear": (
+        "src/railseat/track.py",
+        "phi = 0.0 if euler else 12 * rail.bending_stiffness / (rail.shear_stiffness * L * L)",
+        "phi = 0.0 if euler else 6 * rail.bending_stiffness / (rail.shear_stiffness * L * L)",
+        "rail shear flexibility halved"),
+    "primary_damping": (
+        "src/railseat/vehicle.py", "spring(T, v.primary_stiffness, v.primary_damping)",
+        "spring(T, v.primary_stiffness, 0.0 * v.primary_damping)", "primary damping removed"),
+    "secondary_damping": (
+        "src/railseat/vehicle.py", "spring(T, v.secondary_stiffness, v.secondary_damping)",
+        "spring(T, v.secondary_stiffness, 0.0 * v.secondary_damping)",
+        "secondary damping removed"),
+    "carbody_mass": (
+        "src/railseat/vehicle.py", "M = np.diag([v.carbody_mass / 2,",
+        "M = np.diag([v.carbody_mass / 2 * 1.1,", "carbody mass × 1.1 (not its weight)"),
+    "gravity": (
+        "src/railseat/vehicle.py", "GRAVITY = 9.81  # m/s²", "GRAVITY = 9.5  # m/s²",
+        "gravity 9.5 m/s²"),
+    "hht_beta": (
+        "src/railseat/solver.py", "return (1 - alpha) ** 2 / 4, (1 - 2 * alpha) / 2",
+        "return (1 - alpha) ** 2 / 3, (1 - 2 * alpha) / 2", "HHT β = (1−α)²/3"),
+    "hht_gamma_first_order": (
+        "src/railseat/solver.py", "return (1 - alpha) ** 2 / 4, (1 - 2 * alpha) / 2",
+        "return (1 - alpha) ** 2 / 4 + 0.25, 1.0 - alpha",
+        "heavily damped first-order integrator (γ = 1 − α)"),
+    "hht_alpha_force": (
+        "src/railseat/solver.py", "rhs[p_prev_dofs[j, q]] -= alpha * p[j] * p_prev_N[j, q]",
+        "rhs[p_prev_dofs[j, q]] -= 0.0 * alpha * p[j] * p_prev_N[j, q]",
+        "the −αF_n term of the contact force dropped"),
+    "hertz_exponent": (
+        "src/railseat/solver.py", "Pj = (dj / Gc[j]) ** 1.5", "Pj = (dj / Gc[j]) ** 1.4",
+        "Hertz exponent 1.4 in the kernel"),
+    "hertz_constant": (
+        "src/railseat/contact.py", "return 4.57 * wheel_radius**-0.149 * 1e-8",
+        "return 4.57 * wheel_radius**-0.149 * 2e-8", "Hertz constant × 2"),
+    "fra_coefficient": (
+        "src/railseat/irregularity.py", "FRA_K = 0.25", "FRA_K = 0.3", "FRA k = 0.3"),
+    "sato_units": (
+        "src/railseat/irregularity.py",
+        "fn = lambda f: s * TWO_PI * sato(TWO_PI * f, c.A)",
+        "fn = lambda f: s * sato(TWO_PI * f, c.A)", "Sato PSD without the 2π of S_f = 2πS_Ω"),
+    "china_coefficient": (
+        "src/railseat/irregularity.py", "(1.0544e-5, 3.5588e-3, 1.9784e-2, 3.9488e-4)",
+        "(1.0544e-5, 3.5588e-3, 1.9784e-2, 4.9488e-4)", "TB/T 3352 coefficient A4"),
+    "kmh_conversion": (
+        "src/railseat/units.py", '"m/s": (1.0, "speed"), "km/h": (1 / 3.6, "speed"),',
+        '"m/s": (1.0, "speed"), "km/h": (1 / 3.0, "speed"),', "km/h taken as 1/3 m/s"),
+    "mn_conversion": (
+        "src/railseat/units.py", '"MN/m": (1e6, "stiffness")', '"MN/m": (1e5, "stiffness")',
+        "MN/m taken as 1e5 N/m"),
+    "ramp_shape": (
+        "src/railseat/solver.py", "z *= 0.5 * (1 - np.cos(np.pi * s_travel / ramp))",
+        "z *= 1.0", "irregularity ramp-in removed in the kernel"),
+}
+
+
+def run(name: str) -> str:
+    path, old, new, _ = MUTATIONS[name]
+    with tempfile.TemporaryDirectory(prefix=f"railseat-mut-{name}-") as tmp:
+        dst = Path(tmp) / "repo"
+        shutil.copytree(ROOT, dst, ignore=shutil.ignore_patterns(
+            ".git", ".venv", "out", "__pycache__", "*.egg-info", ".pytest_cache"))
+        f = dst / path
+        text = f.read_text(encoding="utf-8")
+        if text.count(old) != 1:
+            return "stale"
+        f.write_text(text.replace(old, new), encoding="utf-8")
+        env = {**os.environ, "PYTHONPATH": str(dst / "src"), "NUMBA_CACHE_DIR": str(dst / ".nb")}
+        r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
+                            "-m", "not slow"], cwd=dst, env=env, capture_output=True, text=True)
+        if r.returncode == 0:
+            return "MISSED"
+        failed = [ln for ln in r.stdout.splitlines() if ln.startswith("FAILED")]
+        return "caught: " + (failed[0].removeprefix("FAILED ")[:90] if failed else
+                             f"exit {r.returncode}")
+
+
+def main(names: list[str]) -> int:
+    names = names or list(MUTATIONS)
+    bad = 0
+    for n in names:
+        t0 = time.perf_counter()
+        res = run(n)
+        bad += not res.startswith("caught")
+        print(f"{n:24s} {MUTATIONS[n][3]:55s} {res}  ({time.perf_counter() - t0:.0f} s)",
+              flush=True)
+    print(f"{len(names) - bad} of {len(names)} mutations caught")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
