@@ -135,6 +135,25 @@ def test_bad_methods(quasi_static_car):
         extract_lsr(one, method="bogie-half")
 
 
+def test_nan_and_lost_contact_samples_are_not_silent(quasi_static_car):
+    # a NaN fastening force (a damaged or diverged result) is refused
+    bad = quasi_static_car.copy(deep=True)
+    bad["fastening_force"][5, 0] = np.nan
+    with pytest.raises(ValueError, match="1 NaN/inf samples"):
+        extract_lsr(bad)
+    # a wheel off the rail near the measured fastenings: warned with static normalisation,
+    # refused with dynamic normalisation (it would divide by P = 0)
+    lost = quasi_static_car.copy(deep=True)
+    xf = float(lost.fastening_x.where(lost.in_zone, drop=True)[0])
+    k = int(np.argmin(np.abs(lost.wheel_position.values[:, 0] - xf)))
+    lost["wheel_rail_force"][k, 0] = 0.0
+    curve = extract_lsr(lost, normalise="static")
+    assert "loss of wheel–rail contact in 1 samples" in curve.warnings[0]
+    with pytest.raises(ValueError, match="normalise='dynamic' divides by the wheel–rail force"):
+        extract_lsr(lost, normalise="dynamic")
+    assert extract_lsr(quasi_static_car).warnings == []
+
+
 def test_with_irregularities_bands_and_fit():
     ds = simulate(RunConfig(n_measured=8))
     c = extract_lsr(ds, method="bogie-half", normalise="dynamic")

@@ -180,6 +180,8 @@ def test_rsl_wheel_loads_must_match_the_run(tmp_path):
               str(out)], "differs from the speed of the --wheel-loads run")
     _refused(["rsl", "liu2021", "--wheel-loads", str(sim), "--fastening-spacing", "0.55 m",
               "-o", str(out)], "differs from the spacing of the --wheel-loads run")
+    _refused(["rsl", "liu2021", "--wheel-loads", str(sim), "--fastening-stiffness", "30 MN/m",
+              "-o", str(out)], "differs from the track of the --wheel-loads run")
     r = runner.invoke(app, ["rsl", "liu2021", "--wheel-loads", str(sim), "-o", str(out),
                             "--json"])
     assert r.exit_code == 0, r.output
@@ -210,3 +212,12 @@ def test_real_entry_point_exit_codes(files, tmp_path):
     assert r.returncode == 2
     assert "Traceback" not in r.stderr
     assert r.stderr.count("\n") == 1 and "did you mean 500 km/h" in r.stderr
+
+
+def test_bench_does_not_hang_when_its_child_dies():
+    from railseat.bench import run_case
+    from railseat.errors import RuntimeFailure
+
+    # an invalid case makes the child process raise and end before it reports
+    with pytest.raises(RuntimeFailure, match="process ended with exit code 1"):
+        run_case({"speed": "-1 km/h"}, timeout=120)

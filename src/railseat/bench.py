@@ -38,14 +38,43 @@ def _child(overrides: dict, queue) -> None:
     })
 
 
-def run_case(overrides: dict) -> dict:
-    """Run one benchmark case in a spawned process and return its figures."""
+#: Longest a benchmark case may take [s] before it is stopped.
+CASE_TIMEOUT_S = 600.0
+
+
+def run_case(overrides: dict, timeout: float = CASE_TIMEOUT_S) -> dict:
+    """Run one benchmark case in a spawned process and return its figures.
+
+    Never hangs: a child that dies (killed, out of memory, an error) or runs past
+    ``timeout`` seconds gives a :class:`~railseat.errors.RuntimeFailure` naming its exit
+    code."""
+    import queue as _queue
+
+    from railseat.errors import RuntimeFailure
+
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
     p = ctx.Process(target=_child, args=(overrides, q))
     p.start()
-    res = q.get()
-    p.join()
+    t_end = time.monotonic() + timeout
+    try:
+        while True:
+            try:
+                res = q.get(timeout=0.5)
+                break
+            except _queue.Empty:
+                if not p.is_alive():
+                    raise RuntimeFailure(f"benchmark case {overrides or 'one car'} failed: its "
+                                         f"process ended with exit code {p.exitcode}") from None
+                if time.monotonic() > t_end:
+                    raise RuntimeFailure(f"benchmark case {overrides or 'one car'} ran past "
+                                         f"{timeout:g} s; stopped") from None
+    finally:
+        if p.is_alive() and time.monotonic() > t_end:
+            p.terminate()
+        p.join(timeout=10)
+        if p.is_alive():
+            p.kill()
     return res
 
 

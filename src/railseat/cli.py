@@ -511,10 +511,15 @@ def rsl_cmd(
         v = v_sim if speed is None else quantity("speed", speed, label="--speed")
         if abs(v - v_sim) > _MATCH_TOL * v_sim:
             raise InputError(f"--speed {v:g} m/s differs from the speed of the "
-                                     f"--wheel-loads run, {v_sim:g} m/s")
+                             f"--wheel-loads run, {v_sim:g} m/s")
         if abs(spacing - a_sim) > _MATCH_TOL * a_sim:
             raise InputError(f"fastening spacing {spacing:g} m differs from the "
-                                     f"spacing of the --wheel-loads run, {a_sim:g} m")
+                             f"spacing of the --wheel-loads run, {a_sim:g} m")
+        k_sim = json.loads(sim.attrs["track_parameters"])["fastening"]["stiffness"]
+        k_opt = vals.get("fastening_stiffness", k_sim)
+        if abs(k_opt - k_sim) > _MATCH_TOL * k_sim:
+            raise InputError(f"fastening stiffness {k_opt / 1e6:g} MN/m differs from the "
+                             f"track of the --wheel-loads run, {k_sim / 1e6:g} MN/m")
         t, off, P = wheel_loads_from_simulation(sim)
         ds = rsl_history(float(p.A), float(p.B), spacing, off, v, P, time=t,
                          n_fastenings=n_fastenings)
