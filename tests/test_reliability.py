@@ -221,3 +221,25 @@ def test_bench_does_not_hang_when_its_child_dies():
     # an invalid case makes the child process raise and end before it reports
     with pytest.raises(RuntimeFailure, match="process ended with exit code 1"):
         run_case({"speed": "-1 km/h"}, timeout=120)
+
+
+def test_executor_options_conflict(tmp_path):
+    _refused(["sensitivity", "--workers", "2", "--dask-local", "2", "-o", str(tmp_path)],
+             "give one of --workers, --dask-local, --scheduler")
+    _refused(["design", "--workers", "0", "-o", str(tmp_path)], "must be 1…1024")
+
+
+def test_copies_and_study_changes_are_validated_again():
+    from railseat.simulation import RunConfig
+    from railseat.study import parameters as P
+
+    cfg = RunConfig(n_measured=1)
+    with pytest.raises(ValueError, match="speed = 500 m/s is outside the plausible range"):
+        cfg.model_copy(update={"speed": 500.0})
+    with pytest.raises(ValueError, match="dt = -1 s is outside the plausible range"):
+        cfg.replace(dt=-1)
+    with pytest.raises(ValueError, match="speed = 500 m/s is outside"):
+        P.apply(cfg, "speed", 500.0)
+    with pytest.raises(ValueError, match="fastening_spacing = 3 m is outside"):
+        P.apply(cfg, "fastening_spacing", 3.0)
+    assert P.apply(cfg, "speed", "100 km/h").speed == pytest.approx(100 / 3.6)

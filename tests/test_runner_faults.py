@@ -55,10 +55,10 @@ def test_key_covers_csv_contents_and_version(tmp_path, monkeypatch):
     h0 = run_hash(cfg)
     p.write_text("x,z\n" + "\n".join(f"{v:.2f},1e-4" for v in x), encoding="utf-8")
     assert run_hash(cfg) != h0
-    import railseat
+    import railseat._version as rv
 
     h1 = run_hash(cfg)
-    monkeypatch.setattr(railseat, "__version__", "9.9.9")
+    monkeypatch.setattr(rv, "__version__", "9.9.9")
     assert run_hash(cfg) != h1
 
 

@@ -144,6 +144,13 @@ class _Progress:
 
 
 def _executor_options(workers, dask_local, scheduler) -> dict:
+    given = [n for n, v in (("--workers", workers), ("--dask-local", dask_local),
+                            ("--scheduler", scheduler)) if v is not None]
+    if len(given) > 1:
+        raise InputError(f"give one of --workers, --dask-local, --scheduler, not {given}")
+    for name, v in (("--workers", workers), ("--dask-local", dask_local)):
+        if v is not None and not 1 <= v <= 1024:
+            raise InputError(f"{name} {v}: the number of workers must be 1…1024")
     if scheduler:
         return {"kind": "dask", "scheduler": scheduler, "workers": None}
     if dask_local:

@@ -297,7 +297,7 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
         NaN/inf or a runaway response; the message states dt and the highest natural
         frequency of the track model.
     """
-    from railseat import __version__
+    from railseat._version import __version__
 
     cfg = config or RunConfig()
     run = prepare_run(cfg)

@@ -155,7 +155,7 @@ def design_specs(base, factors=DEFAULT_FACTORS, center_runs: int = 2, fraction: 
 def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs: int = 2,
                  fraction: str = "full", method: str = "bogie-half", **runner) -> dict:
     """Run the orthogonal test from simulations; regressions, errors, prediction model."""
-    from railseat import __version__
+    from railseat._version import __version__
 
     outdir = Path(outdir)
     d, specs = design_specs(base, factors, center_runs, fraction)

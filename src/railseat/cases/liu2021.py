@@ -268,7 +268,7 @@ def _fmt_eq(coefs: dict) -> str:
 
 
 def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
-    from railseat import __version__
+    from railseat._version import __version__
 
     t5 = table5()
     ours = des["table"]

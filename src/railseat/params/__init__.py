@@ -91,10 +91,17 @@ class StrictModel(BaseModel):
         return data
 
     def replace(self, **changes):
-        """A validated copy with ``changes`` (``model_copy(update=…)`` skips validation)."""
+        """A validated copy with ``changes``."""
         data = self.model_dump()
         data.update(changes)
         return validate(type(self), data, f"{type(self).__name__}")
+
+    def model_copy(self, *, update=None, deep: bool = False):
+        """As pydantic's, but a copy with ``update`` is validated again (pydantic's own
+        skips validation: a speed of 500 m/s or ``dt = -1`` would get through)."""
+        if update:
+            return self.replace(**update)
+        return super().model_copy(deep=deep)
 
 
 _Model = StrictModel

@@ -48,7 +48,7 @@ __all__ = ["RunSpec", "StudyLocked", "StudyResult", "StudyRunsFailed", "atomic_w
 
 def run_inputs(config) -> dict:
     """Everything that determines a run's result, as plain data (see :func:`run_hash`)."""
-    from railseat import __version__
+    from railseat._version import __version__
     from railseat.io import RESULT_FORMAT_VERSION
     from railseat.params import load_consist, load_track
 
@@ -285,7 +285,7 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
     progress
         Called as progress(done, failed, total) after each finished run.
     """
-    from railseat import __version__
+    from railseat._version import __version__
 
     directory = Path(directory)
     (directory / "runs").mkdir(parents=True, exist_ok=True)
