@@ -48,10 +48,9 @@ MUTATIONS = {
         "src/railseat/track.py", 'rho_i = 0.0 if rail_model == "euler" else rail.rotary_inertia',
         'rho_i = 0.0', "rail rotary inertia dropped from the Timoshenko rail"),
     "rail_shear": (
-        "src/railseat/track.py",
-        "phi = 0.0 if euler else 12 * rail.bending_stiffness / (rail.shear_stiffness * L * L)",
-        "phi = 0.0 if euler else 6 * rail.bending_stiffness / (rail.shear_stiffness * L * L)",
-        "rail shear flexibility halved"),
+        "src/railseat/track.py", "P = 0.0 if euler else 12.0 * EI / (kGA * L * L)",
+        "P = 0.0 if euler else 6.0 * EI / (kGA * L * L)",
+        "rail shear flexibility halved in the Timoshenko element"),
     "primary_damping": (
         "src/railseat/vehicle.py", "spring(T, v.primary_stiffness, v.primary_damping)",
         "spring(T, v.primary_stiffness, 0.0 * v.primary_damping)", "primary damping removed"),

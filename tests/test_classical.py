@@ -9,7 +9,7 @@ EI = 2.059e11 * 3.217e-5  # CHN60
 
 
 def test_winkler_reference_case():
-    # formulas.md §2.7 [D]: β = 1.2652 1/m, F0..F2 = 0.3796, 0.2512, 0.0874 P, ΣF = 1.0018 P
+    # REFERENCES.md §2.7 [D]: β = 1.2652 1/m, F0..F2 = 0.3796, 0.2512, 0.0874 P, ΣF = 1.0018 P
     assert c.winkler_beta(EI, 40.73e6, 0.6) == pytest.approx(1.2652, abs=1e-4)
     F = c.winkler_rail_seat_lsr(0.6 * np.arange(-30, 31), EI, 40.73e6, 0.6)
     assert F[30:33] == pytest.approx([0.3796, 0.2512, 0.0874], abs=1e-4)
@@ -52,7 +52,7 @@ def test_sourced_single_values_and_ranges():
 
 def test_jiang_bian_sum_closed_form():
     # Poisson summation: Σ_n (A/100) exp(−(n s)²/2ω²) ≈ (A/100)·sqrt(2π)·ω/s
-    # (formulas.md §2.10 [D]: 1.078 at s = 0.63 m)
+    # (REFERENCES.md §2.10 [D]: 1.078 at s = 0.63 m)
     for s, expected in ((0.60, 1.132), (0.63, 1.078), (0.65, 1.045)):
         total = c.jiang_bian_gaussian(s * np.arange(-40, 41)).sum()
         assert total == pytest.approx(0.3430 * np.sqrt(2 * np.pi) * 0.79 / s, rel=1e-6)

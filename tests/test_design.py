@@ -16,7 +16,7 @@ def test_paper_asterisk_arm():
 
 @pytest.mark.parametrize(
     ("m", "m0", "gamma"),
-    # textbook values of eq. 5 (ecosystem notes; closed forms: m=2,m0=1 → sqrt((√36−4)/2)=1;
+    # textbook values of eq. 5 (REFERENCES.md, eq. (5); closed forms: m=2,m0=1 → sqrt((√36−4)/2)=1;
     # m=4,m0=1 → sqrt((√(25·16)−16)/2) = √2)
     [(2, 1, 1.0), (3, 1, 1.2154), (4, 1, np.sqrt(2.0))],
 )

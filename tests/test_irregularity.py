@@ -63,7 +63,7 @@ def test_variance_equals_integral_of_psd():
 
 
 def test_fra_class6_rms():
-    # formulas.md §4.1 [D]: RMS over 1.524–304.8 m for class 6 = 6.3 mm
+    # REFERENCES.md §4.1 [D]: RMS over 1.524–304.8 m for class 6 = 6.3 mm
     spec = _comp(spectrum="fra", track_class=6).spectrum_object()
     assert np.sqrt(spec.variance()) == pytest.approx(6.3e-3, rel=0.02)
     # units: the rad/m form in cm² converted to m²/(cycle/m): S_f = 2π·1e-4·S_Ω
@@ -71,7 +71,7 @@ def test_fra_class6_rms():
 
 
 def test_sato_rms():
-    # formulas.md §4.5 [D]: RMS over 0.1–1 m = sqrt(A/2 (1/Ω_l² − 1/Ω_u²)) = 23 µm (A 4.15e-8)
+    # REFERENCES.md §4.5 [D]: RMS over 0.1–1 m = sqrt(A/2 (1/Ω_l² − 1/Ω_u²)) = 23 µm (A 4.15e-8)
     spec = _comp(spectrum="sato", A=4.15e-8).spectrum_object()
     wl, wu = 2 * np.pi / 1.0, 2 * np.pi / 0.1
     assert np.sqrt(spec.variance()) == pytest.approx(np.sqrt(4.15e-8 / 2 * (1 / wl**2 - 1 / wu**2)),

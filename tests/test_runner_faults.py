@@ -132,6 +132,7 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+@pytest.mark.slow
 def test_killed_runner_leaves_no_worker_behind(tmp_path):
     script = tmp_path / "run.py"
     script.write_text(textwrap.dedent(f"""

@@ -63,6 +63,7 @@ def test_failing_run_is_recorded_and_study_completes(tmp_path):
     assert all(res.records[s.label]["status"] == "done" for s in specs[:2])
 
 
+@pytest.mark.slow
 def test_dask_and_local_executors_agree(tmp_path):
     pytest.importorskip("distributed")
     specs = _specs()[:2]
@@ -158,6 +159,7 @@ def test_rsl_history_single_wheel_and_superposition():
         rsl_history(A, B, a, [0.0, -2.5], 20.0, [P0])
 
 
+@pytest.mark.slow
 def test_reproduce_quick(tmp_path):
     res = liu2021.reproduce(tmp_path, quick=True, workers=2)
     text = res["report"].read_text()

@@ -87,7 +87,7 @@ def test_against_independent_flexibility_solution(track):
 
 
 def test_published_discrete_support_values(track):
-    # shared/reference/formulas.md §2.11 [D] (an Euler–Bernoulli calculation made
+    # REFERENCES.md §2.11 [D] (an Euler–Bernoulli calculation made
     # separately from railseat): R(0..2) = 0.3784, 0.2507, 0.0874 over a support,
     # 0.3379, 0.1616, 0.0357 at mid-span; Bian (28.5 MN/m, 0.63 m) 0.3592, 0.2469, 0.0956.
     s = static_lsr(track.rigid(), [0.0, 0.3], rail_model="euler")

@@ -46,7 +46,7 @@ def test_eigenfrequencies_on_rigid_track():
     bogie_pitch = np.sqrt(2 * k1 * lt**2 / Jt) / (2 * np.pi)
     expected = np.sort(np.r_[bounce, pitch, bogie_pitch, bogie_pitch])
     assert np.allclose(f, expected, rtol=1e-9)
-    # and the usual ranges quoted for this car (formulas.md §6.3): carbody bounce ≈ 0.6 Hz,
+    # and the usual ranges quoted for this car (REFERENCES.md §6.3): carbody bounce ≈ 0.6 Hz,
     # pitch ≈ 1.2 Hz, bogie bounce ≈ 7 Hz
     assert 0.55 < f[0] < 0.7 and 1.1 < f[1] < 1.3
     assert 6.5 < bounce[1] < 7.5
@@ -76,7 +76,7 @@ def test_moving_loads_validation():
 
 def test_hertz():
     G = hertz_constant(0.42)
-    # formulas.md §5.2 [D]: G = 5.20e-8 for R = 0.42 m; δ = 0.090 mm at 72.6 kN;
+    # REFERENCES.md §5.2 [D]: G = 5.20e-8 for R = 0.42 m; δ = 0.090 mm at 72.6 kN;
     # linearised stiffness 1.20e9 N/m
     assert G == pytest.approx(4.57 * 0.42**-0.149 * 1e-8)
     assert G == pytest.approx(5.20e-8, rel=2e-3)

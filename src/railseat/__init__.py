@@ -6,12 +6,11 @@ All quantities are SI (m, kg, s, N, Pa) unless a name or docstring says otherwis
 LSR is a fraction of the load of one wheel.
 """
 
+from railseat._version import __version__
 from railseat.lsr.fit import LSRFit, fit_lsr, lsr_function
 from railseat.study.design import Factor, OrthogonalDesign, asterisk_arm, orthogonal_design
 from railseat.study.regression import ResponseSurface, fit_response_surface, relative_errors
 from railseat.study.sensitivity import coefficient_sensitivity, lsr_sensitivity, one_at_a_time
-
-from railseat._version import __version__
 
 # heavier parts (numba kernel, xarray) are imported on first use
 _LAZY = {

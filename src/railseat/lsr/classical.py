@@ -5,7 +5,7 @@ Each function returns the *maximum rail seat load as a fraction of the static wh
 range in which its source applies. Where a method is a chart or needs a coefficient that
 could not be sourced, the function implements only what the source gives and says so.
 
-Sources are collected in ``shared/reference/formulas.md`` of the project (§2); the primary
+Sources are collected in ``tests/REFERENCES.md`` (§2) and the project's reference notes; the primary
 references are cited in each docstring.
 """
 
