@@ -66,13 +66,15 @@ def test_equilibrium_on_trackbed(track):
     assert subsoil.sum() == pytest.approx(1.0, abs=1e-9)
 
 
-def test_mesh_convergence(track):
-    # peak reaction of the default mesh (a/4) within 0.5 % of a twice-refined mesh (a/16)
-    ref = static_lsr(track, [0.0, 0.3], elements_per_bay=16).ratio.max(axis=1)
-    default = static_lsr(track, [0.0, 0.3]).ratio.max(axis=1)
-    assert np.allclose(default, ref, rtol=5e-3)
+def test_static_solution_is_nodally_exact_and_model_ends_do_not_matter(track):
+    # the Friedman–Kosmatka element interpolates with the exact homogeneous solutions, so
+    # for loads at nodes the static reactions do not depend on the mesh at all (which is
+    # why mesh convergence is checked on the dynamic problem, in test_simulation.py)
+    ref = static_lsr(track, [0.0, 0.3], elements_per_bay=16).ratio
+    default = static_lsr(track, [0.0, 0.3]).ratio
+    assert np.allclose(default, ref, rtol=0, atol=1e-9)
     longer = static_lsr(track, [0.0, 0.3], n_bays=120).ratio.max(axis=1)
-    assert np.allclose(default, longer, rtol=1e-6)  # model ends do not matter
+    assert np.allclose(default.max(axis=1), longer, rtol=1e-6)
 
 
 def test_against_independent_flexibility_solution(track):
