@@ -124,3 +124,15 @@ def test_public_api_reexports():
 
     for name in railseat.__all__:
         assert getattr(railseat, name) is not None, name
+
+
+def test_version_info_and_dir():
+    import railseat
+
+    r = runner.invoke(app, ["--version"])
+    assert r.exit_code == 0 and r.output.strip() == f"railseat {railseat.__version__}"
+    r = runner.invoke(app, ["info", "--json"])
+    assert r.exit_code == 0
+    info = json.loads(r.stdout)
+    assert info["railseat"] == railseat.__version__ and info["numpy"]
+    assert {"simulate", "PredictionModel", "RunConfig"} <= set(dir(railseat))

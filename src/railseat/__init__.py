@@ -22,6 +22,30 @@ _LAZY = {
 }
 
 
+def __dir__() -> list[str]:
+    """Every public name, the lazy ones included (tab completion shows ``simulate``)."""
+    return sorted(set(globals()) | set(__all__))
+
+
+def show_versions() -> dict[str, str]:
+    """Versions of railseat, Python and the key dependencies (for bug reports); printed
+    and returned."""
+    import platform
+    from importlib.metadata import PackageNotFoundError, version
+
+    out = {"railseat": __version__, "python": platform.python_version(),
+           "platform": platform.platform()}
+    for dist in ("numpy", "scipy", "numba", "pydantic", "xarray", "h5netcdf", "h5py", "pandas",
+                 "matplotlib", "statsmodels", "typer", "rich", "distributed"):
+        try:
+            out[dist] = version(dist)
+        except PackageNotFoundError:
+            out[dist] = "not installed"
+    for k, v in out.items():
+        print(f"{k:12s} {v}")
+    return out
+
+
 def __getattr__(name: str):
     if name in _LAZY:
         import importlib
@@ -34,6 +58,6 @@ __all__ = [
     "Factor", "LSRFit", "OrthogonalDesign", "PredictionModel", "ResponseSurface", "RunConfig",
     "__version__", "asterisk_arm", "build_track", "coefficient_sensitivity", "extract_lsr",
     "fit_lsr", "fit_response_surface", "load_consist", "load_track", "lsr_function",
-    "lsr_sensitivity", "one_at_a_time", "orthogonal_design", "relative_errors", "simulate",
-    "static_curve", "static_lsr",
+    "lsr_sensitivity", "one_at_a_time", "orthogonal_design", "relative_errors",
+    "show_versions", "simulate", "static_curve", "static_lsr",
 ]

@@ -29,6 +29,23 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
 )
 reproduce_app = typer.Typer(help="Reproduce published case studies.", no_args_is_help=True)
+
+
+def _version_callback(value: bool) -> None:
+    if value:
+        from railseat._version import __version__
+
+        typer.echo(f"railseat {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _main(
+    version: Annotated[bool, typer.Option("--version", callback=_version_callback,
+                                          is_eager=True, help="Print the version and exit.")]
+    = False,
+) -> None:
+    """railseat: load sharing ratio (LSR) and rail seat loads under moving trains."""
 app.add_typer(reproduce_app, name="reproduce")
 
 # markup off: messages and file names with brackets ("[m/s]", "run[1].nc") print as they are
@@ -833,6 +850,24 @@ def reproduce_verification(
                       f"{d['static']} (static); paper: {res['paper']['sharing'][lab]}")
     for p in res["files"]:
         console.print(f"wrote {p}")
+
+
+@command(app, "info")
+def info_cmd(
+    as_json: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False,
+) -> None:
+    """Versions of railseat and its key dependencies (paste them into a bug report)."""
+    import contextlib
+    import io as _io
+
+    import railseat
+
+    with contextlib.redirect_stdout(_io.StringIO()) as buf:
+        versions = railseat.show_versions()
+    if as_json:
+        typer.echo(json.dumps(versions, indent=2))
+    else:
+        typer.echo(buf.getvalue().rstrip())
 
 
 def main() -> None:  # console-script entry point
