@@ -125,7 +125,9 @@ class IrregularityComponent(StrictModel):
     the PSD (1 = as published).
     """
 
-    spectrum: Literal["fra", "german", "china-ballastless", "sato", "fitted7", "csv"]
+    spectrum: Literal["fra", "german", "china-ballastless", "sato", "fitted7", "csv"] = Field(
+        description="the PSD: US FRA classes, German (low/high), TB/T 3352 China "
+        "ballastless, Sato short waves, a fitted 7-parameter form, or a measured 'csv' profile")
     track_class: int | None = Field(None, ge=1, le=6, description="FRA class 1–6 [-]")
     level: Literal["low", "high"] | None = Field(None, description="German spectrum level")
     A: float | None = Field(None, gt=0, description="Sato coefficient [m²·(rad/m)²]")

@@ -120,7 +120,9 @@ class RunConfig(StrictModel):
     rail_model: Literal["timoshenko", "rayleigh", "euler"] = Field(
         "timoshenko", description="rail beam: Timoshenko (shear and rotary inertia), Rayleigh "
         "(Euler–Bernoulli bending with rotary inertia) or pure Euler–Bernoulli")
-    contact_profile: Literal["conical", "worn"] = "conical"
+    contact_profile: Literal["conical", "worn"] = Field(
+        "conical", description="wheel profile of the Hertz constant: 'conical' "
+        "G = 4.57 R^-0.149 1e-8, 'worn' G = 3.86 R^-0.115 1e-8 [m/N^(2/3)]")
     output_every: int = Field(1, ge=1, description="store every n-th step")
     chunk_steps: int = Field(2000, ge=1, description="steps between progress updates")
 

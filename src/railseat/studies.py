@@ -257,17 +257,25 @@ def _prediction_errors(model, d, specs, res, outdir: Path) -> pd.DataFrame:
 class StudyConfig(StrictModel):
     """A study file: the base run (a run-file table) and the study's own settings."""
 
-    outdir: str | None = None
-    method: Literal["single", "bogie-half", "deconvolve"] = "bogie-half"
+    outdir: str | None = Field(None, description="study directory (default out/sensitivity "
+                               "or out/design; -o overrides)")
+    method: Literal["single", "bogie-half", "deconvolve"] = Field(
+        "bogie-half", description="LSR extraction method of every run")
     change: float = Field(0.10, gt=-0.5, lt=1.0, description="relative change of each "
                           "parameter [-] (the paper: +10 %)")
-    parameters: tuple[str, ...] = ("speed", "axle_load", "fastening_stiffness",
-                                   "fastening_damping", "fastening_spacing", "trackbed_modulus",
-                                   "subsoil_stiffness")
-    factors: tuple[Factor, ...] = DEFAULT_FACTORS  # validated by Factor.__post_init__
-    center_runs: int = Field(2, ge=1)
-    fraction: Literal["full", "half"] = "full"
-    base: RunConfig = RunConfig()
+    parameters: tuple[str, ...] = Field(
+        TABLE3_PARAMETERS, description="sensitivity: the study parameters changed one at a "
+        "time (the paper's Table 3)")
+    factors: tuple[Factor, ...] = Field(  # validated by Factor.__post_init__
+        DEFAULT_FACTORS, description="design: the factors (name, unit, lower, upper, "
+        "symbol); default k_f 20–50 MN/m and a 0.50–0.65 m")
+    center_runs: int = Field(2, ge=1, le=20, description="design: centre-point replicates "
+                             "m_0 (each with its own irregularity seed)")
+    fraction: Literal["full", "half"] = Field(
+        "full", description="design: full factorial cube or a resolution ≥ V half fraction "
+        "(m ≥ 5)")
+    base: RunConfig = Field(default_factory=RunConfig, description="the base run: any "
+                            "run-file key")
 
 
 def load_study(path: str | Path | None = None, **overrides) -> StudyConfig:

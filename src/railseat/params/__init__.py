@@ -110,9 +110,9 @@ _Model = StrictModel
 class RailSection(_Model):
     """Rail cross-section and material (one rail)."""
 
-    name: str
-    description: str = ""
-    source: str = ""
+    name: str = Field(description="name of the set")
+    description: str = Field("", description="what the set describes")
+    source: str = Field("", description="where the values come from (and which are assumed)")
     mass_per_length: Q("rail_mass_per_length", "rail mass per unit length m_r", gt=0)
     youngs_modulus: Q("rail_youngs_modulus", "Young's modulus E", gt=0)
     second_moment: Q("rail_second_moment", "second moment of area I", gt=0)
@@ -197,13 +197,16 @@ class Subsoil(_Model):
 class Track(_Model):
     """A track parameter set (one rail and the structure under it)."""
 
-    name: str
-    description: str = ""
-    source: str = ""
-    rail: RailSection
-    fastening: Fastening
-    trackbed: Trackbed | None = None
-    subsoil: Subsoil | None = None
+    name: str = Field(description="name of the set")
+    description: str = Field("", description="what the set describes")
+    source: str = Field("", description="where the values come from (and which are assumed)")
+    rail: RailSection = Field(description="the rail: a built-in rail name, a rail file or "
+                              "an inline table")
+    fastening: Fastening = Field(description="the fastenings (rail seats)")
+    trackbed: Trackbed | None = Field(None, description="the trackbed beam (base = "
+                                      "'trackbed')")
+    subsoil: Subsoil | None = Field(None, description="the subsoil under the trackbed (base "
+                                    "= 'trackbed')")
     base: Literal["trackbed", "rigid"] = Field(
         "trackbed", description="'trackbed': fastenings on a trackbed beam on subsoil "
         "springs; 'rigid': fastenings on a fixed base (the textbook static reference)")
@@ -226,9 +229,9 @@ class Track(_Model):
 class Vehicle(_Model):
     """A rail vehicle for the vertical 10-DOF model (whole-car values)."""
 
-    name: str
-    description: str = ""
-    source: str = ""
+    name: str = Field(description="name of the set")
+    description: str = Field("", description="what the set describes")
+    source: str = Field("", description="where the values come from (and which are assumed)")
     carbody_mass: Q("carbody_mass", "carbody mass M_c", gt=0)
     carbody_pitch_inertia: Q("carbody_pitch_inertia", "carbody pitch inertia J_c", gt=0)
     bogie_mass: Q("bogie_mass", "bogie frame mass M_t", gt=0)
@@ -270,11 +273,12 @@ class Vehicle(_Model):
 class Consist(_Model):
     """A train: a list of vehicles, front first, coupled at their car lengths."""
 
-    name: str
-    description: str = ""
-    source: str = ""
-    cars: list[Vehicle] = Field(min_length=1)
-    roles: list[str] = []
+    name: str = Field(description="name of the set")
+    description: str = Field("", description="what the set describes")
+    source: str = Field("", description="where the values come from (and which are assumed)")
+    cars: list[Vehicle] = Field(min_length=1, description="the cars, front first: vehicle "
+                                "set names, files or inline tables")
+    roles: list[str] = Field([], description="a label per car (e.g. motor, trailer)")
 
 
 def _describe(model: type[BaseModel], loc: tuple) -> str:
