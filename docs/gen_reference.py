@@ -27,7 +27,9 @@ def _constraints(info) -> str:
             v = getattr(m, attr, None)
             if v is not None:
                 out.append(f"{sym} {v:g}")
-    extra = info.json_schema_extra or {}
+    plausible = (info.json_schema_extra or {}).get("plausible")
+    if plausible:
+        out.append(f"plausible {plausible[0]:g}…{plausible[1]:g} (SI)")
     return ", ".join(out)
 
 

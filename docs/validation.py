@@ -13,8 +13,8 @@
 # (`tests/test_track.py`).
 
 # %%
-import numpy as np
 import matplotlib.pyplot as plt
+import numpy as np
 
 import railseat as rs
 from railseat.lsr.classical import winkler_rail_seat_lsr

@@ -7,8 +7,8 @@ import pytest
 import xarray as xr
 
 from railseat.irregularity import IrregularityComponent
-from railseat.lsr.static import static_reactions
 from railseat.lsr.extract import extract_lsr
+from railseat.lsr.static import static_reactions
 from railseat.simulation import (
     RunConfig,
     load_run,

@@ -59,7 +59,7 @@ bands = []
 for fc in centres:
     m = (f >= fc * 2 ** (-1 / 6)) & (f < fc * 2 ** (1 / 6))
     bands.append(np.sqrt(np.trapezoid(S[m], f[m])) if m.sum() > 1 else np.nan)
-for fc, b in list(zip(centres, bands))[:12]:
+for fc, b in list(zip(centres, bands, strict=True))[:12]:
     print(f"{fc:7.2f} Hz  {b:9.1f} N")
 fig, ax = plt.subplots(figsize=(8, 3))
 ax.semilogx(centres, 20 * np.log10(np.array(bands) / 1.0), "o-")

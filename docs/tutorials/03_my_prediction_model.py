@@ -9,8 +9,8 @@
 
 # %%
 import railseat as rs
-from railseat.study.design import Factor
 from railseat.studies import design_study, sensitivity_study
+from railseat.study.design import Factor
 
 base = rs.RunConfig(n_measured=2, irregularity=(), margin=4.0)
 

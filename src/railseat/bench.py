@@ -79,4 +79,5 @@ def run_case(overrides: dict, timeout: float = CASE_TIMEOUT_S) -> dict:
 
 
 def run_benchmarks(cases: dict | None = None) -> dict[str, dict]:
+    """Run every benchmark case (each in its own process); name → figures."""
     return {name: run_case(ov) for name, ov in (cases or CASES).items()}

@@ -164,6 +164,7 @@ class IrregularityComponent(StrictModel):
         return (self.wavelength_min or default[0], self.wavelength_max or default[1])
 
     def spectrum_object(self) -> Spectrum:
+        """The component's PSD as a :class:`Spectrum` in S_f [m²/(cycle/m)]."""
         return Spectrum.from_component(self)
 
 
@@ -233,6 +234,7 @@ class Profile:
 
     @property
     def x(self) -> np.ndarray:
+        """Grid positions x [m]."""
         return self.x0 + self.dx * np.arange(self.z.size)
 
     def __call__(self, x: ArrayLike) -> np.ndarray:

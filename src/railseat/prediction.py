@@ -47,6 +47,7 @@ class Prediction:
         return lsr_function(x, float(self.A), float(self.B))
 
     def as_dict(self) -> dict:
+        """A, B, peak LSR, dynamic factor (and wheel and rail seat loads [N]) as a dict."""
         out = {"A": self.A, "B": self.B, "peak_lsr": self.peak_lsr,
                "dynamic_factor": self.dynamic_factor}
         if self.max_rail_seat_load is not None:
@@ -85,9 +86,11 @@ class PredictionModel:
 
     @property
     def design(self) -> OrthogonalDesign:
+        """The orthogonal design the model was built on (factors, coding)."""
         return orthogonal_design(self.factors, self.center_runs, self.fraction)
 
     def to_dict(self) -> dict:
+        """The model as JSON-ready data (format railseat-prediction-model/1)."""
         d = self.design
         return {
             "format": "railseat-prediction-model/1",
@@ -103,6 +106,7 @@ class PredictionModel:
         }
 
     def save(self, path: str | Path) -> Path:
+        """Write the model as JSON (atomically); returns the path."""
         from railseat.io import atomic_write_text
 
         atomic_write_text(Path(path), json.dumps(self.to_dict(), indent=2))

@@ -145,6 +145,7 @@ class RunConfig(StrictModel):
         return self
 
     def to_json(self) -> str:
+        """The configuration as canonical JSON (stored in every result)."""
         return self.model_dump_json()
 
     @property

@@ -158,22 +158,27 @@ class TrackModel:
 
     @property
     def n_dof(self) -> int:
+        """Number of degrees of freedom."""
         return self.K.shape[0]
 
     @property
     def spacing(self) -> float:
+        """Fastening spacing a [m]."""
         return self.track.fastening.spacing
 
     @property
     def element_length(self) -> float:
+        """Rail element length [m]."""
         return self.spacing / self.elements_per_bay
 
     @property
     def length(self) -> float:
+        """Length of the modelled track [m]."""
         return float(self.rail_x[-1] - self.rail_x[0])
 
     @property
     def rigid_base(self) -> bool:
+        """Whether the fastenings sit on a fixed base."""
         return self.track.base == "rigid"
 
     def rail_shape(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -110,6 +110,7 @@ class Quantity:
     upper: float
 
     def describe(self) -> str:
+        """The plausible range in the display unit, e.g. '1–1000 MN/m'."""
         f = UNITS[self.display][0]
         return f"{self.lower / f:g}–{self.upper / f:g} {self.display}"
 

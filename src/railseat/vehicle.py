@@ -107,10 +107,12 @@ class VehicleModel:
 
     @property
     def n_dof(self) -> int:
+        """Number of vehicle degrees of freedom."""
         return self.M.shape[0]
 
     @property
     def n_wheels(self) -> int:
+        """Number of wheels on the rail."""
         return self.wheel_dofs.size
 
     def static_wheel_loads(self) -> np.ndarray:
@@ -192,11 +194,14 @@ class MovingLoads:
 
     @property
     def n_wheels(self) -> int:
+        """Number of loads."""
         return len(self.loads)
 
     @property
     def wheel_offsets(self) -> np.ndarray:
+        """Offsets of the loads behind the first [m]."""
         return np.asarray(self.offsets, float)
 
     def static_wheel_loads(self) -> np.ndarray:
+        """The loads [N]."""
         return np.asarray(self.loads, float)

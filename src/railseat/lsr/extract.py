@@ -101,6 +101,7 @@ class LSRCurve:
         return int(np.count_nonzero(self(n) > level))
 
     def summary(self) -> dict:
+        """Key figures of the curve (peak, sharing count, fit A, B, R² …) as a dict."""
         out = {"method": self.method, "normalise": self.normalise, "spacing_m": self.spacing,
                "n_points": int(self.x.size), "n_fastenings": int(np.unique(self.fastening).size),
                "peak_lsr_mean_curve": self.peak,
@@ -120,6 +121,7 @@ class LSRCurve:
         return df
 
     def plot(self, ax=None):
+        """Figure of the pooled points, the 5–95 % band and the fit."""
         from railseat.plots import lsr_curve
 
         m = np.abs(self.x) <= self.grid.max()

@@ -98,6 +98,7 @@ class LSRFit:
         return int(np.count_nonzero(self(xs) > level))
 
     def as_dict(self) -> dict:
+        """A, B, their standard errors, R², RMSE and n as a dict."""
         return {
             "A": self.A, "B": self.B, "A_se": self.A_se, "B_se": self.B_se,
             "r_squared": self.r_squared, "rmse": self.rmse, "n_points": self.n_points,

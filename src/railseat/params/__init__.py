@@ -166,14 +166,17 @@ class Trackbed(_Model):
 
     @property
     def area(self) -> float:
+        """Cross-section area b·h [m²]."""
         return self.width * self.depth
 
     @property
     def second_moment(self) -> float:
+        """Second moment of area b·h³/12 [m⁴]."""
         return self.width * self.depth**3 / 12.0
 
     @property
     def mass_per_length(self) -> float:
+        """Mass per length ρ_t·b·h [kg/m]."""
         return self.density * self.area
 
 

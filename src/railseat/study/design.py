@@ -110,6 +110,7 @@ class Factor:
         return 0.5 * (self.lower + self.upper)
 
     def label(self) -> str:
+        """Symbol (or name) with the unit, for tables and axes."""
         return f"{self.symbol} [{self.unit}]"
 
 
@@ -157,14 +158,17 @@ class OrthogonalDesign:
 
     @property
     def m(self) -> int:
+        """Number of factors."""
         return len(self.factors)
 
     @property
     def n_runs(self) -> int:
+        """Number of runs N = m_c + 2m + m_0."""
         return self.coded.shape[0]
 
     @property
     def center_runs(self) -> int:
+        """Number of centre runs m_0."""
         return self.kind.count("centre")
 
     @property
@@ -174,6 +178,7 @@ class OrthogonalDesign:
 
     @property
     def x0(self) -> np.ndarray:
+        """Centre level of each factor, in its unit."""
         return np.array([f.center for f in self.factors])
 
     @property
@@ -186,6 +191,7 @@ class OrthogonalDesign:
         return (np.asarray(actual, dtype=float) - self.x0) / self.delta
 
     def decode(self, coded: np.ndarray) -> np.ndarray:
+        """Actual factor values (factor units) of coded levels z (eq. 4 inverted)."""
         return self.x0 + np.asarray(coded, dtype=float) * self.delta
 
     @property

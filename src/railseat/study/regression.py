@@ -134,6 +134,7 @@ class ActualPolynomial:
         return np.asarray(out, dtype=float)
 
     def coefficient(self, *exponents: int) -> float:
+        """Coefficient of the term with these exponents (factor units)."""
         return float(self.terms.get(tuple(exponents), 0.0))
 
     def equation(self, digits: int = 4) -> str:
@@ -189,9 +190,11 @@ class ResponseSurface:
 
     @property
     def factors(self) -> tuple[Factor, ...]:
+        """The design's factors."""
         return self.design.factors
 
     def coef(self, term: str) -> float:
+        """Fitted coefficients by term name."""
         return float(self.coefficients.loc[term, "coef"])
 
     def predict_coded(self, z: np.ndarray) -> np.ndarray:
@@ -217,6 +220,7 @@ class ResponseSurface:
 
     @property
     def fitted(self) -> np.ndarray:
+        """Fitted values at the design points."""
         return self.predict_coded(self.design.coded)
 
     def to_actual_units(self) -> ActualPolynomial:
@@ -263,6 +267,7 @@ class ResponseSurface:
         return s + f",  R² = {self.r_squared:.3f}"
 
     def summary(self) -> dict:
+        """Coefficients, significance, R² and lack of fit as a dict."""
         return {
             "response": self.response,
             "coefficients": {

@@ -142,6 +142,7 @@ class StudyResult:
                 for lab, rec in self.records.items() if rec.get("status") != "done"}
 
     def summary(self, label: str) -> dict:
+        """The LSR summary of the run with this label."""
         return self.records[label]["result"]
 
 

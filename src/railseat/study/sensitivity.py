@@ -98,6 +98,7 @@ class CoefficientSensitivity:
     table: pd.DataFrame
 
     def ranking(self) -> list[str]:
+        """Parameter names from the most to the least influential."""
         return list(self.table.sort_values("rank").index)
 
     def main_parameters(self, threshold: float = 0.1) -> list[str]:
