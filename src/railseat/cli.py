@@ -852,6 +852,69 @@ def reproduce_verification(
         console.print(f"wrote {p}")
 
 
+@command(app, "export")
+def export_cmd(
+    result: Annotated[Path, typer.Argument(help="a simulation result (railseat simulate) or "
+                                           "a rail seat load history (railseat rsl), netCDF")],
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="histories as CSV "
+                                                "(time_s and one column per channel)")] = None,
+    quantity: Annotated[str | None, typer.Option(
+        help="fastening_force (rail seat load, default for a simulation), wheel_rail_force, "
+        "or rail_seat_load (an rsl history)")] = None,
+    channel: Annotated[list[int] | None, typer.Option(
+        "--fastening", "--wheel", help="fastening (or wheel) index to export; repeat for "
+        "several (default: the measured fastenings, or all)")] = None,
+    psd_out: Annotated[Path | None, typer.Option("--psd", help="PSD [N²/Hz] as .csv or "
+                                                 ".nc")] = None,
+    bands_out: Annotated[Path | None, typer.Option("--bands", help="one-third-octave band "
+                                                   "levels as .csv or .nc")] = None,
+    segment: Annotated[str | None, typer.Option(help="Welch segment length: bare SI [s] or "
+                                                "with unit; sets the PSD resolution")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print a summary as JSON.")] = False,
+) -> None:
+    """Force histories and their spectra (PSD, one-third-octave bands) for a tunnel model."""
+    from railseat.export import history_table, select, spectra
+    from railseat.io import RESULT_TITLE, RSL_TITLE, atomic_write_text, open_result
+    from railseat.simulation import write_netcdf
+    from railseat.units import to_si
+
+    if output is None and psd_out is None and bands_out is None:
+        raise InputError("give at least one of -o HISTORIES.csv, --psd FILE, --bands FILE")
+    for path, opt, kinds in ((output, "--output", (".csv",)),
+                             (psd_out, "--psd", (".csv", ".nc")),
+                             (bands_out, "--bands", (".csv", ".nc"))):
+        if path is not None:
+            check_output(path, kinds, opt)
+    seg = None if segment is None else to_si(segment, "time", name="--segment")
+    ds = open_result(result, "result", kinds=(RESULT_TITLE, RSL_TITLE))
+    da = select(ds, quantity, channel)
+    written = []
+    if output is not None:
+        atomic_write_text(output, history_table(da).to_csv())
+        written.append(output)
+    summary = {"result": str(result), "quantity": da.name, "channels": int(da.shape[1]),
+               "samples": int(da.shape[0]), "duration_s": float(da.time[-1] - da.time[0]),
+               "max_N": float(da.max())}
+    if psd_out is not None or bands_out is not None:
+        p, b, sds = spectra(da, segment_s=seg)
+        summary["psd_resolution_Hz"] = float(p.index[1] - p.index[0])
+        for path, table, var in ((psd_out, p, ["psd"]), (bands_out, b,
+                                                         ["band_rms", "band_level"])):
+            if path is None:
+                continue
+            if path.suffix.lower() == ".csv":
+                atomic_write_text(path, table.to_csv())
+            else:
+                write_netcdf(sds[var], path)
+            written.append(path)
+    summary["files"] = [str(w) for w in written]
+    if as_json:
+        typer.echo(json.dumps(_jsonable(summary), indent=2))
+        return
+    for k, v in summary.items():
+        console.print(f"{k}: {v}")
+
+
 @command(app, "info")
 def info_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False,

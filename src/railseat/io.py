@@ -18,7 +18,8 @@ from pathlib import Path
 
 from railseat.errors import InputError
 
-__all__ = ["RESULT_FORMAT_VERSION", "atomic_write", "atomic_write_text", "check_output",
+__all__ = ["RESULT_FORMAT_VERSION", "RESULT_TITLE", "RSL_TITLE", "atomic_write",
+           "atomic_write_text", "check_output",
            "check_output_dir", "open_result"]
 
 #: Version of the layout of railseat's netCDF results; a reader refuses other versions.
@@ -26,6 +27,14 @@ RESULT_FORMAT_VERSION = 2
 
 #: Title attribute railseat writes into every simulation result.
 RESULT_TITLE = "railseat vertical vehicle-track simulation"
+#: Title of a rail seat load history (``railseat rsl``).
+RSL_TITLE = "railseat rail seat load history"
+
+_NEEDS = {
+    RESULT_TITLE: {"fastening_force", "wheel_rail_force", "wheel_position",
+                   "static_wheel_load"},
+    RSL_TITLE: {"rail_seat_load", "wheel_position"},
+}
 
 
 def _refuse_special(path: Path, what: str) -> None:
@@ -107,7 +116,8 @@ def atomic_write_text(path: str | Path, text: str) -> Path:
     return atomic_write(path, lambda tmp: tmp.write_text(text, encoding="utf-8"))
 
 
-def open_result(path: str | Path, what: str = "simulation result"):
+def open_result(path: str | Path, what: str = "simulation result",
+                kinds: tuple[str, ...] = (RESULT_TITLE,)):
     """Open a netCDF result railseat wrote, loaded into memory (an ``xarray.Dataset``).
 
     Refuses, naming the file and the problem: a missing or empty file, a file that is not
@@ -133,15 +143,18 @@ def open_result(path: str | Path, what: str = "simulation result"):
     except Exception as exc:  # h5py/h5netcdf raise many kinds on damaged files
         raise InputError(f"{what} {p}: cannot be read, damaged or truncated "
                          f"({type(exc).__name__}: {exc})") from None
-    if ds.attrs.get("title") != RESULT_TITLE:
+    title = ds.attrs.get("title")
+    if title not in kinds:
+        if title in _NEEDS:
+            raise InputError(f"{what} {p}: a {title!r} file; this needs "
+                             + " or ".join(repr(k) for k in kinds))
         raise InputError(f"{what} {p}: a netCDF file that railseat did not write (no "
-                         "'railseat vertical vehicle-track simulation' title)")
+                         f"{kinds[0]!r} title)")
     version = ds.attrs.get("result_format_version")
     if version is None or int(version) != RESULT_FORMAT_VERSION:
         raise InputError(f"{what} {p}: result format version {version}, this railseat reads "
                          f"version {RESULT_FORMAT_VERSION}; rerun 'railseat simulate'")
-    need = {"fastening_force", "wheel_rail_force", "wheel_position", "static_wheel_load"}
-    missing = need - set(ds.variables)
+    missing = _NEEDS[title] - set(ds.variables)
     if missing:
         raise InputError(f"{what} {p}: incomplete result, missing {sorted(missing)}")
     return ds

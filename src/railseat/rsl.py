@@ -16,6 +16,7 @@ import numpy as np
 import xarray as xr
 
 from railseat.errors import InputError
+from railseat.io import RESULT_FORMAT_VERSION, RSL_TITLE
 from railseat.lsr.fit import lsr_function
 from railseat.lsr.superpose import superpose_rsl
 
@@ -89,10 +90,13 @@ def rsl_history(A: float, B: float, spacing: float, wheel_offsets, speed: float,
     return xr.Dataset(
         {"rail_seat_load": (("time", "fastening"), R, {"units": "N",
                                                        "long_name": "rail seat load"}),
-         "wheel_position": (("time", "wheel"), xw, {"units": "m"})},
+         "wheel_position": (("time", "wheel"), xw, {"units": "m",
+                                                    "long_name": "wheel position"})},
         coords={"time": ("time", t, {"units": "s"}), "fastening": np.arange(n_fastenings),
                 "fastening_x": ("fastening", xf, {"units": "m"}),
                 "wheel": np.arange(off.size), "wheel_offset": ("wheel", off, {"units": "m"})},
-        attrs={"A": A, "B": B, "spacing": spacing, "speed": speed,
+        attrs={"title": RSL_TITLE, "Conventions": "CF-1.8",
+               "result_format_version": RESULT_FORMAT_VERSION, "A": A, "B": B,
+               "spacing": spacing, "speed": speed, "fastening_spacing": spacing,
                "lsr_function": "exp(A - B x^2) * 1 %",
                "wheel_loads": "dynamic" if P.ndim == 2 else "static"})

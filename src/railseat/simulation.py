@@ -341,21 +341,27 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
                                    "(downward +)"}),
             "wheel_rail_force": (("time", "wheel"), out["P"][:n_out],
                                  {"units": "N", "long_name": "wheel-rail contact force"}),
-            "wheel_position": (("time", "wheel"), x_w, {"units": "m"}),
+            "wheel_position": (("time", "wheel"), x_w, {"units": "m",
+                                                         "long_name": "wheel position"}),
             "irregularity": (("time", "wheel"), out["eta"][:n_out],
                              {"units": "m", "long_name": "irregularity under wheel (dip +)"}),
-            "static_wheel_load": (("wheel",), p0, {"units": "N"}),
+            "static_wheel_load": (("wheel",), p0, {"units": "N",
+                                                   "long_name": "static wheel load"}),
         },
         coords={
-            "time": ("time", t, {"units": "s"}),
+            "time": ("time", t, {"units": "s", "long_name": "time", "standard_name": "time"}),
             "fastening": ("fastening", stored),
-            "fastening_x": ("fastening", stored * a, {"units": "m"}),
+            "fastening_x": ("fastening", stored * a, {"units": "m",
+                                                      "long_name": "fastening position"}),
             "in_zone": ("fastening", np.isin(stored, measured)),
             "wheel": ("wheel", np.arange(nw)),
-            "wheel_offset": ("wheel", offsets, {"units": "m"}),
+            "wheel_offset": ("wheel", offsets, {"units": "m",
+                                                "long_name": "wheel offset behind the front "
+                                                "wheel"}),
         },
         attrs={
-            "title": RESULT_TITLE, "result_format_version": RESULT_FORMAT_VERSION,
+            "title": RESULT_TITLE, "Conventions": "CF-1.8",
+            "result_format_version": RESULT_FORMAT_VERSION,
             "config": cfg.to_json(),
             "track_parameters": json.dumps(track.model_dump()),
             "seed": cfg.seed,
@@ -373,7 +379,8 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
         },
     )
     if nv:
-        ds["vehicle_dof"] = (("time", "dof"), out["zv"][:n_out], {"units": "m or rad"})
+        ds["vehicle_dof"] = (("time", "dof"), out["zv"][:n_out],
+                             {"units": "m or rad", "long_name": "vehicle displacements"})
         ds = ds.assign_coords(dof=("dof", list(veh.names)))
     return ds
 

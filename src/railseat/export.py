@@ -1,0 +1,110 @@
+"""Exports for downstream models: force histories as tables, and their spectra.
+
+From a simulation result (``railseat simulate``: rail seat load = ``fastening_force``,
+``wheel_rail_force``) or a rail seat load history (``railseat rsl``: ``rail_seat_load``).
+Column names carry the fastening (or wheel), its position and the unit, e.g.
+``fastening_12_x7.200m_N``; the spectra are the one-sided PSD [N²/Hz] and the
+one-third-octave band levels (RMS [N] and dB re 1 N) of :mod:`railseat.spectra`, the forms a
+2.5D FE/BE tunnel model takes as input.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import xarray as xr
+
+from railseat.errors import InputError
+from railseat.spectra import psd, third_octave_bands
+
+__all__ = ["QUANTITIES", "history_table", "select", "spectra"]
+
+#: Exportable histories: name → (dimension of its channels, long name).
+QUANTITIES = {
+    "fastening_force": ("fastening", "rail seat load (fastening force, compression +)"),
+    "rail_seat_load": ("fastening", "rail seat load from the LSR curve"),
+    "wheel_rail_force": ("wheel", "wheel-rail contact force"),
+}
+
+
+def select(ds: xr.Dataset, quantity: str | None = None,
+           channels: list[int] | None = None) -> xr.DataArray:
+    """The history to export: ``quantity`` (default: the result's rail seat load) for the
+    chosen fastenings / wheels (default: the measured fastenings, or all)."""
+    if quantity is None:
+        quantity = "fastening_force" if "fastening_force" in ds else "rail_seat_load"
+    if quantity not in QUANTITIES:
+        raise InputError(f"export: quantity must be one of {sorted(QUANTITIES)}, got "
+                         f"{quantity!r}")
+    if quantity not in ds:
+        have = [q for q in QUANTITIES if q in ds]
+        raise InputError(f"export: this result has no {quantity!r}; it has {have}")
+    da = ds[quantity]
+    dim = QUANTITIES[quantity][0]
+    if channels:
+        known = da[dim].values.tolist()
+        bad = [c for c in channels if c not in known]
+        if bad:
+            raise InputError(f"export: {dim} {bad} not in this result; it has {dim}s "
+                             f"{known[0]}…{known[-1]}")
+        da = da.sel({dim: channels})
+    elif dim == "fastening" and "in_zone" in ds:
+        da = da.where(ds.in_zone, drop=True)
+    return da
+
+
+def _names(da: xr.DataArray) -> list[str]:
+    dim = da.dims[1]
+    if dim == "fastening":
+        x = da["fastening_x"].values
+        return [f"fastening_{int(i)}_x{xx:.3f}m_N" for i, xx in
+                zip(da.fastening.values, x, strict=True)]
+    off = da["wheel_offset"].values
+    return [f"wheel_{int(i)}_offset{o:.3f}m_N" for i, o in
+            zip(da.wheel.values, off, strict=True)]
+
+
+def history_table(da: xr.DataArray) -> pd.DataFrame:
+    """One row per time step (index ``time_s``), one column per channel (unit in the name)."""
+    df = pd.DataFrame(np.asarray(da.values, float), index=np.asarray(da.time.values, float),
+                      columns=_names(da))
+    df.index.name = "time_s"
+    return df
+
+
+def spectra(da: xr.DataArray, segment_s: float | None = None, f_min: float = 1.0
+            ) -> tuple[pd.DataFrame, pd.DataFrame, xr.Dataset]:
+    """PSD and one-third-octave band levels of each channel.
+
+    Returns (psd table, band table, netCDF-ready dataset with CF-style attributes)."""
+    names = _names(da)
+    x = np.asarray(da.values, float).T  # (channel, time)
+    f, S = psd(da.time.values, x, segment_s=segment_s)
+    centres, rms = third_octave_bands(f, S, f_min=f_min)
+    p = pd.DataFrame(S.T, index=f, columns=[n.removesuffix("_N") + "_psd_N2_per_Hz"
+                                            for n in names])
+    p.index.name = "frequency_Hz"
+    with np.errstate(divide="ignore"):
+        db = 20 * np.log10(rms)
+    b = pd.DataFrame(np.vstack([rms, db]).T, index=centres,
+                     columns=[n.removesuffix("_N") + "_rms_N" for n in names]
+                     + [n.removesuffix("_N") + "_level_dB_re_1N" for n in names])
+    b.index.name = "band_centre_Hz"
+    dim = da.dims[1]
+    ds = xr.Dataset(
+        {"psd": (("frequency", dim), S.T, {"units": "N2 Hz-1",
+                                           "long_name": f"one-sided PSD of the {da.name}"}),
+         "band_rms": (("band", dim), rms.T, {"units": "N", "long_name": "RMS in the "
+                                             "one-third-octave band"}),
+         "band_level": (("band", dim), db.T, {"units": "dB re 1 N", "long_name":
+                                              "one-third-octave band level"})},
+        coords={"frequency": ("frequency", f, {"units": "Hz", "long_name": "frequency"}),
+                "band": ("band", centres, {"units": "Hz", "long_name": "band centre "
+                                           "frequency (IEC 61260-1 base 10)"}),
+                dim: (dim, da[dim].values)},
+        attrs={"title": f"railseat spectra of {da.name}", "Conventions": "CF-1.8",
+               "method": "periodogram of the whole record, rectangular window" if segment_s
+               is None else f"Welch, Hann window, {segment_s:g} s segments, 50 % overlap",
+               "mean_removed": 1,
+               "resolution_Hz": float(f[1] - f[0])})
+    return p, b, ds

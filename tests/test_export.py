@@ -1,0 +1,81 @@
+"""Exports for downstream models, through the real command."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+import xarray as xr
+from typer.testing import CliRunner
+
+from railseat.cli import app
+from railseat.simulation import RunConfig, simulate, write_netcdf
+
+runner = CliRunner()
+
+
+@pytest.fixture(scope="module")
+def sim(tmp_path_factory):
+    p = tmp_path_factory.mktemp("exp") / "run.nc"
+    ds = simulate(RunConfig(n_measured=3, seed=2))
+    write_netcdf(ds, p)
+    return p, ds
+
+
+def test_histories_csv_match_the_result(sim, tmp_path):
+    p, ds = sim
+    f = int(ds.fastening.where(ds.in_zone, drop=True)[1])
+    out = tmp_path / "h.csv"
+    r = runner.invoke(app, ["export", str(p), "-o", str(out), "--fastening", str(f), "--json"])
+    assert r.exit_code == 0, r.output
+    df = pd.read_csv(out, index_col="time_s")
+    x = float(ds.fastening_x.sel(fastening=f))
+    assert list(df.columns) == [f"fastening_{f}_x{x:.3f}m_N"]
+    assert np.allclose(df.iloc[:, 0].values, ds.fastening_force.sel(fastening=f).values)
+    assert np.allclose(df.index.values, ds.time.values)
+    # all measured fastenings by default; wheel-rail forces by wheel
+    r = runner.invoke(app, ["export", str(p), "-o", str(out)])
+    assert pd.read_csv(out).shape[1] == 1 + 3
+    r = runner.invoke(app, ["export", str(p), "-o", str(out), "--quantity", "wheel_rail_force"])
+    assert r.exit_code == 0 and pd.read_csv(out).columns[1].startswith("wheel_0_offset0.000m")
+
+
+def test_spectra_csv_and_netcdf_integrate_to_the_variance(sim, tmp_path):
+    p, ds = sim
+    psd, bands = tmp_path / "psd.csv", tmp_path / "bands.nc"
+    r = runner.invoke(app, ["export", str(p), "--psd", str(psd), "--bands", str(bands),
+                            "--json"])
+    assert r.exit_code == 0, r.output
+    S = pd.read_csv(psd, index_col="frequency_Hz")
+    F = ds.fastening_force.where(ds.in_zone, drop=True).values
+    var = F.var(axis=0)
+    # Parseval: the periodogram of the whole passage integrates to each history's variance
+    df = S.index[1] - S.index[0]
+    assert np.allclose(S.values.sum(axis=0) * df, var, rtol=0.02)
+    b = xr.open_dataset(bands, engine="h5netcdf")
+    assert b.attrs["Conventions"] == "CF-1.8" and b.band_rms.attrs["units"] == "N"
+    assert b.band.attrs["units"] == "Hz"
+    b.close()
+
+
+def test_rsl_history_exports_too(tmp_path):
+    rsl = tmp_path / "rsl.nc"
+    r = runner.invoke(app, ["rsl", "liu2021", "--speed", "80 km/h", "-o", str(rsl)])
+    assert r.exit_code == 0, r.output
+    out = tmp_path / "h.csv"
+    r = runner.invoke(app, ["export", str(rsl), "-o", str(out), "--bands", str(tmp_path / "b.csv"),
+                            "--json"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["quantity"] == "rail_seat_load"
+    assert pd.read_csv(out).columns[1] == "fastening_0_x0.000m_N"
+
+
+def test_export_errors(sim, tmp_path):
+    p, _ = sim
+    for args, msg in ((["-o", str(tmp_path / "h.xlsx")], "unknown format"),
+                      ([], "give at least one of"),
+                      (["-o", str(tmp_path / "h.csv"), "--fastening", "999"], "not in this result"),
+                      (["-o", str(tmp_path / "h.csv"), "--quantity", "rail_seat_load"],
+                       "has no 'rail_seat_load'")):
+        r = runner.invoke(app, ["export", str(p), *args])
+        assert r.exit_code == 2 and msg in r.stderr, (args, r.output)
