@@ -11,6 +11,7 @@ from __future__ import annotations
 import functools
 import json
 import os
+import sys
 from pathlib import Path
 from typing import Annotated
 
@@ -49,8 +50,10 @@ def _main(
 app.add_typer(reproduce_app, name="reproduce")
 
 # markup off: messages and file names with brackets ("[m/s]", "run[1].nc") print as they are
-console = Console(markup=False, highlight=False)
-err_console = Console(stderr=True, markup=False, highlight=False)
+# off a terminal (piped into a log) tables are not cut to 80 columns
+console = Console(markup=False, highlight=False, width=None if sys.stdout.isatty() else 250)
+err_console = Console(stderr=True, markup=False, highlight=False,
+                      width=None if sys.stderr.isatty() else 250)
 
 
 def _error(message: str) -> None:
@@ -913,6 +916,71 @@ def export_cmd(
         return
     for k, v in summary.items():
         console.print(f"{k}: {v}")
+
+
+@command(app, "sweep")
+def sweep_cmd(
+    ranges: Annotated[list[str], typer.Option(
+        "--factor", help="NAME=FROM..TO with units, e.g. 'fastening_stiffness=20 MN/m..60 "
+        "MN/m'; repeat for a two-factor grid")],
+    points: Annotated[int, typer.Option(help="points per range")] = 5,
+    model: Annotated[str | None, typer.Option(
+        "--model", help="sweep a prediction model (JSON or 'liu2021') instead of "
+        "simulating")] = None,
+    run_file: Annotated[Path | None, typer.Option(
+        "--run-file", help="base run (TOML) of the simulations; default: the paper's "
+        "reference case")] = None,
+    axle_load: Annotated[str, typer.Option("--axle-load", help="model route: static axle "
+                                           "load (mass or force)")] = "14.8 t",
+    dynamic_factor: Annotated[float, typer.Option(help="model route: wheel load "
+                                                  "multiplier, 1…5")] = 1.0,
+    outdir: Annotated[Path, typer.Option("-o", "--outdir", help="folder for the table "
+                                         "(sweep.csv, sweep.json), the figure and the "
+                                         "runs")] = Path("out/sweep"),
+    workers: Workers = None, dask_local: DaskLocal = None, scheduler: Scheduler = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the table as JSON.")] = False,
+) -> None:
+    """Peak LSR, A, B and maximum rail seat load against one or two factors."""
+    from railseat import plots
+    from railseat.io import atomic_write_text
+    from railseat.sweep import parse_range, sweep_figure, sweep_model, sweep_simulations
+
+    rs_ = [parse_range(r, points) for r in ranges]
+    check_output_dir(outdir)
+    if model is not None:
+        if run_file is not None or any(v is not None for v in (workers, dask_local,
+                                                               scheduler)):
+            raise InputError("--model sweeps a prediction model: --run-file, --workers, "
+                             "--dask-local and --scheduler do not apply")
+        m = _model_or_exit(model)
+        fixed = _factor_values(m, None, None, None, "shijiazhuang-line1-monolithic")
+        df, caught = _domain_warnings(lambda: sweep_model(m, rs_, axle_load, dynamic_factor,
+                                                          fixed))
+        title = f"prediction model {model}, axle load {axle_load}, dynamic factor " \
+                f"{dynamic_factor:g}"
+    else:
+        from railseat.simulation import load_run
+
+        if axle_load != "14.8 t" or dynamic_factor != 1.0:
+            raise InputError("--axle-load and --dynamic-factor belong to the --model route; "
+                             "a simulated sweep takes the axle load from the run file")
+        base = load_run(run_file)
+        with _Progress("sweep runs") as prog:
+            df = sweep_simulations(base, rs_, outdir / "runs", progress=prog,
+                                   **_executor_options(workers, dask_local, scheduler))
+        title = f"simulated: {base.vehicle} at {base.speed * 3.6:.0f} km/h on {base.track}"
+    atomic_write_text(outdir / "sweep.csv", df.to_csv(index=False))
+    atomic_write_text(outdir / "sweep.json", df.to_json(orient="records", indent=1))
+    plots.save(sweep_figure(df, rs_, title), outdir / "sweep.png")
+    if as_json:
+        typer.echo(json.dumps(_jsonable({"table": json.loads(df.to_json(orient="records")),
+                                         "files": [str(outdir / n) for n in
+                                                   ("sweep.csv", "sweep.json",
+                                                    "sweep.png")]}), indent=2))
+        return
+    console.print(_df_table(df.set_index(df.columns[0]), f"sweep — {title}"))
+    for n in ("sweep.csv", "sweep.json", "sweep.png"):
+        console.print(f"wrote {outdir / n}")
 
 
 @command(app, "info")
