@@ -693,6 +693,23 @@ def classical_cmd(
     console.print(t)
 
 
+def _simulation_progress(label: str):
+    """A progress bar for one simulation: a context giving the callback."""
+    import contextlib
+
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    @contextlib.contextmanager
+    def ctx():
+        with Progress(TextColumn("{task.description}"), BarColumn(),
+                      TextColumn("{task.percentage:>5.1f} %"), TimeRemainingColumn(),
+                      console=err_console, transient=True) as bar:
+            task = bar.add_task(label, total=1.0)
+            yield lambda f: bar.update(task, completed=f)
+
+    return ctx()
+
+
 def _run_with_progress(cfg, label: str):
     from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 
@@ -981,6 +998,91 @@ def sweep_cmd(
     console.print(_df_table(df.set_index(df.columns[0]), f"sweep — {title}"))
     for n in ("sweep.csv", "sweep.json", "sweep.png"):
         console.print(f"wrote {outdir / n}")
+
+
+@command(app, "design-load")
+def design_load_cmd(
+    track: TrackArg = "shijiazhuang-line1-monolithic",
+    fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
+    vehicle: Annotated[str, typer.Option(help="consist or vehicle set")] = "a-type-1car",
+    speed: Annotated[str, typer.Option(help="train speed: bare SI [m/s] or with unit")] =
+    "80 km/h",
+    axle_load: Annotated[str | None, typer.Option(
+        "--axle-load", help="static axle load: a mass ('16 t') or its weight ('157 kN'); "
+        "default: the vehicle's own")] = None,
+    fra_class: Annotated[int, typer.Option("--fra-class", help="irregularity: US FRA track "
+                                           "class 1–6 (plus Sato short waves)", min=1,
+                                           max=6)] = 6,
+    n_measured: Annotated[int, typer.Option(help="measured fastenings", min=2, max=400)] = 10,
+    model: Annotated[str | None, typer.Option(help="prediction model for the model route "
+                                              "('liu2021' or a JSON file)")] = "liu2021",
+    track_condition: Annotated[str, typer.Option(help="Eisenmann: very good | good | poor")]
+    = "good",
+    dynamic_factor: Annotated[float | None, typer.Option(
+        help="a user-given dynamic wheel-load factor (e.g. a code's 1 + α + β), 1…5, applied "
+        "to the static and classical routes beside the others")] = None,
+    output: Annotated[Path | None, typer.Option("-o", "--output", help="the table as .csv "
+                                                "or .json")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False,
+) -> None:
+    """The design rail seat load of a track by every route, side by side, and the
+    recommended value with the rule that chose it."""
+    from railseat.design_load import design_load
+    from railseat.io import atomic_write_text
+    from railseat.irregularity import IrregularityComponent
+    from railseat.simulation import DEFAULT_IRREGULARITY
+
+    if output is not None:
+        check_output(output, (".csv", ".json"), "--output")
+    over: dict = {}
+    if fastening_stiffness is not None:
+        over.setdefault("fastening", {})["stiffness"] = fastening_stiffness
+    if fastening_spacing is not None:
+        over.setdefault("fastening", {})["spacing"] = fastening_spacing
+    irr = (IrregularityComponent(spectrum="fra", track_class=fra_class),
+           DEFAULT_IRREGULARITY[1])
+    m = _model_or_exit(model) if model else None
+    with _simulation_progress("design-load: simulating") as progress:
+        res = design_load(track, track_overrides=over, vehicle=vehicle, speed=speed,
+                          axle_load=axle_load, irregularity=irr, n_measured=n_measured,
+                          model=m, eisenmann_condition=track_condition,
+                          user_factor=dynamic_factor, progress=progress)
+    df = res.table()
+    if output is not None:
+        atomic_write_text(output, df.to_csv(index=False) if output.suffix.lower() == ".csv"
+                          else df.to_json(orient="records", indent=1))
+    for w in res.warnings:
+        _warn(w)
+    if as_json:
+        typer.echo(json.dumps(_jsonable({
+            "case": res.case, "routes": json.loads(df.to_json(orient="records")),
+            "recommended_rail_seat_load_N": res.recommended_N, "rule": res.rule,
+            "dynamic_factors": [vars(f) for f in res.factors],
+            "not_implemented": res.not_implemented}), indent=2))
+        return
+    c = res.case
+    console.print(f"Design rail seat load — {c['track']}: k_f = "
+                  f"{c['fastening_stiffness_N_per_m'] / 1e6:g} MN/m, a = "
+                  f"{c['fastening_spacing_m']:g} m; {c['vehicle']}, "
+                  f"{c['speed_km_per_h']:.0f} km/h, axle load {c['axle_load_kg'] / 1e3:.2f} t "
+                  f"(static wheel load {c['static_wheel_load_N'] / 1e3:.2f} kN), FRA class "
+                  f"{fra_class} + Sato")
+    t = Table(title="maximum rail seat load by route")
+    for col in ("route", "LSR [%]", "factor", "RSL [kN]", "assumptions"):
+        t.add_column(col, justify="right" if col in ("LSR [%]", "factor", "RSL [kN]")
+                     else "left")
+    for r in res.rows:
+        t.add_row(r["route"], "" if r["lsr"] is None else f"{100 * r['lsr']:.1f}",
+                  "" if r["factor"] is None else f"{r['factor']:.3f}",
+                  "" if r["rail_seat_load_N"] is None else f"{r['rail_seat_load_N'] / 1e3:.2f}",
+                  r["assumptions"])
+    console.print(t)
+    for f in res.factors:
+        console.print(f"{f.name}: φ = {f.value:.3f} = {f.formula} — {f.source}; {f.status}")
+    for k, why in res.not_implemented.items():
+        console.print(f"not implemented: {k} — {why}")
+    console.print(f"recommended design rail seat load: {res.recommended_N / 1e3:.2f} kN")
+    console.print(f"rule: {res.rule}")
 
 
 @command(app, "info")

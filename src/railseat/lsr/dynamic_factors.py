@@ -1,0 +1,97 @@
+"""Dynamic wheel-load factors: the multiplier φ of the static wheel load that design codes
+use for the dynamic part of the load (Q_dyn = φ·Q_stat).
+
+Only formulas whose statement railseat could check are implemented, each with its source,
+its validity range and the **status of that check**; the others the design-load table
+lists as not implemented (see ``NOT_IMPLEMENTED``). A factor is an input of the design, not
+a result of railseat's model: ``railseat design-load`` shows the factor the simulation
+itself implies (peak wheel–rail force / static wheel load) beside them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from railseat.errors import InputError
+
+__all__ = ["EISENMANN_TRACK_CONDITION", "NOT_IMPLEMENTED", "DynamicFactor", "arema_talbot",
+           "eisenmann"]
+
+#: Eisenmann's track-condition factor n.
+EISENMANN_TRACK_CONDITION = {"very good": 0.1, "good": 0.2, "poor": 0.3}
+
+#: Formulas named by the design codes that railseat does not implement yet, and why.
+NOT_IMPLEMENTED = {
+    "Chinese code (1 + α + β)": "the speed and curve coefficients α, β are tabulated in the "
+    "TB design rules, which could not be retrieved; give the factor with --dynamic-factor",
+    "ORE / Birmann": "the coefficients of the ORE D71 statement could not be verified",
+    "Schramm": "only a secondary, unverified statement of the formula was found",
+}
+
+
+@dataclass(frozen=True)
+class DynamicFactor:
+    """A dynamic wheel-load factor with its provenance."""
+
+    name: str
+    value: float
+    formula: str
+    source: str
+    status: str  # how its statement was checked
+    note: str = ""
+
+
+def eisenmann(speed: float, track_condition: str = "good", t: float = 3.0) -> DynamicFactor:
+    """Eisenmann's dynamic factor φ = 1 + t·n·η(V).
+
+    η = 1 for V ≤ 60 km/h and η = 1 + (V − 60)/140 for 60 < V ≤ 200 km/h; n = 0.1, 0.2,
+    0.3 for very good, good and poor track; t = 1, 2, 3 covers 68.3 %, 95.5 % and 99.7 % of
+    the dynamic loads (a normal distribution of the wheel loads). Source: Eisenmann (1969,
+    1970), as given in Esveld, *Modern Railway Track* (2001), §6.
+
+    Parameters
+    ----------
+    speed : float
+        Train speed [m/s]; valid up to 200 km/h.
+    track_condition : {"very good", "good", "poor"}
+    t : float
+        Multiple of the standard deviation (1–3).
+    """
+    if track_condition not in EISENMANN_TRACK_CONDITION:
+        raise InputError(f"Eisenmann: track condition must be one of "
+                         f"{list(EISENMANN_TRACK_CONDITION)}, got {track_condition!r}")
+    if not 1.0 <= t <= 3.0:
+        raise InputError(f"Eisenmann: t must be 1…3 (68.3–99.7 %), got {t:g}")
+    v = speed * 3.6
+    if not 0 < v <= 200:
+        raise InputError(f"Eisenmann: valid for speeds up to 200 km/h, got {v:.4g} km/h")
+    n = EISENMANN_TRACK_CONDITION[track_condition]
+    eta = 1.0 if v <= 60 else 1.0 + (v - 60.0) / 140.0
+    return DynamicFactor(
+        "Eisenmann", 1.0 + t * n * eta, f"1 + t·n·η, t = {t:g}, n = {n:g} ({track_condition} "
+        f"track), η = {eta:.4f}", "Eisenmann 1970; Esveld, Modern Railway Track, 2001",
+        "statement checked against two secondary statements (t and n in one, η in the "
+        "other), not against Eisenmann's text")
+
+
+def arema_talbot(speed: float, wheel_diameter: float) -> DynamicFactor:
+    """AREMA (Talbot) impact factor φ = 1 + θ, θ = 33·V / (100·D) with V in mph and D the
+    wheel diameter in inches (AREMA Manual for Railway Engineering, Ch. 16; Talbot 1918).
+
+    Parameters
+    ----------
+    speed : float
+        Train speed [m/s].
+    wheel_diameter : float
+        Wheel diameter [m].
+    """
+    if not 0.3 <= wheel_diameter <= 1.5:
+        raise InputError(f"AREMA: wheel diameter {wheel_diameter:g} m outside 0.3–1.5 m")
+    v_mph = speed / 0.44704
+    d_in = wheel_diameter / 0.0254
+    theta = 33.0 * v_mph / (100.0 * d_in)
+    return DynamicFactor(
+        "AREMA (Talbot)", 1.0 + theta, f"1 + 33V/(100D), V = {v_mph:.1f} mph, D = {d_in:.1f} in",
+        "AREMA Manual for Railway Engineering, Ch. 16 (Talbot 1918)",
+        "statement as recalled in the project's reference notes (high confidence), not "
+        "checked against the Manual's text")
