@@ -133,7 +133,8 @@ def _df_table(df, title: str, fmt: str = "{:.4g}") -> Table:
 
 
 class _Progress:
-    """Rich progress bar for studies: runs done, failed, ETA."""
+    """Progress of study runs: a rich bar on a terminal (runs done, failed, ETA), plain
+    lines off a terminal (a log keeps them). :meth:`stage` names the next stage."""
 
     def __init__(self, label: str):
         from rich.progress import (
@@ -144,20 +145,35 @@ class _Progress:
             TimeRemainingColumn,
         )
 
+        self.live = err_console.is_terminal
         self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
                             MofNCompleteColumn(), TextColumn("failed: {task.fields[failed]}"),
-                            TimeRemainingColumn(), console=err_console, transient=True)
+                            TimeRemainingColumn(), console=err_console, transient=True) \
+            if self.live else None
         self.label = label
         self.task = None
+        self._last = None
 
     def __enter__(self):
-        self.bar.__enter__()
+        if self.bar is not None:
+            self.bar.__enter__()
         return self
 
     def __exit__(self, *exc):
-        self.bar.__exit__(*exc)
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
+
+    def stage(self, label: str) -> None:
+        """Start a new stage (a new bar, or a new line prefix)."""
+        self.label = label
+        self.task = None
 
     def __call__(self, done: int, failed: int, total: int) -> None:
+        if self.bar is None:
+            if (done, failed, total) != self._last:
+                typer.echo(f"{self.label}: {done}/{total} done, {failed} failed", err=True)
+                self._last = (done, failed, total)
+            return
         if self.task is None:
             self.task = self.bar.add_task(self.label, total=max(total, 1), failed=0)
         self.bar.update(self.task, completed=done, total=max(total, 1), failed=failed)
@@ -211,7 +227,7 @@ def reproduce_liu2021(
 
         t0 = time.perf_counter()
         check_output_dir(outdir)
-        with _Progress("runs") as prog:
+        with _Progress("liu2021 runs") as prog:
             res = liu2021.reproduce(outdir, quick=quick, progress=prog,
                                     **_executor_options(workers, dask_local, scheduler))
         wall = time.perf_counter() - t0
@@ -701,6 +717,16 @@ def _simulation_progress(label: str):
 
     @contextlib.contextmanager
     def ctx():
+        if not err_console.is_terminal:  # plain lines for a log, every 10 %
+            state = {"next": 0.0}
+
+            def line(f):
+                if f >= state["next"]:
+                    typer.echo(f"{label}: {100 * f:.0f} %", err=True)
+                    state["next"] = f + 0.1
+
+            yield line
+            return
         with Progress(TextColumn("{task.description}"), BarColumn(),
                       TextColumn("{task.percentage:>5.1f} %"), TimeRemainingColumn(),
                       console=err_console, transient=True) as bar:
@@ -711,15 +737,10 @@ def _simulation_progress(label: str):
 
 
 def _run_with_progress(cfg, label: str):
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
     from railseat.simulation import simulate
 
-    with Progress(TextColumn("{task.description}"), BarColumn(),
-                  TextColumn("{task.percentage:>5.1f} %"), TimeRemainingColumn(),
-                  console=err_console, transient=True) as bar:
-        task = bar.add_task(label, total=1.0)
-        return simulate(cfg, progress=lambda f: bar.update(task, completed=f))
+    with _simulation_progress(label) as progress:
+        return simulate(cfg, progress=progress)
 
 
 @command(app, "simulate")

@@ -181,3 +181,64 @@ def rsl_figure(ds):
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
     return fig
+
+
+def sensitivity_curves(curves: dict, title: str):
+    """Counterpart of the paper's Fig. 9: the LSR curve of each sensitivity condition —
+    the simulated mean (dots) and its eq. (1) fit (line), with A and B in the legend.
+
+    ``curves``: label → (x, mean curve, A, B)."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for label, (x, g, A, B) in curves.items():
+        x = np.asarray(x, float)
+        g = np.asarray(g, float)
+        line, = ax.plot(x, 100 * lsr_function_np(x, A, B), lw=1,
+                        label=f"{label}: A = {A:.3f}, B = {B:.3f}")
+        ax.plot(x[::4], 100 * g[::4], ".", ms=3, color=line.get_color())
+    ax.set_xlabel("x = D/a [-]")
+    ax.set_ylabel("LSR [% of wheel load]")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    fig.tight_layout()
+    return fig
+
+
+def lsr_function_np(x, A, B):
+    """γ(x) = exp(A − B x²)/100 (eq. 1) on an array."""
+    return np.exp(A - B * np.asarray(x, float) ** 2) / 100
+
+
+def predicted_vs_simulated_curve(x, g_sim, A, B, title: str):
+    """Counterpart of the paper's Fig. 11(b): the prediction model's γ(x) against the
+    simulated LSR curve of a design run."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    x = np.asarray(x, float)
+    ax.plot(x, 100 * np.asarray(g_sim, float), "k.", ms=3, label="simulated (mean curve)")
+    ax.plot(x, 100 * lsr_function_np(x, A, B), "r-",
+            label=f"prediction model: A = {A:.3f}, B = {B:.3f}")
+    ax.set_xlabel("x = D/a [-]")
+    ax.set_ylabel("LSR [% of wheel load]")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    return fig
+
+
+def superposed_vs_simulated_history(t, F, Rd, Rs, title: str):
+    """Counterpart of the paper's Fig. 11(c): a fastening force history, simulated against
+    the prediction model's curve superposed for the car's wheels with the simulated
+    (dynamic) and the static wheel loads."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 3.5))
+    ax.plot(t, np.asarray(F) / 1e3, "k-", lw=1.2, label="simulated")
+    ax.plot(t, np.asarray(Rd) / 1e3, "r--", lw=1, label="superposed, simulated wheel loads")
+    ax.plot(t, np.asarray(Rs) / 1e3, "b:", lw=1, label="superposed, static wheel loads")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("rail seat load [kN]")
+    ax.set_title(title, fontsize=9)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    return fig

@@ -127,6 +127,19 @@ def sensitivity_study(base, outdir: str | Path, change: float = 0.10,
     p = outdir / "fig10a_sensitivity_lsr.png"
     plots.save(plots.lsr_sensitivity_curves(eq2, LABELS), p)
     files.append(p)
+    curves = {}
+    for i, s in enumerate(specs):
+        rec = res.records[s.label]
+        if rec.get("status") == "done":
+            r = rec["result"]
+            name = "base" if s.label == "base" else f"{LABELS.get(s.label, s.label)} "
+            name += "" if s.label == "base" else f"+{100 * change:g} %"
+            curves[f"{i + 1} {name}"] = (r["curve_x"], r["curve_mean"], r["fit_A"], r["fit_B"])
+    p = outdir / "fig9_sensitivity_curves.png"
+    plots.save(plots.sensitivity_curves(curves, f"LSR of each condition (Table 3), "
+                                                f"{base.vehicle}, {base.speed * 3.6:.0f} km/h, "
+                                                f"{base.track}"), p)
+    files.append(p)
     return {"conditions": conditions, "coefficients": coeffs, "sensitivity": sens,
             "lsr_sensitivity": eq2, "study": res, "files": files,
             "failed": res.failures()}
@@ -178,7 +191,7 @@ def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs:
         "base_config_hash": study_hash, "run_hashes": [s.hash for s in specs],
         "railseat_version": __version__,
     })
-    curve_err = _prediction_errors(model, d, specs, res, outdir)
+    curve_err, example = _prediction_errors(model, d, specs, res, outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     files = []
     for name, df in (("design_table5.csv", table), ("design_curve_errors.csv", curve_err),
@@ -189,20 +202,29 @@ def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs:
     files.append(model.save(outdir / "prediction_model.json"))
     from railseat import plots
 
+    case = f"run {example['run']} of the design"
     for name, fig in (("design_response_surfaces.png", plots.response_surfaces(sA, sB)),
-                      ("fig11a_regression_errors.png", plots.regression_vs_observed(sA, sB))):
+                      ("fig11a_regression_errors.png", plots.regression_vs_observed(sA, sB)),
+                      ("fig11b_predicted_vs_simulated.png", plots.predicted_vs_simulated_curve(
+                          example["x"], example["g"], example["A"], example["B"],
+                          f"{case}: prediction model against the simulated LSR")),
+                      ("fig11c_superposed_vs_simulated.png",
+                       plots.superposed_vs_simulated_history(
+                           example["t"], example["F"], example["Rd"], example["Rs"],
+                           f"{case}, fastening {example['fastening']}: rail seat load"))):
         files.append(plots.save(fig, outdir / name))
     return {"design": d, "table": table, "surfaces": {"A": sA, "B": sB}, "errors": errors,
             "curve_errors": curve_err, "model": model, "study": res, "files": files}
 
 
-def _prediction_errors(model, d, specs, res, outdir: Path) -> pd.DataFrame:
+def _prediction_errors(model, d, specs, res, outdir: Path) -> tuple[pd.DataFrame, dict]:
     """Fig. 11(b, c): the model's LSR against each run's simulated LSR.
 
     ``single_wheel``: max |γ_model(x) − γ_sim(x)| over |x| ≤ 3 (the run's mean extracted
     curve); ``bogie``: max |Σ_j P_j(t) γ_model(x_j(t)) − F_sim(t)| / P₀ over the measured
     fastenings' histories, with the simulated wheel–rail forces P_j(t) (superposition of the
     single-wheel curve for the car's wheels); ``bogie_static``: the same with static P₀.
+    Also returns the data of Fig. 11(b, c) for run 6 (as the paper), or the last run.
     """
     import xarray as xr
 
@@ -210,6 +232,8 @@ def _prediction_errors(model, d, specs, res, outdir: Path) -> pd.DataFrame:
     from railseat.lsr.superpose import superpose_rsl
 
     rows = []
+    pick = 5 if len(specs) > 5 else len(specs) - 1
+    example: dict = {}
     for i, s in enumerate(specs):
         vals = {f.name: v * f.si_per_unit for f, v in zip(d.factors, d.actual[i], strict=True)}
         p = model.predict(**vals, check_domain=False)
@@ -232,11 +256,16 @@ def _prediction_errors(model, d, specs, res, outdir: Path) -> pd.DataFrame:
 
             Rd = superpose_rsl(gam, xw, xf, a, Pd)
             Rs = superpose_rsl(gam, xw, xf, a, P0)
+            if i == pick:
+                j = F.shape[1] // 2
+                example = {"run": i + 1, "x": x[ok], "g": g[ok], "A": A, "B": B,
+                           "t": ds.time.values, "F": F[:, j], "Rd": Rd[:, j], "Rs": Rs[:, j],
+                           "fastening": int(ds.fastening.values[zone][j])}
         rows.append({"run": i + 1, "A_model": A, "B_model": B,
                      "single_wheel_max_abs_error": single,
                      "bogie_max_abs_error": float(np.max(np.abs(Rd - F)) / P0.max()),
                      "bogie_static_max_abs_error": float(np.max(np.abs(Rs - F)) / P0.max())})
-    return pd.DataFrame(rows).set_index("run")
+    return pd.DataFrame(rows).set_index("run"), example
 
 
 # --------------------------------------------------------------------------- study files

@@ -254,8 +254,13 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     outdir.mkdir(parents=True, exist_ok=True)
     base = RunConfig(n_measured=4) if quick else RunConfig(n_measured=40)
     runner = {"kind": kind, "workers": workers, "scheduler": scheduler, "progress": progress}
+    stage = getattr(progress, "stage", None)
     ver = verification(outdir / "verification")
+    if stage:
+        stage("sensitivity runs (Table 3)")
     sens = sensitivity_study(base, outdir / "sensitivity", **runner)
+    if stage:
+        stage("orthogonal-test runs (Table 5)")
     des = design_study(base, outdir / "design", **runner)
     report = _report(outdir, base, quick, ver, sens, des)
     return {"verification": ver, "sensitivity": sens, "design": des, "report": report,
@@ -292,6 +297,10 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         "",
         "## Verification (§2.3, Fig. 4)",
         "",
+        "Case: the Bian et al. (2014) test track (k_f 28.5 MN/m, a 0.63 m), one A-type car at "
+        "100 km/h on a smooth track, moving against static loading method — not the "
+        "Shijiazhuang case of the sections below.",
+        "",
         "| quantity | railseat | paper |",
         "|---|---|---|",
         f"| max. relative difference moving vs static | "
@@ -305,7 +314,13 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
                      f"{ver['paper']['sharing'][lab]} |")
     lines += [
         "",
-        "## Sensitivity (Table 3, Fig. 10)",
+        "![Fig. 4 counterpart: moving against static LSR per fastening]"
+        "(verification/verification_fig4.png)",
+        "",
+        "## Sensitivity (Table 3, Figs. 9–10)",
+        "",
+        f"Case: the Shijiazhuang track, one A-type car at {base.speed * 3.6:.0f} km/h, each "
+        "parameter of Table 3 +10 % in turn.",
         "",
         "| rank | parameter | A | B | S^A | S^B |",
         "|---|---|---|---|---|---|",
@@ -319,6 +334,14 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         f"Base condition: A = {A0:.4f}, B = {B0:.4f}. Main parameters (|S| > 0.1): "
         f"{', '.join(sens['sensitivity'].main_parameters(0.1))}. Paper: {PAPER_SENSITIVITY}.",
         "",
+        "![Fig. 9 counterpart: LSR curves of the sensitivity conditions with A and B]"
+        "(sensitivity/fig9_sensitivity_curves.png)",
+        "",
+        "![Fig. 10a counterpart: LSR sensitivity, eq. 2](sensitivity/fig10a_sensitivity_lsr.png)",
+        "",
+        "![Fig. 10b counterpart: sensitivity of A and B, eq. 3]"
+        "(sensitivity/fig10b_sensitivity_A_B.png)",
+        "",
         "## Orthogonal test (Tables 4–5)",
         "",
         "| run | z1 | z2 | A railseat | A paper | B railseat | B paper |",
@@ -330,6 +353,8 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         lines.append(f"| {i + 1} | {r['z1']:+.3f} | {r['z2']:+.3f} | {r['A']:.3f} | "
                      f"{p['A']:.3f} | {r['B']:.3f} | {p['B']:.3f} |")
     lines += [
+        "",
+        "![Response surfaces of A and B over k_f and a](design/design_response_surfaces.png)",
         "",
         "## Regression (eqs. 7–8)",
         "",
@@ -354,6 +379,9 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         f"{100 * np.nanmax(np.abs(errs['B']['relative_error'])):.2f} % "
         "(paper: 5.72 % and 5.21 %).",
         "",
+        "![Fig. 11a counterpart: regression against the simulated A and B]"
+        "(design/fig11a_regression_errors.png)",
+        "",
         f"LSR of the prediction model against the simulation (Fig. 11b, c): largest absolute "
         f"error of the single-wheel curve over the ten runs "
         f"{100 * des['curve_errors']['single_wheel_max_abs_error'].max():.2f} % of the wheel "
@@ -369,6 +397,12 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
            .max() > des['curve_errors']['bogie_max_abs_error'].max() else
            " — not larger in this run: the dynamic part of the wheel load did not matter."),
         "",
+        "![Fig. 11b counterpart: predicted against simulated LSR curve]"
+        "(design/fig11b_predicted_vs_simulated.png)",
+        "",
+        "![Fig. 11c counterpart: fastening force history, superposed against simulated]"
+        "(design/fig11c_superposed_vs_simulated.png)",
+        "",
         "## Remarks",
         "",
         "- The prediction model of this run is `design/prediction_model.json` "
@@ -382,9 +416,10 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         "- The bogie-half method keeps the partner wheel's small uplift in each half; "
         "`railseat lsr --method deconvolve` removes it.",
         "",
-        "Figures: `verification/verification_fig4.png`, `sensitivity/fig10a_sensitivity_lsr.png`, "
-        "`sensitivity/fig10b_sensitivity_A_B.png`, `design/design_response_surfaces.png`, "
-        "`design/fig11a_regression_errors.png`.",
+        "- The paper's eq. (8) does not follow from its eq. (7) as printed (the labels of k_f "
+        "and a are swapped in its linear and square terms); the actual-unit equations above "
+        "are exact substitutions of railseat's eq. (7) (see `railseat reproduce liu2021 "
+        "--from-table`).",
         "",
     ]
     path = outdir / "report.md"
