@@ -136,3 +136,13 @@ def test_version_info_and_dir():
     info = json.loads(r.stdout)
     assert info["railseat"] == railseat.__version__ and info["numpy"]
     assert {"simulate", "PredictionModel", "RunConfig"} <= set(dir(railseat))
+
+
+def test_predict_plot(tmp_path):
+    png = tmp_path / "gamma.png"
+    r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "30 MN/m",
+                            "--plot", str(png), "--json"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["plot"] == str(png) and png.stat().st_size > 0
+    r = runner.invoke(app, ["predict", "liu2021", "--plot", str(tmp_path / "g.txt")])
+    assert r.exit_code == 2 and "unknown format" in r.stderr

@@ -473,9 +473,13 @@ def predict_cmd(
                                                   "('145 kN')")] = None,
     dynamic_factor: Annotated[float, typer.Option(help="wheel load multiplier, 1…5")] = 1.0,
     track: TrackOpt = "shijiazhuang-line1-monolithic",
+    plot: Annotated[Path | None, typer.Option("--plot", help="figure of γ(x) (.png, .pdf, "
+                                              ".svg)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
     """A, B, the LSR curve, the peak LSR and the maximum rail seat load from a model."""
+    if plot is not None:
+        check_output(plot, _FIGURE_SUFFIXES, "--plot")
     m = _model_or_exit(model)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
     p, caught = _domain_warnings(lambda: m.predict(**vals, axle_load=axle_load,
@@ -487,6 +491,20 @@ def predict_cmd(
                                                         strict=True)),
            "fastenings_over_1_percent": int((p.lsr(x) > 0.01).sum()),
            "warnings": caught}
+    if plot is not None:
+        from railseat import plots
+
+        xx = np.linspace(-3, 3, 241)
+        fig = plots.lsr_curve(x, p.lsr(x), label="at the fastenings")
+        ax = fig.axes[0]
+        ax.plot(xx, 100 * p.lsr(xx), "r-", label=f"γ(x): A = {float(p.A):.3f}, "
+                f"B = {float(p.B):.3f}")
+        ax.set_title(f"prediction model {model}: " + ", ".join(
+            f"{f.symbol} = {vals[f.name] / f.si_per_unit:g} {f.unit}" for f in m.factors),
+            fontsize=9)
+        ax.legend(fontsize=8)
+        plots.save(fig, plot)
+        out["plot"] = str(plot)
     if as_json:
         typer.echo(json.dumps(_jsonable(out), indent=2))
         return
