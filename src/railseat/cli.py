@@ -398,12 +398,8 @@ def _model_or_exit(model: str):
 
 def _factor_values(model, stiffness: str | None, spacing: str | None, extra: list[str] | None,
                    track: str) -> dict:
-    """Factor values [SI] for every factor of ``model``: from the options (bare SI numbers
-    or "number unit"), else from the track set. A factor the model does not have is an
-    error, not ignored."""
-    from railseat.params import load_track
-    from railseat.study.regression import factor_value
-
+    """Factor values [SI] of ``model`` from the options (see
+    :meth:`railseat.prediction.PredictionModel.factor_values`)."""
     given = {}
     if stiffness is not None:
         given["fastening_stiffness"] = stiffness
@@ -414,27 +410,7 @@ def _factor_values(model, stiffness: str | None, spacing: str | None, extra: lis
             raise InputError(f"--factor wants NAME=VALUE, got {item!r}")
         k, v = item.split("=", 1)
         given[k.strip()] = v.strip()
-    names = [f.name for f in model.factors]
-    unknown = sorted(set(given) - set(names))
-    if unknown:
-        raise InputError(
-            f"this prediction model has the factors {names}; it does not use {unknown} "
-            "(give only the model's factors)")
-    tr = load_track(track)
-    defaults = {"fastening_stiffness": tr.fastening.stiffness,
-                "fastening_spacing": tr.fastening.spacing,
-                "fastening_damping": tr.fastening.damping}
-    out = {}
-    for f in model.factors:
-        if f.name in given:
-            # checked here (unit, plausibility) so that the error names the option
-            out[f.name] = float(factor_value(f, given[f.name])) * f.si_per_unit
-        elif f.name in defaults:
-            out[f.name] = defaults[f.name]
-        else:
-            raise InputError(f"give a value for factor {f.name!r} "
-                                     f"(--factor {f.name}=VALUE, SI or with unit)")
-    return out
+    return model.factor_values(given, track)
 
 
 ModelArg = Annotated[str, typer.Argument(help="prediction model JSON file, or 'liu2021' "

@@ -156,6 +156,34 @@ class PredictionModel:
             raise InputError(f"prediction model {p}: not valid JSON ({exc})") from None
         return cls.from_dict(data, f"prediction model {p}")
 
+    def factor_values(self, given: dict, track="shijiazhuang-line1-monolithic") -> dict:
+        """Values [SI] of every factor of the model: from ``given`` (name → bare SI number
+        or "number unit", checked for unit and plausibility), else from the ``track`` set
+        (fastening stiffness, spacing, damping). A name the model does not have is an
+        error, not ignored."""
+        from railseat.params import load_track
+        from railseat.study.regression import factor_value
+
+        names = [f.name for f in self.factors]
+        unknown = sorted(set(given) - set(names))
+        if unknown:
+            raise InputError(f"this prediction model has the factors {names}; it does not "
+                             f"use {unknown} (give only the model's factors)")
+        tr = load_track(track) if isinstance(track, str) else track
+        defaults = {"fastening_stiffness": tr.fastening.stiffness,
+                    "fastening_spacing": tr.fastening.spacing,
+                    "fastening_damping": tr.fastening.damping}
+        out = {}
+        for f in self.factors:
+            if f.name in given:
+                out[f.name] = float(factor_value(f, given[f.name])) * f.si_per_unit
+            elif f.name in defaults:
+                out[f.name] = defaults[f.name]
+            else:
+                raise InputError(f"give a value for factor {f.name!r} (--factor "
+                                 f"{f.name}=VALUE, SI or with unit)")
+        return out
+
     # ------------------------------------------------------------------ predict
     def coefficient(self, response: str, *args, check_domain: bool = True, **kwargs):
         """A or B at actual factor values (keywords by factor name; a bare number is SI,
