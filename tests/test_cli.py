@@ -12,7 +12,7 @@ runner = CliRunner()
 def test_reproduce_from_table_json(tmp_path):
     r = runner.invoke(app, ["reproduce", "liu2021", "--from-table", "-o", str(tmp_path), "--json"])
     assert r.exit_code == 0, r.output
-    out = json.loads(r.output)
+    out = json.loads(r.stdout)
     assert abs(out["gamma"] - 1.078) < 5e-4
     assert abs(out["regressions"]["A"]["coefficients"]["1"]["coef"] - 3.544) < 1e-3
     for name in ["response_surfaces.png", "regression_vs_table.png", "table4_coding.csv"]:
@@ -29,7 +29,7 @@ def test_static_json_and_plot(tmp_path):
     p = tmp_path / "static.png"
     r = runner.invoke(app, ["static", "--json", "--plot", str(p), "--position", "0.1"])
     assert r.exit_code == 0, r.output
-    out = json.loads(r.output)
+    out = json.loads(r.stdout)
     above, mid = out["cases"][0], out["cases"][1]
     assert above["fastenings_over_1_percent"] == 5 and mid["fastenings_over_1_percent"] == 6
     assert abs(above["sum"] - 1) < 1e-9
@@ -39,7 +39,7 @@ def test_static_json_and_plot(tmp_path):
 def test_classical_json():
     r = runner.invoke(app, ["classical", "bian2014-model-test", "--json"])
     assert r.exit_code == 0, r.output
-    methods = {m["method"]: m["max_lsr"] for m in json.loads(r.output)["methods"]}
+    methods = {m["method"]: m["max_lsr"] for m in json.loads(r.stdout)["methods"]}
     assert methods["three adjacent sleepers"] == 0.5
     assert methods["AS 1085.14"] is None
 
@@ -59,7 +59,7 @@ def test_simulate_json(tmp_path):
     out = tmp_path / "r.nc"
     r = runner.invoke(app, ["simulate", str(run), "-o", str(out), "--json"])
     assert r.exit_code == 0, r.output
-    summary = json.loads(r.output)
+    summary = json.loads(r.stdout)
     assert out.exists() and summary["speed_km_per_h"] == 80.0
     assert 0.3 < summary["peak_fastening_force_N"] / summary["static_wheel_load_N"] < 0.6
 
@@ -78,7 +78,7 @@ def test_lsr_command(tmp_path):
     csv, png = tmp_path / "curve.csv", tmp_path / "curve.png"
     r = runner.invoke(app, ["lsr", str(out), "--json", "-o", str(csv), "--plot", str(png)])
     assert r.exit_code == 0, r.output
-    s = json.loads(r.output)
+    s = json.loads(r.stdout)
     assert s["fastenings_over_1_percent"] == 5 and 0.3 < s["peak_lsr_mean_curve"] < 0.45
     assert s["fit_r_squared"] > 0.9
     assert csv.stat().st_size > 0 and png.stat().st_size > 0
@@ -90,7 +90,7 @@ def test_predict_json_units_and_warning():
     r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "40e6",
                             "--fastening-spacing", "0.6", "--axle-load", "14.8 t", "--json"])
     assert r.exit_code == 0, r.output
-    out = json.loads(r.output)
+    out = json.loads(r.stdout)
     assert out["factors"]["fastening_stiffness"]["value"] == 40.0  # 40e6 N/m → 40 MN/m
     assert out["warnings"] == []
     assert 0.3 < out["peak_lsr"] < 0.45 and out["max_rail_seat_load_N"] > 20e3

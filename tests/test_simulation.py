@@ -224,3 +224,20 @@ def test_run_file_defaults_and_errors(tmp_path):
     p.write_text('speed = "80 MPa"\n', encoding="utf-8")
     with pytest.raises(ValueError, match="is a pressure"):
         load_run(p)
+
+
+def test_irregularity_under_the_wheels_is_the_profile_ramped_in():
+    # η under each wheel = profile(x_wheel) × ½(1 − cos(π s/L_ramp)) over the first L_ramp of
+    # travel s, then the profile itself (the ramp keeps the start in static equilibrium)
+    from railseat.simulation import run_profile
+
+    cfg = RunConfig(n_measured=1, seed=4, ramp_length=5.0)
+    ds = simulate(cfg)
+    prof = run_profile(cfg.irregularity, 100.0, cfg.seed)
+    t = ds.time.values
+    s = cfg.speed * t
+    ramp = np.where(s < 5.0, 0.5 * (1 - np.cos(np.pi * s / 5.0)), 1.0)
+    for j in range(ds.sizes["wheel"]):
+        expected = prof(ds.wheel_position.values[:, j]) * ramp
+        assert np.allclose(ds.irregularity.values[:, j], expected, atol=1e-12)
+    assert np.abs(ds.irregularity.values[s > 5.0]).max() > 1e-4  # a real profile
