@@ -7,13 +7,20 @@ LSR is a fraction of the load of one wheel.
 """
 
 from railseat._version import __version__
-from railseat.lsr.fit import LSRFit, fit_lsr, lsr_function
-from railseat.study.design import Factor, OrthogonalDesign, asterisk_arm, orthogonal_design
-from railseat.study.regression import ResponseSurface, fit_response_surface, relative_errors
-from railseat.study.sensitivity import coefficient_sensitivity, lsr_sensitivity, one_at_a_time
 
-# heavier parts (numba kernel, xarray) are imported on first use
+# every export is imported on first use, so that `import railseat` (and every command)
+# loads only what it needs
 _LAZY = {
+    "LSRFit": "railseat.lsr.fit", "fit_lsr": "railseat.lsr.fit",
+    "lsr_function": "railseat.lsr.fit",
+    "Factor": "railseat.study.design", "OrthogonalDesign": "railseat.study.design",
+    "asterisk_arm": "railseat.study.design", "orthogonal_design": "railseat.study.design",
+    "ResponseSurface": "railseat.study.regression",
+    "fit_response_surface": "railseat.study.regression",
+    "relative_errors": "railseat.study.regression",
+    "coefficient_sensitivity": "railseat.study.sensitivity",
+    "lsr_sensitivity": "railseat.study.sensitivity",
+    "one_at_a_time": "railseat.study.sensitivity",
     "static_lsr": "railseat.lsr.static", "static_curve": "railseat.lsr.static",
     "simulate": "railseat.simulation", "RunConfig": "railseat.simulation",
     "extract_lsr": "railseat.lsr.extract", "PredictionModel": "railseat.prediction",
