@@ -21,12 +21,7 @@ from railseat.units import QUANTITIES, UNITS
 
 
 def _constraints(info) -> str:
-    out = []
-    for m in info.metadata:
-        for attr, sym in (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤")):
-            v = getattr(m, attr, None)
-            if v is not None:
-                out.append(f"{sym} {v:g}")
+    out = params.constraint_texts(info)
     plausible = (info.json_schema_extra or {}).get("plausible")
     if plausible:
         out.append(f"plausible {plausible[0]:g}…{plausible[1]:g} (SI)")

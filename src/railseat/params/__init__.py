@@ -32,10 +32,10 @@ from railseat.errors import InputError
 from railseat.units import QUANTITIES, to_si
 
 __all__ = [
-    "Consist", "Fastening", "ParameterError", "RailSection", "Subsoil", "Track", "Trackbed",
-    "StrictModel", "Vehicle", "available", "load_consist", "load_rail", "load_track",
-    "load_vehicle", "parse_toml", "read_text_file", "read_toml_file", "resolve_path",
-    "validate",
+    "Consist", "Fastening", "ParameterError", "ParameterSet", "RailSection", "StrictModel",
+    "Subsoil", "Track", "Trackbed", "Vehicle", "available", "constraint_texts",
+    "load_consist", "load_rail", "load_track", "load_vehicle", "parse_toml",
+    "read_text_file", "read_toml_file", "resolve_path", "validate",
 ]
 
 _ROOT = files("railseat") / "params"
@@ -107,12 +107,17 @@ class StrictModel(BaseModel):
 _Model = StrictModel
 
 
-class RailSection(_Model):
-    """Rail cross-section and material (one rail)."""
+class ParameterSet(StrictModel):
+    """A named parameter set with its provenance (the keys every set file starts with)."""
 
     name: str = Field(description="name of the set")
     description: str = Field("", description="what the set describes")
     source: str = Field("", description="where the values come from (and which are assumed)")
+
+
+class RailSection(ParameterSet):
+    """Rail cross-section and material (one rail)."""
+
     mass_per_length: Q("rail_mass_per_length", "rail mass per unit length m_r", gt=0)
     youngs_modulus: Q("rail_youngs_modulus", "Young's modulus E", gt=0)
     second_moment: Q("rail_second_moment", "second moment of area I", gt=0)
@@ -197,12 +202,9 @@ class Subsoil(_Model):
         "discrete", description="springs at the fastening positions, or smeared (Winkler)")
 
 
-class Track(_Model):
+class Track(ParameterSet):
     """A track parameter set (one rail and the structure under it)."""
 
-    name: str = Field(description="name of the set")
-    description: str = Field("", description="what the set describes")
-    source: str = Field("", description="where the values come from (and which are assumed)")
     rail: RailSection = Field(description="the rail: a built-in rail name, a rail file or "
                               "an inline table")
     fastening: Fastening = Field(description="the fastenings (rail seats)")
@@ -229,12 +231,9 @@ class Track(_Model):
         return self.with_(base="rigid")
 
 
-class Vehicle(_Model):
+class Vehicle(ParameterSet):
     """A rail vehicle for the vertical 10-DOF model (whole-car values)."""
 
-    name: str = Field(description="name of the set")
-    description: str = Field("", description="what the set describes")
-    source: str = Field("", description="where the values come from (and which are assumed)")
     carbody_mass: Q("carbody_mass", "carbody mass M_c", gt=0)
     carbody_pitch_inertia: Q("carbody_pitch_inertia", "carbody pitch inertia J_c", gt=0)
     bogie_mass: Q("bogie_mass", "bogie frame mass M_t", gt=0)
@@ -273,15 +272,23 @@ class Vehicle(_Model):
         return validate(Vehicle, d, f"vehicle {self.name!r}")
 
 
-class Consist(_Model):
+class Consist(ParameterSet):
     """A train: a list of vehicles, front first, coupled at their car lengths."""
 
-    name: str = Field(description="name of the set")
-    description: str = Field("", description="what the set describes")
-    source: str = Field("", description="where the values come from (and which are assumed)")
     cars: list[Vehicle] = Field(min_length=1, description="the cars, front first: vehicle "
                                 "set names, files or inline tables")
     roles: list[str] = Field([], description="a label per car (e.g. motor, trailer)")
+
+
+def constraint_texts(info) -> list[str]:
+    """The bounds of a pydantic field as text (``["> 0", "≤ 400"]``)."""
+    out = []
+    for m in info.metadata:
+        for attr, sym in (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤")):
+            v = getattr(m, attr, None)
+            if v is not None:
+                out.append(f"{sym} {v:g}")
+    return out
 
 
 def _describe(model: type[BaseModel], loc: tuple) -> str:
@@ -301,12 +308,7 @@ def _describe(model: type[BaseModel], loc: tuple) -> str:
         cur = nxt
     if info is None:
         return ""
-    rng = []
-    for m in info.metadata:
-        for attr, sym in (("gt", ">"), ("ge", "≥"), ("lt", "<"), ("le", "≤")):
-            v = getattr(m, attr, None)
-            if v is not None:
-                rng.append(f"{sym} {v:g}")
+    rng = constraint_texts(info)
     out = info.description or ""
     if rng:
         out += f"; allowed {' and '.join(rng)}"
