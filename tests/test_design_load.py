@@ -8,7 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from railseat.cli import app
-from railseat.lsr.dynamic_factors import arema_talbot, eisenmann
+from railseat.lsr.dynamic_factors import arema_talbot, eisenmann, german_schramm
 from railseat.lsr.extract import extract_lsr
 from railseat.simulation import RunConfig, simulate
 
@@ -24,6 +24,14 @@ def test_eisenmann_by_hand():
         eisenmann(250 / 3.6)
     with pytest.raises(ValueError, match="track condition"):
         eisenmann(20.0, "excellent")
+
+
+def test_german_schramm_by_hand():
+    # 80 km/h: 1 + 6400/30000; 120 km/h: 1 + 4.5·14400/1e5 − 1.5·1728000/1e7
+    assert german_schramm(80 / 3.6).value == pytest.approx(1 + 6400 / 30000)
+    assert german_schramm(120 / 3.6).value == pytest.approx(1 + 0.648 - 0.2592)
+    with pytest.raises(ValueError, match="up to 200 km/h"):
+        german_schramm(250 / 3.6)
 
 
 def test_arema_talbot_by_hand():
@@ -74,7 +82,9 @@ def test_comparator_routes_and_factors(table):
     assert st["factor"] == pytest.approx(1 + 3 * 0.2 * (1 + 40 / 140))
     assert rows["classical: three adjacent sleepers × user-given"]["rail_seat_load_N"] == \
         pytest.approx(0.5 * P0 * 1.5)
-    assert "Schramm" in " ".join(table["not_implemented"])
+    assert rows["static loading method (FE) × German (Schramm)"]["factor"] == \
+        pytest.approx(1 + 1 / 3)  # 100 km/h, the lower branch: 100²/30000
+    assert "ORE / Birmann" in " ".join(table["not_implemented"])
 
 
 def test_model_route_is_refused_outside_its_domain():

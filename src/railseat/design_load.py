@@ -31,6 +31,7 @@ from railseat.lsr.dynamic_factors import (
     DynamicFactor,
     arema_talbot,
     eisenmann,
+    german_schramm,
 )
 from railseat.lsr.extract import extract_lsr
 from railseat.lsr.static import static_lsr
@@ -133,8 +134,8 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
                                 f"{P0 / 1e3:.2f} kN: the factor the simulation implies"})
     # dynamic factors in use
     wheel_d = 2 * consist.cars[0].wheel_radius
-    factors = [eisenmann(cfg.speed, eisenmann_condition, eisenmann_t)] \
-        if cfg.speed * 3.6 <= 200 else []
+    factors = [eisenmann(cfg.speed, eisenmann_condition, eisenmann_t),
+               german_schramm(cfg.speed)] if cfg.speed * 3.6 <= 200 else []
     factors.append(arema_talbot(cfg.speed, wheel_d))
     if user_factor is not None:
         factors.append(DynamicFactor("user-given", float(user_factor), "given by the user",

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from railseat.errors import InputError
 
 __all__ = ["EISENMANN_TRACK_CONDITION", "NOT_IMPLEMENTED", "DynamicFactor", "arema_talbot",
-           "eisenmann"]
+           "eisenmann", "german_schramm"]
 
 #: Eisenmann's track-condition factor n.
 EISENMANN_TRACK_CONDITION = {"very good": 0.1, "good": 0.2, "poor": 0.3}
@@ -25,7 +25,6 @@ NOT_IMPLEMENTED = {
     "Chinese code (1 + α + β)": "the speed and curve coefficients α, β are tabulated in the "
     "TB design rules, which could not be retrieved; give the factor with --dynamic-factor",
     "ORE / Birmann": "the coefficients of the ORE D71 statement could not be verified",
-    "Schramm": "only a secondary, unverified statement of the formula was found",
 }
 
 
@@ -95,3 +94,29 @@ def arema_talbot(speed: float, wheel_diameter: float) -> DynamicFactor:
         "AREMA Manual for Railway Engineering, Ch. 16 (Talbot 1918)",
         "statement as recalled in the project's reference notes (high confidence), not "
         "checked against the Manual's text")
+
+
+def german_schramm(speed: float) -> DynamicFactor:
+    """The German speed factor (after Schramm), φ = 1 + SF with SF = V²/30 000 for
+    V ≤ 100 km/h and SF = 4.5 V²/10⁵ − 1.5 V³/10⁷ for 100 < V ≤ 200 km/h (V in km/h), as
+    adopted by Indian Railways (1966) for rail stresses.
+
+    Parameters
+    ----------
+    speed : float
+        Train speed [m/s]; valid up to 200 km/h. The two branches do not join at
+        100 km/h (SF 0.333 and 0.300), as in the sources.
+    """
+    v = round(speed * 3.6, 9)  # "100 km/h" is 100, not 100 + 1 ulp
+    if not 0 < v <= 200:
+        raise InputError(f"German (Schramm) speed factor: valid up to 200 km/h, got "
+                         f"{v:.4g} km/h")
+    if v <= 100:
+        sf, form = v**2 / 30000.0, f"V²/30000, V = {v:.4g} km/h"
+    else:
+        sf, form = 4.5 * v**2 / 1e5 - 1.5 * v**3 / 1e7, f"4.5V²/1e5 − 1.5V³/1e7, V = {v:.4g} km/h"
+    return DynamicFactor(
+        "German (Schramm)", 1.0 + sf, "1 + " + form,
+        "Schramm (1955); the German formula as adopted by Indian Railways (1966)",
+        "statement checked against two secondary sources that agree on both branches and "
+        "the 100 km/h split, not against Schramm's text")
