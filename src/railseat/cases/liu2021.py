@@ -268,8 +268,18 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
 
 
 def _fmt_eq(coefs: dict) -> str:
+    """The six coded coefficients as Markdown table cells."""
     terms = ["1", "z1", "z2", "z1*z2", "z1^2", "z2^2"]
-    return ", ".join(f"{coefs[t]:.3f}" for t in terms)
+    return " | ".join(f"{coefs[t]:.3f}" for t in terms)
+
+
+#: The paper's classification of each Table 3 parameter (§4.2; its Fig. 10b gives no
+#: numbers in the text).
+PAPER_SENSITIVITY_CLASS = {
+    "fastening_spacing": "main", "fastening_stiffness": "main", "fastening_damping": "little",
+    "speed": "little", "axle_load": "little", "subsoil_stiffness": "almost none",
+    "trackbed_modulus": "almost none",
+}
 
 
 def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
@@ -322,12 +332,13 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         f"Case: the Shijiazhuang track, one A-type car at {base.speed * 3.6:.0f} km/h, each "
         "parameter of Table 3 +10 % in turn.",
         "",
-        "| rank | parameter | A | B | S^A | S^B |",
-        "|---|---|---|---|---|---|",
+        "| rank | parameter | A | B | S^A | S^B | paper (§4.2, Fig. 10b) |",
+        "|---|---|---|---|---|---|---|",
     ]
     for name, r in rank.iterrows():
+        paper = PAPER_SENSITIVITY_CLASS.get(name, "—")
         lines.append(f"| {int(r['rank'])} | {name} | {r['A']:.4f} | {r['B']:.4f} | "
-                     f"{r['S_A']:+.4f} | {r['S_B']:+.4f} |")
+                     f"{r['S_A']:+.4f} | {r['S_B']:+.4f} | {paper} |")
     A0, B0 = sens["sensitivity"].A0, sens["sensitivity"].B0
     lines += [
         "",
@@ -358,14 +369,14 @@ def _report(outdir: Path, base, quick: bool, ver, sens, des) -> Path:
         "",
         "## Regression (eqs. 7–8)",
         "",
-        "Coefficients of 1, z1, z2, z1z2, z1², z2² (coded, z1 = k_f, z2 = a):",
+        "Coded coefficients (eq. 7; z1 = k_f, z2 = a), railseat beside the paper:",
         "",
-        "| | railseat | R² | paper | R² |",
-        "|---|---|---|---|---|",
-        f"| A | {_fmt_eq(sA.coefficients['coef'])} | {sA.r_squared:.3f} | "
-        f"{_fmt_eq(pub7.loc['A'])} | {pub7.loc['A', 'R2']:.3f} |",
-        f"| B | {_fmt_eq(sB.coefficients['coef'])} | {sB.r_squared:.3f} | "
-        f"{_fmt_eq(pub7.loc['B'])} | {pub7.loc['B', 'R2']:.3f} |",
+        "| | 1 | z1 | z2 | z1·z2 | z1² | z2² | R² |",
+        "|---|---|---|---|---|---|---|---|",
+        f"| A railseat | {_fmt_eq(sA.coefficients['coef'])} | {sA.r_squared:.3f} |",
+        f"| A paper | {_fmt_eq(pub7.loc['A'])} | {pub7.loc['A', 'R2']:.3f} |",
+        f"| B railseat | {_fmt_eq(sB.coefficients['coef'])} | {sB.r_squared:.3f} |",
+        f"| B paper | {_fmt_eq(pub7.loc['B'])} | {pub7.loc['B', 'R2']:.3f} |",
         "",
         "Actual units (eq. 8):",
         "",
