@@ -241,3 +241,19 @@ def test_irregularity_under_the_wheels_is_the_profile_ramped_in():
         expected = prof(ds.wheel_position.values[:, j]) * ramp
         assert np.allclose(ds.irregularity.values[:, j], expected, atol=1e-12)
     assert np.abs(ds.irregularity.values[s > 5.0]).max() > 1e-4  # a real profile
+
+
+def test_axle_load_is_a_first_class_run_input(tmp_path):
+    # a mass or its weight; the static wheel load is half the axle's weight
+    from railseat.simulation import prepare_run
+
+    for given, kg in (("16 t", 16e3), ("157 kN", 157e3 / 9.81)):
+        run = prepare_run(RunConfig(axle_load=given, n_measured=1, irregularity=()))
+        assert run.p0 == pytest.approx(np.full(4, kg * 9.81 / 2), rel=1e-9)
+    p = tmp_path / "run.toml"
+    p.write_text('axle_load = "16 t"\nmass_factor = 1.1\n', encoding="utf-8")
+    with pytest.raises(ValueError, match="axle_load or mass_factor, not both"):
+        load_run(p)
+    p.write_text('axle_load = "16"\n', encoding="utf-8")
+    with pytest.raises(ValueError, match="did you mean 16 t"):
+        load_run(p)

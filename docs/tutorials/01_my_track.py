@@ -38,12 +38,11 @@ for r in classical_table(track.rail.bending_stiffness, track.fastening.stiffness
 # ## Moving loading method
 # A short simulation of one car (4 measured fastenings keep it quick) on this track, with the
 # default irregularity (FRA class 6 + Sato), and the LSR curve by the paper's bogie-half
-# method. The axle load is set through the mass factor of the car (16 t / 14.8 t).
+# method. The axle load is an input of its own: every mass of the car is scaled to it.
 
 # %%
-car_axle_load = rs.load_consist("a-type-1car").cars[0].axle_load  # kg
 cfg = rs.RunConfig(track_overrides={"fastening": {"stiffness": "25 MN/m", "spacing": "0.65 m"}},
-                   speed="100 km/h", n_measured=4, mass_factor=16e3 / car_axle_load)
+                   speed="100 km/h", n_measured=4, axle_load="16 t")
 result = rs.simulate(cfg)
 curve = rs.extract_lsr(result, method="bogie-half")
 print(curve.fit)
@@ -51,6 +50,7 @@ fig = curve.plot()
 
 # %% [markdown]
 # ## The design rail seat load
+# (`railseat design-load` does all of this, with every route side by side, in one command.)
 # The simulated peak fastening force is the direct answer; the fitted curve's peak times the
 # static wheel load is the paper's route. Both are shown — the fitted Gaussian's peak sits
 # below the simulated peak.

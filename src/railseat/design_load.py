@@ -96,7 +96,7 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
     ma = own if axle_load is None else axle_load_mass(axle_load)
     kw = {} if irregularity is None else {"irregularity": irregularity}
     cfg = RunConfig(vehicle=vehicle, track=track, track_overrides=overrides, speed=speed,
-                    mass_factor=ma / own, n_measured=n_measured, seed=seed, **kw)
+                    axle_load=ma, n_measured=n_measured, seed=seed, **kw)
     ds = simulate(cfg, progress=progress)
     F = ds.fastening_force.where(ds.in_zone, drop=True)
     peaks = F.max("time").values

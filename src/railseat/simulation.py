@@ -41,7 +41,7 @@ from railseat.params import (
 )
 from railseat.solver import ContactNotConverged, CoupledSystem, SimulationDiverged
 from railseat.track import build_track
-from railseat.units import QUANTITIES, to_si
+from railseat.units import QUANTITIES, axle_load_mass, to_si
 from railseat.vehicle import MovingLoads, build_vehicle
 
 __all__ = ["PreparedRun", "RunConfig", "SimulationResult", "load_run", "prepare_run",
@@ -93,8 +93,12 @@ class RunConfig(StrictModel):
         if isinstance(v, list | tuple) else v)] = Field(
         (0.0,), min_length=1, description="moving-loads: offsets behind the first load "
         "(≤ 0) [m]")
+    axle_load: Annotated[float | None, BeforeValidator(
+        lambda v: None if v is None else axle_load_mass(v))] = Field(
+        None, description="static axle load [kg]: a mass ('16 t') or its weight ('157 kN'); "
+        "every rigid-body mass of the vehicle is scaled to it (default: the vehicle's own)")
     mass_factor: float = Field(1.0, gt=0.1, lt=10, description="every rigid-body mass × "
-                               "factor [-]")
+                               "factor [-] (prefer axle_load)")
     track: str = Field("shijiazhuang-line1-monolithic", description="track set (name or TOML)")
     track_overrides: dict[str, Any] = Field(default_factory=dict,
                                             description="nested changes of the track set")
@@ -134,6 +138,8 @@ class RunConfig(StrictModel):
             else load_track(self.track)
         if self.vehicle != "moving-loads":
             load_consist(self.vehicle)
+            if self.axle_load is not None and self.mass_factor != 1.0:
+                raise ValueError("give axle_load or mass_factor, not both")
             if self.dt is None and self.time_step > 5e-4 + 1e-15:  # pragma: no cover
                 raise ValueError("internal: default time step above 0.5 ms")
         if self.vehicle == "moving-loads" and len(self.moving_loads) != len(
@@ -183,8 +189,10 @@ def _vehicle(cfg: RunConfig):
     if cfg.vehicle == "moving-loads":
         return MovingLoads(tuple(cfg.moving_loads), tuple(cfg.moving_load_offsets))
     consist = load_consist(cfg.vehicle)
-    if cfg.mass_factor != 1.0:
-        consist = consist.replace(cars=[c.scaled_masses(cfg.mass_factor)
+    factor = cfg.mass_factor if cfg.axle_load is None else \
+        cfg.axle_load / consist.cars[0].axle_load
+    if factor != 1.0:
+        consist = consist.replace(cars=[c.scaled_masses(factor)
                                         for c in consist.cars])
     return build_vehicle(consist)
 

@@ -58,7 +58,8 @@ def value(cfg, name: str) -> float:
     if name == "speed":
         return float(cfg.speed)
     if name == "axle_load":
-        return _base_axle_load(cfg) * cfg.mass_factor
+        return cfg.axle_load if cfg.axle_load is not None else \
+            _base_axle_load(cfg) * cfg.mass_factor
     table, key = _TRACK_KEYS[name]
     track = load_track(cfg.track, **cfg.track_overrides) if cfg.track_overrides \
         else load_track(cfg.track)
@@ -72,7 +73,7 @@ def apply(cfg, name: str, new_value: float):
     if name == "speed":
         return cfg.replace(speed=new_value)
     if name == "axle_load":
-        return cfg.replace(mass_factor=new_value / _base_axle_load(cfg))
+        return cfg.replace(axle_load=new_value, mass_factor=1.0)
     table, key = _TRACK_KEYS[name]
     overrides = {k: dict(v) if isinstance(v, dict) else v for k, v in cfg.track_overrides.items()}
     overrides.setdefault(table, {})[key] = new_value
