@@ -12,13 +12,14 @@ import time
 from pathlib import Path
 
 from railseat.cases.liu2021 import reproduce
+from railseat.cases.liu2021_report import write_report
 
 
 def timed(quick: bool, workers: int) -> float:
     d = Path(tempfile.mkdtemp(prefix="railseat-bench-"))
     try:
         t0 = time.perf_counter()
-        reproduce(d, quick=quick, workers=workers)
+        write_report(reproduce(d, quick=quick, workers=workers))
         return time.perf_counter() - t0
     finally:
         shutil.rmtree(d, ignore_errors=True)

@@ -161,9 +161,17 @@ def test_rsl_history_single_wheel_and_superposition():
 
 @pytest.mark.slow
 def test_reproduce_quick(tmp_path):
+    from railseat.cases.liu2021_report import write_report
+
     res = liu2021.reproduce(tmp_path, quick=True, workers=2)
-    text = res["report"].read_text()
+    assert not (tmp_path / "report.md").exists()  # computation writes no report text
+    text = write_report(res).read_text()
     assert "Table 5" in text and "eq" in text
+    # every figure the report shows exists
+    import re
+
+    for link in re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text):
+        assert (tmp_path / link).stat().st_size > 0, link
     rank = res["sensitivity"]["sensitivity"].ranking()
     # paper §4.2: fastening spacing and stiffness are the main parameters
     assert set(rank[:2]) == {"fastening_spacing", "fastening_stiffness"}

@@ -227,9 +227,12 @@ def reproduce_liu2021(
 
         t0 = time.perf_counter()
         check_output_dir(outdir)
+        from railseat.cases.liu2021_report import write_report
+
         with _Progress("liu2021 runs") as prog:
             res = liu2021.reproduce(outdir, quick=quick, progress=prog,
                                     **_executor_options(workers, dask_local, scheduler))
+        res["report"] = write_report(res)
         wall = time.perf_counter() - t0
         des, sens = res["design"], res["sensitivity"]
         if as_json:
