@@ -35,8 +35,9 @@ from railseat.study.regression import fit_response_surface, relative_errors
 from railseat.study.runner import RunSpec, StudyRunsFailed, run_hash, run_study
 from railseat.study.sensitivity import coefficient_sensitivity, lsr_sensitivity
 
-__all__ = ["DEFAULT_FACTORS", "TABLE3_PARAMETERS", "design_specs", "design_study",
-           "sensitivity_specs", "sensitivity_study", "StudyConfig", "load_study"]
+__all__ = ["DEFAULT_FACTORS", "TABLE3_PARAMETERS", "StudyConfig", "design_specs",
+           "design_study", "load_study", "sensitivity_specs", "sensitivity_study",
+           "write_design", "write_sensitivity"]
 
 TABLE3_PARAMETERS = ("speed", "axle_load", "fastening_stiffness", "fastening_damping",
                      "fastening_spacing", "trackbed_modulus", "subsoil_stiffness")
@@ -111,22 +112,6 @@ def sensitivity_study(base, outdir: str | Path, change: float = 0.10,
                                                                  .config, n), n)
         eq2[n] = np.where(g0 > 0.01, s, np.nan)  # only where the LSR exceeds 1 %
     eq2 = pd.DataFrame(eq2)
-    files = []
-    outdir.mkdir(parents=True, exist_ok=True)
-    for name, df in (("sensitivity_conditions.csv", conditions),
-                     ("sensitivity_coefficients.csv", coeffs),
-                     ("sensitivity_indices.csv", sens.table),
-                     ("sensitivity_lsr_eq2.csv", eq2)):
-        atomic_write_text(outdir / name, df.to_csv())
-        files.append(outdir / name)
-    from railseat import plots
-
-    p = outdir / "fig10b_sensitivity_A_B.png"
-    plots.save(sens.plot(labels=LABELS), p)
-    files.append(p)
-    p = outdir / "fig10a_sensitivity_lsr.png"
-    plots.save(plots.lsr_sensitivity_curves(eq2, LABELS), p)
-    files.append(p)
     curves = {}
     for i, s in enumerate(specs):
         rec = res.records[s.label]
@@ -135,14 +120,39 @@ def sensitivity_study(base, outdir: str | Path, change: float = 0.10,
             name = "base" if s.label == "base" else f"{LABELS.get(s.label, s.label)} "
             name += "" if s.label == "base" else f"+{100 * change:g} %"
             curves[f"{i + 1} {name}"] = (r["curve_x"], r["curve_mean"], r["fit_A"], r["fit_B"])
-    p = outdir / "fig9_sensitivity_curves.png"
-    plots.save(plots.sensitivity_curves(curves, f"LSR of each condition (Table 3), "
-                                                f"{base.vehicle}, {base.speed * 3.6:.0f} km/h, "
-                                                f"{base.track}"), p)
+    out = {"conditions": conditions, "coefficients": coeffs, "sensitivity": sens,
+           "lsr_sensitivity": eq2, "curves": curves, "study": res, "failed": res.failures(),
+           "case": f"{base.vehicle}, {base.speed * 3.6:.0f} km/h, {base.track}"}
+    out["files"] = write_sensitivity(out, outdir)
+    return out
+
+
+def write_sensitivity(res: dict, outdir: str | Path) -> list[Path]:
+    """Write the tables (CSV) and figures (Figs. 9, 10a, 10b) of a sensitivity study."""
+    from railseat import plots
+
+    outdir = Path(outdir)
+    conditions, coeffs, sens, eq2 = (res[k] for k in ("conditions", "coefficients",
+                                                      "sensitivity", "lsr_sensitivity"))
+    files = []
+    outdir.mkdir(parents=True, exist_ok=True)
+    for name, df in (("sensitivity_conditions.csv", conditions),
+                     ("sensitivity_coefficients.csv", coeffs),
+                     ("sensitivity_indices.csv", sens.table),
+                     ("sensitivity_lsr_eq2.csv", eq2)):
+        atomic_write_text(outdir / name, df.to_csv())
+        files.append(outdir / name)
+    p = outdir / "fig10b_sensitivity_A_B.png"
+    plots.save(sens.plot(labels=LABELS), p)
     files.append(p)
-    return {"conditions": conditions, "coefficients": coeffs, "sensitivity": sens,
-            "lsr_sensitivity": eq2, "study": res, "files": files,
-            "failed": res.failures()}
+    p = outdir / "fig10a_sensitivity_lsr.png"
+    plots.save(plots.lsr_sensitivity_curves(eq2, LABELS), p)
+    files.append(p)
+    p = outdir / "fig9_sensitivity_curves.png"
+    plots.save(plots.sensitivity_curves(res["curves"], "LSR of each condition (Table 3), "
+                                        + res["case"]), p)
+    files.append(p)
+    return files
 
 
 def design_specs(base, factors=DEFAULT_FACTORS, center_runs: int = 2, fraction: str = "full"):
@@ -192,6 +202,21 @@ def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs:
         "railseat_version": __version__,
     })
     curve_err, example = _prediction_errors(model, d, specs, res, outdir)
+    out = {"design": d, "table": table, "surfaces": {"A": sA, "B": sB}, "errors": errors,
+           "curve_errors": curve_err, "example": example, "model": model, "study": res}
+    out["files"] = write_design(out, outdir)
+    return out
+
+
+def write_design(res: dict, outdir: str | Path) -> list[Path]:
+    """Write the tables (CSV), the prediction model (JSON) and the figures (response
+    surfaces, Figs. 11a–c) of a design study."""
+    from railseat import plots
+
+    outdir = Path(outdir)
+    d, table, errors, curve_err, example, model = (
+        res[k] for k in ("design", "table", "errors", "curve_errors", "example", "model"))
+    sA, sB = res["surfaces"]["A"], res["surfaces"]["B"]
     outdir.mkdir(parents=True, exist_ok=True)
     files = []
     for name, df in (("design_table5.csv", table), ("design_curve_errors.csv", curve_err),
@@ -200,8 +225,6 @@ def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs:
         atomic_write_text(outdir / name, df.to_csv())
         files.append(outdir / name)
     files.append(model.save(outdir / "prediction_model.json"))
-    from railseat import plots
-
     case = f"run {example['run']} of the design"
     for name, fig in (("design_response_surfaces.png", plots.response_surfaces(sA, sB)),
                       ("fig11a_regression_errors.png", plots.regression_vs_observed(sA, sB)),
@@ -213,8 +236,7 @@ def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs:
                            example["t"], example["F"], example["Rd"], example["Rs"],
                            f"{case}, fastening {example['fastening']}: rail seat load"))):
         files.append(plots.save(fig, outdir / name))
-    return {"design": d, "table": table, "surfaces": {"A": sA, "B": sB}, "errors": errors,
-            "curve_errors": curve_err, "model": model, "study": res, "files": files}
+    return files
 
 
 def _prediction_errors(model, d, specs, res, outdir: Path) -> tuple[pd.DataFrame, dict]:
