@@ -243,3 +243,9 @@ def test_copies_and_study_changes_are_validated_again():
     with pytest.raises(ValueError, match="fastening_spacing = 3 m is outside"):
         P.apply(cfg, "fastening_spacing", 3.0)
     assert P.apply(cfg, "speed", "100 km/h").speed == pytest.approx(100 / 3.6)
+
+
+def test_usage_errors_are_plain_text():
+    r = runner.invoke(app, ["simulate", "--bogus"])
+    assert r.exit_code == 2
+    assert "No such option: --bogus" in r.stderr and "╭" not in r.stderr

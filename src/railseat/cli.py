@@ -28,8 +28,10 @@ app = typer.Typer(
     "SI units throughout; an LSR is a fraction of one wheel's load.",
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # usage errors as plain text lines, not a box
 )
-reproduce_app = typer.Typer(help="Reproduce published case studies.", no_args_is_help=True)
+reproduce_app = typer.Typer(help="Reproduce published case studies.", no_args_is_help=True,
+                            rich_markup_mode=None)
 
 
 def _version_callback(value: bool) -> None:
