@@ -580,7 +580,7 @@ class CoupledSystem:
             meas_base = perm_inv[track_model.fastening_base_dof[measured]]
         f = track_model.track.fastening
         prof_z = np.zeros(0) if profile is None else np.asarray(profile.z, float)
-        return cls(
+        system = cls(
             dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=Kp, C=Cp, M=Mp, ab=ab, perm=perm,
             perm_inv=perm_inv, Xw=Xw, W=W, rail_x0=float(track_model.rail_x[0]),
             L=track_model.element_length, phi=track_model.phi, n_rail_dof=n_rail,
@@ -591,6 +591,8 @@ class CoupledSystem:
             ramp=float(ramp), kf=f.stiffness, cf=f.damping,
             meas_rail=meas_rail.astype(np.int64), meas_base=meas_base.astype(np.int64),
         )
+        system._env = env  # the envelope layouts, built once
+        return system
 
     # ------------------------------------------------------------------ state
     def set_state(self, u, v, a, u_v, v_v, a_v, p, p_dofs, p_N) -> None:
@@ -615,7 +617,8 @@ class CoupledSystem:
         self._Kd = np.asarray(self.K[rows, cols]).ravel()
         self._Cd = np.asarray(self.C[rows, cols]).ravel()
         self._Ki, self._Kp = cols.astype(np.int64), pattern.indptr.astype(np.int64)
-        self._env = envelope_arrays(self.ab) if not hasattr(self, '_env') else self._env
+        if not hasattr(self, "_env"):
+            self._env = envelope_arrays(self.ab)
 
     def track_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(u, v, a) in the original DOF order."""
