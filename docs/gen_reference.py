@@ -162,11 +162,14 @@ API = {
                "railseat.irregularity"],
     "Simulation": ["railseat.simulation", "railseat.solver"],
     "LSR": ["railseat.lsr.fit", "railseat.lsr.static", "railseat.lsr.classical",
-            "railseat.lsr.extract", "railseat.lsr.superpose"],
+            "railseat.lsr.dynamic_factors", "railseat.lsr.extract", "railseat.lsr.superpose"],
     "Studies and prediction": ["railseat.study.design", "railseat.study.regression",
                                "railseat.study.sensitivity", "railseat.study.runner",
                                "railseat.study.parameters", "railseat.studies",
                                "railseat.prediction", "railseat.rsl"],
+    "Design answers and exports": ["railseat.design_load", "railseat.sweep", "railseat.export",
+                                   "railseat.spectra"],
+    "Case study": ["railseat.cases.liu2021", "railseat.cases.liu2021_report"],
 }
 with mkdocs_gen_files.open("reference/api.md", "w") as f:
     f.write("# Python API\n\nGenerated from the docstrings (numpy style; units in "

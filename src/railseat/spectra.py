@@ -65,7 +65,7 @@ def psd(time, signal, segment_s: float | None = None) -> tuple[np.ndarray, np.nd
 
 
 def third_octave_centres(f_min: float, f_max: float) -> np.ndarray:
-    """Exact base-10 one-third-octave mid-band frequencies in [f_min, f_max] [Hz]."""
+    """Exact base-10 one-third-octave mid-band frequencies from f_min to f_max [Hz]."""
     n = np.arange(np.ceil(10 * np.log10(f_min / 1000)), np.floor(10 * np.log10(f_max / 1000))
                   + 1)
     return 1000.0 * 10.0 ** (n / 10)
