@@ -146,3 +146,17 @@ def test_predict_plot(tmp_path):
     assert json.loads(r.stdout)["plot"] == str(png) and png.stat().st_size > 0
     r = runner.invoke(app, ["predict", "liu2021", "--plot", str(tmp_path / "g.txt")])
     assert r.exit_code == 2 and "unknown format" in r.stderr
+
+
+def test_predict_plot_with_a_train(tmp_path):
+    png = tmp_path / "gamma_rsl.png"
+    r = runner.invoke(app, ["predict", "liu2021", "--plot", str(png), "--consist",
+                            "a-type-1car", "--axle-load", "14.8 t", "--json"])
+    assert r.exit_code == 0, r.output
+    out = json.loads(r.stdout)
+    # the history's peak is at most the single-wheel peak LSR × wheel load plus the
+    # neighbouring wheel's share (2.5 m away), and at least the single-wheel peak
+    assert out["max_rail_seat_load_N"] <= out["max_rail_seat_load_history_N"] * 1.0001
+    assert png.stat().st_size > 0
+    r = runner.invoke(app, ["predict", "liu2021", "--consist", "a-type-1car"])
+    assert r.exit_code == 2 and "give --plot too" in r.stderr

@@ -455,10 +455,18 @@ def predict_cmd(
     dynamic_factor: Annotated[float, typer.Option(help="wheel load multiplier, 1…5")] = 1.0,
     track: TrackOpt = "shijiazhuang-line1-monolithic",
     plot: Annotated[Path | None, typer.Option("--plot", help="figure of γ(x) (.png, .pdf, "
-                                              ".svg)")] = None,
+                                              ".svg); with --consist also the rail seat "
+                                              "load history of one fastening")] = None,
+    consist: Annotated[str | None, typer.Option(help="with --plot: a train whose rail seat "
+                                                "load history (static wheel loads) is "
+                                                "drawn")] = None,
+    speed: Annotated[str, typer.Option(help="with --consist: train speed (SI or with "
+                                       "unit)")] = "80 km/h",
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
     """A, B, the LSR curve, the peak LSR and the maximum rail seat load from a model."""
+    if consist is not None and plot is None:
+        raise InputError("--consist draws a rail seat load history: give --plot too")
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
     m = _model_or_exit(model)
@@ -476,8 +484,29 @@ def predict_cmd(
         from railseat import plots
 
         xx = np.linspace(-3, 3, 241)
-        fig = plots.lsr_curve(x, p.lsr(x), label="at the fastenings")
-        ax = fig.axes[0]
+        if consist is None:
+            fig = plots.lsr_curve(x, p.lsr(x), label="at the fastenings")
+            ax = fig.axes[0]
+        else:
+
+            from railseat.params import load_consist
+            from railseat.rsl import rsl_history
+            from railseat.units import quantity
+            from railseat.vehicle import build_vehicle
+
+            fig, (ax, ax2) = plots._plt().subplots(1, 2, figsize=(12, 3.8),
+                                          gridspec_kw={"width_ratios": [1, 2]})
+            plots.lsr_curve(x, p.lsr(x), ax=ax, label="at the fastenings")
+            v = quantity("speed", speed, label="--speed")
+            train = build_vehicle(load_consist(consist))
+            a = vals.get("fastening_spacing", load_track_spacing(track))
+            h = rsl_history(float(p.A), float(p.B), a, train.wheel_offsets, v,
+                            train.static_wheel_loads(), dt=min(1e-3, a / (10 * v)))
+            ax2.plot(h.time, h.rail_seat_load.isel(fastening=0) / 1e3, lw=0.8)
+            ax2.set(xlabel="time [s]", ylabel="rail seat load [kN]",
+                    title=f"{consist} at {v * 3.6:.0f} km/h, static wheel loads")
+            ax2.grid(alpha=0.3)
+            out["max_rail_seat_load_history_N"] = float(h.rail_seat_load.max())
         ax.plot(xx, 100 * p.lsr(xx), "r-", label=f"γ(x): A = {float(p.A):.3f}, "
                 f"B = {float(p.B):.3f}")
         ax.set_title(f"prediction model {model}: " + ", ".join(
@@ -595,6 +624,13 @@ def rsl_cmd(
 
 
 _FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
+
+
+def load_track_spacing(track: str) -> float:
+    """Fastening spacing [m] of a track set."""
+    from railseat.params import load_track
+
+    return load_track(track).fastening.spacing
 
 
 def _load_track_or_exit(track: str):
