@@ -133,7 +133,10 @@ def _alive(pid: int) -> bool:
 
 
 @pytest.mark.slow
-def test_killed_runner_leaves_no_worker_behind(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
+def test_killed_runner_leaves_no_worker_behind(tmp_path, sig):
+    # SIGKILL: the workers notice the runner is gone; SIGINT (Ctrl-C) to the runner alone:
+    # it terminates its workers before it exits
     script = tmp_path / "run.py"
     script.write_text(textwrap.dedent(f"""
         from railseat.simulation import RunConfig
@@ -152,8 +155,8 @@ def test_killed_runner_leaves_no_worker_behind(tmp_path):
             time.sleep(0.1)
         assert workers, "the runner did not start its workers"
         time.sleep(1.0)
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
+        os.kill(proc.pid, sig)
+        proc.wait(timeout=30)
         deadline = time.time() + 15
         while time.time() < deadline and any(_alive(w) for w in workers):
             time.sleep(0.2)
