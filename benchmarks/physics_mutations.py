@@ -60,7 +60,7 @@ MUTATIONS = {
         "secondary damping removed"),
     "carbody_mass": (
         "src/railseat/vehicle.py", "M = np.diag([v.carbody_mass / 2,",
-        "M = np.diag([v.carbody_mass / 2 * 1.1,", "carbody mass × 1.1 (not its weight)"),
+        "M = np.diag([v.carbody_mass / 2 * 1.1,", "carbody mass × 1.1 in the mass matrix"),
     "gravity": (
         "src/railseat/vehicle.py", "GRAVITY = 9.81  # m/s²", "GRAVITY = 9.5  # m/s²",
         "gravity 9.5 m/s²"),
