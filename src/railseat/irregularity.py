@@ -349,7 +349,11 @@ def generate_profile(components: list[IrregularityComponent] | tuple, length: fl
         x0, dx = m.x0, m.dx
         n = m.z.size + m.z.size % 2
     else:
-        n = int(np.ceil(length / dx)) + 1
+        from scipy.fft import next_fast_len
+
+        # an FFT-friendly number of points (a length with a large prime factor makes the
+        # IFFT several times slower); the sample is then a little longer than asked
+        n = next_fast_len(int(np.ceil(length / dx)) + 1, real=True)
         n += n % 2
     L = n * dx
     z = np.zeros(n)
