@@ -23,19 +23,28 @@ def _tiny(**kw):
     return RunConfig(n_measured=1, margin=4.0, irregularity=(), dt=5e-4, **kw)
 
 
+def _run(specs, directory):
+    """run_study in this process (a thread): these tests are about keys, files and locks,
+    not about worker processes, and a spawned pool costs seconds per call."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(1) as ex:
+        return run_study(specs, directory, executor_override=ex)
+
+
 def test_editing_a_referenced_track_file_recomputes(tmp_path):
     track = tmp_path / "mytrack.toml"
     track.write_text(TRACK.read_text(encoding="utf-8"), encoding="utf-8")
     specs = [RunSpec("a", _tiny(track=str(track)))]
-    first = run_study(specs, tmp_path / "study", workers=1)
+    first = _run(specs, tmp_path / "study")
     assert first.computed == 1
-    assert run_study(specs, tmp_path / "study", workers=1).reused == 1
+    assert _run(specs, tmp_path / "study").reused == 1
     # the same run file, another fastening stiffness in the file it references
     text = track.read_text(encoding="utf-8").replace("28.5 MN/m", "35 MN/m")
     assert "35 MN/m" in text
     track.write_text(text, encoding="utf-8")
     specs = [RunSpec("a", _tiny(track=str(track)))]
-    again = run_study(specs, tmp_path / "study", workers=1)
+    again = _run(specs, tmp_path / "study")
     assert again.computed == 1 and again.reused == 0
     peak = [first.summary("a")["peak_fastening_force_N"],
             again.summary("a")["peak_fastening_force_N"]]
@@ -64,11 +73,11 @@ def test_key_covers_csv_contents_and_version(tmp_path, monkeypatch):
 
 def test_damaged_result_is_detected_and_recomputed(tmp_path):
     specs = [RunSpec("a", _tiny())]
-    run_study(specs, tmp_path, workers=1)
+    _run(specs, tmp_path)
     nc = next((tmp_path / "runs").glob("*.nc"))
     data = nc.read_bytes()
     nc.write_bytes(data[: len(data) // 2])  # truncated, as by a full disk
-    res = run_study(specs, tmp_path, workers=1)
+    res = _run(specs, tmp_path)
     assert res.recomputed == ["a"] and res.computed == 1
     assert "damaged" in res.messages[0]
     assert res.summary("a")["result_sha256"]
@@ -76,9 +85,9 @@ def test_damaged_result_is_detected_and_recomputed(tmp_path):
 
 def test_damaged_manifest_is_set_aside(tmp_path):
     specs = [RunSpec("a", _tiny())]
-    run_study(specs, tmp_path, workers=1)
+    _run(specs, tmp_path)
     (tmp_path / "manifest.json").write_text("{ not json", encoding="utf-8")
-    res = run_study(specs, tmp_path, workers=1)
+    res = _run(specs, tmp_path)
     assert res.computed == 1
     assert list(tmp_path.glob("manifest.damaged.*.json"))
     assert "damaged" in res.messages[0]
@@ -86,9 +95,9 @@ def test_damaged_manifest_is_set_aside(tmp_path):
 
 def test_second_runner_on_one_directory_is_refused(tmp_path):
     with study_lock(tmp_path), pytest.raises(StudyLocked, match=r"in use by another .*pid"):
-        run_study([RunSpec("a", _tiny())], tmp_path, workers=1)
+        _run([RunSpec("a", _tiny())], tmp_path)
     # and once the first has finished, the directory is free again
-    assert run_study([RunSpec("a", _tiny())], tmp_path, workers=1).computed == 1
+    assert _run([RunSpec("a", _tiny())], tmp_path).computed == 1
 
 
 def test_study_command_exits_nonzero_and_lists_failures(tmp_path):
