@@ -79,3 +79,17 @@ def test_sweep_refuses_mixed_routes(tmp_path):
     r = runner.invoke(app, ["sweep", "--factor", "speed=60 km/h..100 km/h", "--axle-load",
                             "16 t", "-o", str(tmp_path)])
     assert r.exit_code == 2 and "belong to the --model route" in r.stderr
+
+
+def test_failed_sweep_points_are_written_then_reported(tmp_path):
+    run = tmp_path / "base.toml"
+    run.write_text('n_measured = 2\n[[irregularity]]\nspectrum = "csv"\nfile = "gone.csv"\n'
+                   'sign = "dip"\n', encoding="utf-8")
+    r = runner.invoke(app, ["sweep", "--factor", "speed=60 km/h..80 km/h", "--points", "2",
+                            "--run-file", str(run), "-o", str(tmp_path / "s"),
+                            "--workers", "1"])
+    assert r.exit_code == 1, r.output
+    assert "sweep (the table marks the missing points): 2 run(s) failed" in r.stderr
+    assert "gone.csv: no such file" in r.stderr
+    df = pd.read_csv(tmp_path / "s" / "sweep.csv")
+    assert df["status"].tolist() == ["failed", "failed"]

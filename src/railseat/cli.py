@@ -499,7 +499,7 @@ def predict_cmd(
             plots.lsr_curve(x, p.lsr(x), ax=ax, label="at the fastenings")
             v = quantity("speed", speed, label="--speed")
             train = build_vehicle(load_consist(consist))
-            a = vals.get("fastening_spacing", load_track_spacing(track))
+            a = vals.get("fastening_spacing") or _track_spacing(track)
             h = rsl_history(float(p.A), float(p.B), a, train.wheel_offsets, v,
                             train.static_wheel_loads(), dt=min(1e-3, a / (10 * v)))
             ax2.plot(h.time, h.rail_seat_load.isel(fastening=0) / 1e3, lw=0.8)
@@ -571,11 +571,7 @@ def rsl_cmd(
     m = _model_or_exit(model)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
     p, _ = _domain_warnings(lambda: m.predict(**vals))
-    spacing = vals.get("fastening_spacing")
-    if spacing is None:
-        from railseat.params import load_track
-
-        spacing = load_track(track).fastening.spacing
+    spacing = vals.get("fastening_spacing") or _track_spacing(track)
     sim = open_result(wheel_loads, "--wheel-loads") if wheel_loads is not None else None
     if sim is not None:
         v_sim, a_sim = float(sim.attrs["speed"]), float(sim.attrs["fastening_spacing"])
@@ -626,17 +622,11 @@ def rsl_cmd(
 _FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
-def load_track_spacing(track: str) -> float:
+def _track_spacing(track: str) -> float:
     """Fastening spacing [m] of a track set."""
     from railseat.params import load_track
 
     return load_track(track).fastening.spacing
-
-
-def _load_track_or_exit(track: str):
-    from railseat.params import load_track
-
-    return load_track(track)
 
 
 TrackArg = Annotated[str, typer.Argument(
@@ -661,7 +651,9 @@ def static_cmd(
 
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
-    tr = _load_track_or_exit(track)
+    from railseat.params import load_track
+
+    tr = load_track(track)
     if rigid:
         tr = tr.rigid()
     a = tr.fastening.spacing
@@ -713,8 +705,9 @@ def classical_cmd(
     """Classical rail-seat-load methods beside the static FE answer for the same track."""
     from railseat.lsr.classical import classical_table
     from railseat.lsr.static import static_lsr
+    from railseat.params import load_track
 
-    tr = _load_track_or_exit(track)
+    tr = load_track(track)
     a = tr.fastening.spacing
     rows = [{"method": r.method, "max_lsr": r.max_lsr, "note": r.note, "source": r.source}
             for r in classical_table(tr.rail.bending_stiffness, tr.fastening.stiffness, a)]
@@ -1050,10 +1043,15 @@ def sweep_cmd(
                                          "files": [str(outdir / n) for n in
                                                    ("sweep.csv", "sweep.json",
                                                     "sweep.png")]}), indent=2))
-        return
-    console.print(_df_table(df.set_index(df.columns[0]), f"sweep — {title}"))
-    for n in ("sweep.csv", "sweep.json", "sweep.png"):
-        console.print(f"wrote {outdir / n}")
+    else:
+        console.print(_df_table(df.set_index(df.columns[0]), f"sweep — {title}"))
+        for n in ("sweep.csv", "sweep.json", "sweep.png"):
+            console.print(f"wrote {outdir / n}")
+    if df.attrs.get("failures"):
+        from railseat.study.runner import StudyRunsFailed
+
+        raise StudyRunsFailed("sweep (the table marks the missing points)",
+                              df.attrs["failures"])
 
 
 @command(app, "design-load")

@@ -97,6 +97,14 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
     kw = {} if irregularity is None else {"irregularity": irregularity}
     cfg = RunConfig(vehicle=vehicle, track=track, track_overrides=overrides, speed=speed,
                     axle_load=ma, n_measured=n_measured, seed=seed, **kw)
+    # the dynamic factors in use (checked before the simulation: a bad option fails fast)
+    wheel_d = 2 * consist.cars[0].wheel_radius
+    factors = [eisenmann(cfg.speed, eisenmann_condition, eisenmann_t),
+               german_schramm(cfg.speed)] if cfg.speed * 3.6 <= 200 else []
+    factors.append(arema_talbot(cfg.speed, wheel_d))
+    if user_factor is not None:
+        factors.append(DynamicFactor("user-given", float(user_factor), "given by the user",
+                                     "the user", "an input"))
     ds = simulate(cfg, progress=progress)
     F = ds.fastening_force.where(ds.in_zone, drop=True)
     peaks = F.max("time").values
@@ -132,14 +140,6 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
                  "lsr": None, "factor": phi_sim,
                  "assumptions": f"peak wheel–rail force {P_dyn / 1e3:.2f} kN over the static "
                                 f"{P0 / 1e3:.2f} kN: the factor the simulation implies"})
-    # dynamic factors in use
-    wheel_d = 2 * consist.cars[0].wheel_radius
-    factors = [eisenmann(cfg.speed, eisenmann_condition, eisenmann_t),
-               german_schramm(cfg.speed)] if cfg.speed * 3.6 <= 200 else []
-    factors.append(arema_talbot(cfg.speed, wheel_d))
-    if user_factor is not None:
-        factors.append(DynamicFactor("user-given", float(user_factor), "given by the user",
-                                     "the user", "an input"))
     implied = ("simulation-implied", phi_sim)
     # prediction model route
     if model is not None:

@@ -134,20 +134,16 @@ class RunConfig(StrictModel):
     def _resolve(self):
         """The track (with its overrides) and the vehicle must load: checked here, so that
         a bad value is named with the run file, before any work starts."""
-        track = load_track(self.track, **self.track_overrides) if self.track_overrides \
-            else load_track(self.track)
+        load_track(self.track, **self.track_overrides)
         if self.vehicle != "moving-loads":
             load_consist(self.vehicle)
             if self.axle_load is not None and self.mass_factor != 1.0:
                 raise ValueError("give axle_load or mass_factor, not both")
-            if self.dt is None and self.time_step > 5e-4 + 1e-15:  # pragma: no cover
-                raise ValueError("internal: default time step above 0.5 ms")
         if self.vehicle == "moving-loads" and len(self.moving_loads) != len(
                 self.moving_load_offsets):
             raise ValueError(f"moving_loads ({len(self.moving_loads)}) and "
                              f"moving_load_offsets ({len(self.moving_load_offsets)}) must have "
                              "one entry per load")
-        del track
         return self
 
     def to_json(self) -> str:

@@ -23,9 +23,6 @@ from railseat.units import QUANTITIES, UNITS, quantity, to_si
 
 __all__ = ["SweepRange", "parse_range", "sweep_model", "sweep_simulations"]
 
-GRAVITY = 9.81
-
-
 @dataclass(frozen=True)
 class SweepRange:
     """A factor swept over ``values`` [SI]."""
@@ -125,9 +122,10 @@ def sweep_simulations(base, ranges, outdir: str | Path, method: str = "bogie-hal
     """A, B, peak LSR and the simulated peak rail seat load over the grid, one simulation
     per point, through the study runner (``runner``: kind, workers, scheduler, progress).
 
-    Raises :class:`~railseat.study.runner.StudyRunsFailed` when a run failed (the table of
-    the finished runs is written first, the failed ones marked)."""
-    from railseat.study.runner import RunSpec, StudyRunsFailed, run_study
+    A failed run keeps its row with ``status = "failed"`` and no values; the failures are in
+    ``df.attrs["failures"]`` (label → reason) so that the caller writes the table, then
+    reports them."""
+    from railseat.study.runner import RunSpec, run_study
 
     specs, points = [], _grid(ranges)
     for k, point in enumerate(points):
@@ -148,9 +146,10 @@ def sweep_simulations(base, ranges, outdir: str | Path, method: str = "bogie-hal
                         "static_wheel_load_N": r["static_wheel_load_N"]})
         rows.append(row)
     df = pd.DataFrame(rows)
-    if res.failures():
-        df.attrs["failures"] = res.failures()
-        raise StudyRunsFailed("sweep", res.failures())
+    for col in ("A", "B", "peak_lsr_percent", "max_rail_seat_load_N", "static_wheel_load_N"):
+        if col not in df:  # every run failed: the columns stay, empty
+            df[col] = np.nan
+    df.attrs["failures"] = res.failures()
     return df
 
 

@@ -238,11 +238,11 @@ def to_si(value, dimension: str | None = None, *, name: str = "value",
                         f"(for example: {', '.join(_units_of(dimension))})")
     si = number * factor
     if q is not None and _PLAUSIBILITY.get() and not q.lower <= si <= q.upper:
-        raise UnitError(_implausible(name, value, number, unit, si, q))
+        raise UnitError(_implausible(name, value, number, unit, q))
     return si
 
 
-def _implausible(name, value, number, unit, si, q: Quantity) -> str:
+def _implausible(name, value, number, unit, q: Quantity) -> str:
     if isinstance(value, str) and _normalise_unit(parse_quantity(value)[1]) != "1":
         shown = value.strip()
     else:

@@ -286,7 +286,6 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
     progress
         Called as progress(done, failed, total) after each finished run.
     """
-    from railseat._version import __version__
 
     directory = Path(directory)
     (directory / "runs").mkdir(parents=True, exist_ok=True)
@@ -295,11 +294,13 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
         raise ValueError("run_study: run labels must be unique")
     with study_lock(directory):
         return _run_study_locked(specs, directory, method, kind, workers, scheduler, progress,
-                                 executor_override, __version__)
+                                 executor_override)
 
 
 def _run_study_locked(specs, directory, method, kind, workers, scheduler, progress,
-                      executor_override, __version__) -> StudyResult:
+                      executor_override) -> StudyResult:
+    from railseat._version import __version__
+
     mpath = directory / "manifest.json"
     manifest = _load_manifest(mpath)
     messages = manifest.pop("messages", [])
