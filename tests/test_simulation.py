@@ -100,8 +100,10 @@ def test_rail_mesh_convergence_of_the_dynamic_response():
 
 def test_kernel_agrees_with_reference_integration():
     # the compiled kernel and a plain numpy/scipy implementation of the same scheme
-    # (monolithic fsolve per step) agree to 1e-7 of the static wheel load
+    # (monolithic fsolve per step) agree to 1e-7 of the static wheel load; on the whole
+    # length run over (the moving window is tested against it in test_moving_window.py)
     cfg = RunConfig(n_measured=2, margin=4.0, measure_all=True, ramp_length=0.5,
+                    moving_window=False,
                     irregularity=(IrregularityComponent(spectrum="sato", A=5e-7),))
     run = prepare_run(cfg)
     n = 240

@@ -12,6 +12,16 @@ The vehicle starts in static equilibrium with its rear wheel ``margin`` from the
 irregularities are ramped in over the first ``ramp_length`` of travel; the run stops when
 the rear wheel is 3.5a past the last measured fastening. The self-weight of rail and bed
 is not applied: fastening forces are those caused by the vehicle.
+
+Track model (``moving_window``). By default the model is a window of track around the
+vehicle that moves on with it (:class:`railseat.solver.MovingWindow`): it reaches
+2 × the track's static reach × max(1, v / 25 m/s) beyond the end wheels (at least
+``margin``), with an absorbing layer in its outer 30 %, so its cost does not grow with the
+length run over nor with the measured zone. ``moving_window = false`` models the whole
+length run over, as railseat did before 0.4; its ends are only ``margin`` from the
+vehicle at the start and the end of the run, which near them costs up to 3e-4 of the
+wheel load in the contact force at 80 km/h on the paper's track and 1.3e-3 at 120 km/h
+(against a 46 m margin; the window: below 6e-5, tests/test_moving_window.py).
 """
 
 from __future__ import annotations
@@ -40,7 +50,7 @@ from railseat.params import (
     validate,
 )
 from railseat.solver import ContactNotConverged, CoupledSystem, SimulationDiverged
-from railseat.track import build_track
+from railseat.track import build_track, static_reach, with_absorbing_ends
 from railseat.units import QUANTITIES, axle_load_mass, to_si
 from railseat.vehicle import MovingLoads, build_vehicle
 
@@ -122,8 +132,13 @@ class RunConfig(StrictModel):
     measure_all: bool = Field(False, description="store every fastening of the model, not "
                               "only the measurement zone")
     margin: Annotated[float, _q("length", "margin")] = Field(
-        10.0, ge=3, description="rail beyond the vehicle at each end [m]")
+        10.0, ge=3, description="track beyond the vehicle at each end [m]: where the vehicle "
+        "starts; with the moving window, the least track it models beyond the end wheels "
+        "(it sizes itself from the track and speed, usually further)")
     elements_per_bay: int = Field(4, ge=1, le=32, description="rail elements per bay")
+    moving_window: bool = Field(True, description="model only the track around the vehicle "
+                                "(margin beyond each end wheel) and move it along with the "
+                                "vehicle; false: model the whole length run over")
     rail_model: Literal["timoshenko", "rayleigh", "euler"] = Field(
         "timoshenko", description="rail beam: Timoshenko (shear and rotary inertia), Rayleigh "
         "(Euler–Bernoulli bending with rotary inertia) or pure Euler–Bernoulli")
@@ -237,6 +252,7 @@ class TrackModelOptions:
     elements_per_bay: int
     rail_model: str
     margin: float
+    moving_window: bool
 
 
 @dataclass(frozen=True)
@@ -366,28 +382,35 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
     travel = zone_end_x + 3.5 * a - tm.margin
     length = x_lead0 + travel + tm.margin
     n_bays = math.ceil(length / a)
-    model = build_track(track, n_bays=n_bays, elements_per_bay=tm.elements_per_bay,
+    n_model, window = n_bays, None
+    if tm.moving_window:
+        extent = window_extent(track, sc.speed, tm.margin, tm.elements_per_bay, tm.rail_model)
+        n_model, window = _moving_window(track, span, tm.margin, extent)
+    model = build_track(track, n_bays=n_model, elements_per_bay=tm.elements_per_bay,
                         rail_model=tm.rail_model)
+    if window is not None:
+        model = with_absorbing_ends(model, ABSORBING_FRACTION * window.extent, ABSORBING_RATE)
     per = out.output_every
     n_steps = int(math.ceil(travel / sc.speed / so.time_step / per)) * per
     x_wheel0 = x_lead0 + offsets
 
     profile = None
     if sc.irregularity:
-        profile = run_profile(sc.irregularity, model.length, sc.seed)
+        profile = run_profile(sc.irregularity, n_bays * a, sc.seed)
 
     p0 = veh.static_wheel_loads()
-    u0 = model.solve_static(model.load_vector(x_wheel0, p0))
-    dofs, N = model.rail_shape(x_wheel0)
-    stored = np.arange(model.fastening_x.size) if out.measure_all else measured
+    x_model0 = x_wheel0 - (window.start if window is not None else 0.0)  # in the model
+    u0 = model.solve_static(model.load_vector(x_model0, p0))
+    dofs, N = model.rail_shape(x_model0)
+    stored = np.arange(n_bays + 1) if out.measure_all else measured
     system = CoupledSystem.prepare(
         model, veh, dt=so.time_step, speed=sc.speed, x_wheel0=x_wheel0, alpha=so.alpha,
         profile=profile, ramp=sc.ramp_length, measured=stored,
-        contact_profile=sc.contact_profile)
+        contact_profile=sc.contact_profile, window=window)
     if isinstance(veh, MovingLoads):
         uv0 = np.zeros(0)
     else:
-        w0 = model.rail_deflection(u0, x_wheel0)
+        w0 = model.rail_deflection(u0, x_model0)
         eta0 = np.zeros_like(w0) if (profile is None or sc.ramp_length > 0) \
             else profile(x_wheel0)
         uv0 = veh.static_state(w0 + system.G * p0 ** (2 / 3) + eta0)
@@ -396,6 +419,49 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
     system.set_state(*state0)
     return PreparedRun(cfg, track, model, veh, system, profile, measured, stored, x_wheel0,
                        offsets, p0, n_steps, state0)
+
+
+#: Moving window of track (``moving_window = true``): the model reaches beyond the end
+#: wheels WINDOW_REACH_FACTOR × the track's static reach (where a point load's rail
+#: deflection and rail seat loads fall below WINDOW_REACH_TOL of their peaks), lengthened
+#: in proportion to the speed above WINDOW_SPEED_REF (the wake a train leaves and the
+#: waves it sends ahead reach further at speed), never less than ``margin``; the outer
+#: ABSORBING_FRACTION of that reach at each end is an absorbing layer of rate
+#: ABSORBING_RATE (:func:`railseat.track.with_absorbing_ends`). Chosen by the study in
+#: tests/test_moving_window.py: peak rail seat loads and contact forces within 1e-4 of the
+#: wheel load of the whole-track model with 46 m margins (measured ≤ 5e-5) on every track
+#: type at 80 km/h and up to 288 km/h.
+WINDOW_REACH_TOL = 1e-5
+WINDOW_REACH_FACTOR = 2.0
+WINDOW_SPEED_REF = 25.0
+ABSORBING_FRACTION = 0.3
+ABSORBING_RATE = 1500.0
+
+
+def window_extent(track, speed: float, margin: float = 0.0, elements_per_bay: int = 4,
+                  rail_model: str = "timoshenko") -> float:
+    """How far a moving window of track reaches beyond the end wheels [m] (see
+    WINDOW_REACH_FACTOR): 2 × the static reach × max(1, speed / 25 m/s), at least
+    ``margin``. ``speed`` in m/s."""
+    reach = static_reach(track, WINDOW_REACH_TOL, elements_per_bay, rail_model)
+    return max(margin, WINDOW_REACH_FACTOR * reach * max(1.0, speed / WINDOW_SPEED_REF))
+
+
+def _moving_window(track, span: float, margin: float, extent: float):
+    """Bays of a model that moves with the vehicle, and its :class:`MovingWindow`.
+
+    The model reaches at least ``extent`` behind the rear wheel and ahead of the front one
+    (the vehicle starts ``margin`` from the track's origin, so the model may begin behind
+    it); it moves on by one period of the track (one bay; a floating slab's segment) each
+    time the rear wheel is a period further from its left end than at the start."""
+    a = track.fastening.spacing
+    bays = track.period_bays
+    period = bays * a
+    k = max(0, math.ceil((extent - margin) / period - 1e-9))  # periods behind the origin
+    start = -k * period
+    n_win = math.ceil((k * period + margin + span + extent + period) / a - 1e-9)
+    return n_win, S.MovingWindow(period=period, trigger=margin - start + period, bays=bays,
+                                 start=start, start_bays=-k * bays, extent=extent)
 
 
 def simulate(config: RunConfig | None = None, progress: Callable[[float], None] | None = None,
@@ -486,6 +552,7 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
             "dt": cfg.time_step, "speed": cfg.speed, "fastening_spacing": a,
             "n_dof_track": model.n_dof, "n_dof_vehicle": nv, "n_steps": n_steps,
             "newton_iterations_per_step": float(system.stats[0] / max(done, 1)),
+            **_window_attrs(system, model),
             **_contact_attrs(system, x_wheel0, cfg, measured, a),
             "irregularity_band_rms_m": float(profile.info.get("band_rms_m", 0.0))
             if profile else 0.0,
@@ -498,6 +565,16 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
                              {"units": "m or rad", "long_name": "vehicle displacements"})
         ds = ds.assign_coords(dof=("dof", list(veh.names)))
     return ds
+
+
+def _window_attrs(system, model) -> dict:
+    """How the track was modelled: the whole length run over, or a moving window."""
+    w = system.window
+    if w is None:
+        return {"track_model": "whole length run over"}
+    return {"track_model": "moving window", "window_length_m": model.length,
+            "window_extent_m": w.extent, "window_shifts": system.window_shifts,
+            "absorbing_layer_m": ABSORBING_FRACTION * w.extent}
 
 
 def _check_contact_newton(system, x_wheel0, cfg: RunConfig) -> None:

@@ -43,8 +43,8 @@ import scipy.sparse as sp
 
 from railseat.errors import RuntimeFailure
 
-__all__ = ["ContactNotConverged", "CoupledSystem", "SimulationDiverged", "hht_parameters",
-           "integrate_reference"]
+__all__ = ["ContactNotConverged", "CoupledSystem", "MovingWindow", "SimulationDiverged",
+           "hht_parameters", "integrate_reference", "shift_maps"]
 
 
 class SimulationDiverged(RuntimeFailure):
@@ -218,6 +218,17 @@ def _irr(x, s_travel, x0g, dxg, zg, ramp):
 
 
 @numba.njit(cache=True)
+def _shift(x, src, tmp):
+    """x[i] ← x[src[i]] (0 where src[i] < 0), through tmp."""
+    n = x.size
+    for i in range(n):
+        s = src[i]
+        tmp[i] = x[s] if s >= 0 else 0.0
+    for i in range(n):
+        x[i] = tmp[i]
+
+
+@numba.njit(cache=True)
 def _run_chunk(
     n_steps, t0, dt, alpha, beta, gamma,
     # track (permuted ordering)
@@ -230,8 +241,10 @@ def _run_chunk(
     x_wheel0, speed, Gc, moving_loads, p, p_prev_dofs, p_prev_N,
     # irregularity
     x0g, dxg, zg, ramp,
-    # output
-    out_every, kf, cf, meas_rail, meas_base,
+    # moving window of track: state [X0, shifts], period, trigger, DOF maps
+    win, win_period, win_trigger, win_bays, shift_src, shift_dst, x_rear0,
+    # output: global fastening indices, permuted rail / support DOF of each model fastening
+    out_every, kf, cf, meas_g, fast_rail, fast_base,
     out_F, out_P, out_wr, out_zv, out_eta, out_i0, stats, newton_max_iter, step0,
 ):
     n = u.size
@@ -258,12 +271,28 @@ def _run_chunk(
     J = np.empty((nw, nw))
     res = np.empty(nw)
     dp = np.empty(nw)
-    nm = meas_rail.size
+    nm = meas_g.size
+    nf = fast_rail.size
     k_out = out_i0
     c1 = (1 + alpha) * beta * dt * dt
     for step in range(n_steps):
         t1 = t0 + (step + 1) * dt
         s_travel = speed * t1
+        # ---- moving window: when the rear wheel is a period past its trigger, the model
+        # moves one period on (the track is invariant under that translation): the state
+        # of every DOF is taken from its translate one period ahead, the period entering
+        # in front starts at rest, the one behind is dropped
+        if x_rear0 + s_travel - win[0] >= win_trigger:
+            _shift(u, shift_src, tmp)
+            _shift(v, shift_src, tmp)
+            _shift(a, shift_src, tmp)
+            for j in range(nw):
+                for q in range(4):
+                    p_prev_dofs[j, q] = shift_dst[p_prev_dofs[j, q]]
+            win[0] += win_period
+            win[1] += win_bays
+        x_win = win[0]
+        f_shift = int(win[1])
         # ---- track predictor
         for i in range(n):
             ut[i] = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
@@ -281,7 +310,7 @@ def _run_chunk(
         # ---- contact geometry at n+1
         for j in range(nw):
             xj = x_wheel0[j] + s_travel
-            e = _shape(xj, rail_x0, L, phi, Ns[j])
+            e = _shape(xj - x_win, rail_x0, L, phi, Ns[j])
             for q in range(4):
                 dofs[j, q] = perm_inv[2 * e + q]
                 rdofs[j, q] = 2 * e + q
@@ -402,13 +431,18 @@ def _run_chunk(
         # ---- output
         if (step + 1) % out_every == 0:
             for m in range(nm):
-                rel = u[meas_rail[m]]
-                relv = v[meas_rail[m]]
-                if meas_base[m] >= 0:
-                    rel -= u[meas_base[m]]
-                    relv -= v[meas_base[m]]
+                fl = meas_g[m] - f_shift  # the fastening in the model (outside: at rest)
+                if fl < 0 or fl >= nf:
+                    out_F[k_out, m] = 0.0
+                    out_wr[k_out, m] = 0.0
+                    continue
+                rel = u[fast_rail[fl]]
+                relv = v[fast_rail[fl]]
+                if fast_base[fl] >= 0:
+                    rel -= u[fast_base[fl]]
+                    relv -= v[fast_base[fl]]
                 out_F[k_out, m] = kf * rel + cf * relv
-                out_wr[k_out, m] = u[meas_rail[m]]
+                out_wr[k_out, m] = u[fast_rail[fl]]
             for j in range(nw):
                 out_P[k_out, j] = p[j]
                 out_eta[k_out, j] = eta[j]
@@ -537,6 +571,68 @@ def _fill_periodic(env, rail_perm, n, W, period, Xw) -> tuple[float, int, bool]:
     return worst, q + exact.size + check.size, True
 
 
+@dataclass(frozen=True)
+class MovingWindow:
+    """A model of a length of track that moves along with the vehicle.
+
+    The track is linear and invariant under a translation by its period (one bay; a floating
+    slab's segment), so a model of the track around the vehicle can follow it: when the
+    rear wheel is ``trigger`` from the model's left end, the state of every DOF is taken
+    from its translate one period ahead (:func:`shift_maps`), the period that enters in
+    front starts at rest and the one behind is dropped. The matrices, their factor and the
+    influence windows stay as they are. The model must reach far enough beyond the wheels
+    at both ends that the track there is at rest to the stated tolerance (a margin as long
+    as the whole-track model's).
+
+    period : shift length [m] (``bays`` · a); trigger : rear-wheel position in the model
+    at which it moves on [m]; bays : fastening bays per shift; start : position of the
+    model's left end on the track at t = 0 [m] (a whole number of periods, ≤ 0: the model
+    may reach behind the track's origin); start_bays : the same in bays; extent : how far
+    the model reaches beyond the end wheels [m] (at least).
+    """
+
+    period: float
+    trigger: float
+    bays: int
+    start: float = 0.0
+    start_bays: int = 0
+    extent: float = 0.0
+
+
+def shift_maps(track_model, perm_inv, bays: int) -> tuple[np.ndarray, np.ndarray]:
+    """DOF maps of a translation by ``bays`` fastening bays, in the kernel's DOF order.
+
+    ``src[i]`` is the DOF one translation ahead of DOF i (same layer, same position within
+    the period, same rank among the DOFs at that point: w before θ, a joint's two slab
+    ends), −1 where there is none (the front end); ``dst`` is its inverse (−1 at the rear
+    end). A DOF's translate is found by its position on the grid that
+    :func:`track_dof_order` uses, so the maps are exact on a periodic track.
+    """
+    key = np.round(track_model.dof_x / track_model.element_length * 1e6).astype(np.int64)
+    step = int(round(bays * track_model.elements_per_bay * 1e6))
+    layer = np.asarray(track_model.dof_layer, np.int64)
+    n = key.size
+    order = np.lexsort((np.arange(n), layer, key))  # rank of a DOF among its (x, layer)
+    group = np.r_[True, (np.diff(key[order]) != 0) | (np.diff(layer[order]) != 0)]
+    start = np.maximum.accumulate(np.where(group, np.arange(n), 0))
+    rank = np.empty(n, np.int64)
+    rank[order] = np.arange(n) - start
+    code = (key * 8 + layer) * 16 + rank
+    if layer.max() >= 8 or rank.max() >= 16:
+        raise ValueError("shift_maps: more layers or DOFs at one point than its code holds")
+    srt = np.argsort(code)
+    want = code + step * 128
+    pos = np.clip(np.searchsorted(code[srt], want), 0, n - 1)
+    hit = code[srt][pos] == want
+    src_orig = np.where(hit, srt[pos], -1)  # original index, original numbering
+    src = np.full(n, -1, np.int64)
+    src[perm_inv] = np.where(src_orig >= 0, perm_inv[np.maximum(src_orig, 0)], -1)
+    dst = np.full(n, -1, np.int64)
+    ok = src >= 0
+    dst[src[ok]] = np.flatnonzero(ok)
+    return src, dst
+
+
 @dataclass
 class CoupledSystem:
     """Everything the kernel needs, prepared once from the track and vehicle models.
@@ -576,13 +672,25 @@ class CoupledSystem:
     ramp: float
     kf: float
     cf: float
-    meas_rail: np.ndarray
-    meas_base: np.ndarray
+    measured: np.ndarray
+    fast_rail: np.ndarray
+    fast_base: np.ndarray
+    window: MovingWindow | None = None
+    shift_src: np.ndarray | None = None
+    shift_dst: np.ndarray | None = None
 
     @classmethod
     def prepare(cls, track_model, vehicle, *, dt: float, speed: float, x_wheel0, alpha=-0.05,
                 profile=None, ramp: float = 0.0, measured: np.ndarray | None = None,
-                contact_profile: str = "conical") -> CoupledSystem:
+                contact_profile: str = "conical",
+                window: MovingWindow | None = None) -> CoupledSystem:
+        """The kernel system of ``track_model`` and ``vehicle``.
+
+        ``measured``: the fastenings whose forces are stored, as indices along the track
+        run over (fastening k at x = k·a); default every fastening of the model.
+        ``window``: the model is a moving window of that track (:class:`MovingWindow`);
+        default None, the model is the whole track.
+        """
         from railseat.contact import hertz_constant
         from railseat.vehicle import MovingLoads
 
@@ -622,11 +730,14 @@ class CoupledSystem:
             G = np.array([hertz_constant(r, contact_profile) for r in vehicle.wheel_radius])
         if measured is None:
             measured = np.arange(track_model.fastening_x.size)
-        meas_rail = perm_inv[track_model.fastening_rail_dof[measured]]
+        fast_rail = perm_inv[track_model.fastening_rail_dof]
         if track_model.rigid_base:
-            meas_base = np.full(measured.size, -1, dtype=np.int64)
+            fast_base = np.full(fast_rail.size, -1, dtype=np.int64)
         else:
-            meas_base = perm_inv[track_model.fastening_base_dof[measured]]
+            fast_base = perm_inv[track_model.fastening_base_dof]
+        src = dst = None
+        if window is not None:
+            src, dst = shift_maps(track_model, perm_inv, window.bays)
         f = track_model.track.fastening
         prof_z = np.zeros(0) if profile is None else np.asarray(profile.z, float)
         system = cls(
@@ -638,7 +749,8 @@ class CoupledSystem:
             profile_x0=0.0 if profile is None else profile.x0,
             profile_dx=1.0 if profile is None else profile.dx, profile_z=prof_z,
             ramp=float(ramp), kf=f.stiffness, cf=f.damping,
-            meas_rail=meas_rail.astype(np.int64), meas_base=meas_base.astype(np.int64),
+            measured=np.asarray(measured, np.int64), fast_rail=fast_rail.astype(np.int64),
+            fast_base=fast_base.astype(np.int64), window=window, shift_src=src, shift_dst=dst,
         )
         system._env = env  # the envelope layouts, built once
         return system
@@ -658,6 +770,10 @@ class CoupledSystem:
         self.stats[[STAT_FIRST_NOT_CONVERGED, STAT_FIRST_LOST_CONTACT]] = -1
         self.newton_max_iter = NEWTON_MAX_ITER
         self.steps_done = 0
+        # the moving window: [position of the model's left end [m], index of the track
+        # fastening that is the model's fastening 0]
+        w = self.window
+        self.win = np.zeros(2) if w is None else np.array([w.start, float(w.start_bays)])
         # kernel layouts: K and C on one CSR pattern (pattern of K + C), banded factor
         pattern = (abs(self.K) + abs(self.C)).tocsr()
         pattern.sort_indices()
@@ -668,6 +784,26 @@ class CoupledSystem:
         self._Ki, self._Kp = cols.astype(np.int64), pattern.indptr.astype(np.int64)
         if not hasattr(self, "_env"):
             self._env = envelope_arrays(self.ab)
+
+    def _window_args(self) -> tuple:
+        w = self.window
+        none = np.zeros(0, dtype=np.int64)
+        if w is None:
+            return 0.0, np.inf, 0, none, none, float(np.min(self.x_wheel0))
+        return (w.period, w.trigger, w.bays, self.shift_src, self.shift_dst,
+                float(np.min(self.x_wheel0)))
+
+    @property
+    def window_offset(self) -> float:
+        """Position of the model's left end on the track run over [m] (0 without a
+        moving window)."""
+        return float(self.win[0])
+
+    @property
+    def window_shifts(self) -> int:
+        """How many times the moving window has moved on (0 without one)."""
+        w = self.window
+        return 0 if w is None else int(round((self.win[1] - w.start_bays) / w.bays))
 
     def track_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(u, v, a) in the original DOF order."""
@@ -684,7 +820,8 @@ class CoupledSystem:
             self.u_v, self.v_v, self.a_v,
             self.x_wheel0, self.speed, self.G, self.moving_loads, self.p, self.p_dofs, self.p_N,
             self.profile_x0, self.profile_dx, self.profile_z, self.ramp,
-            int(out_every), self.kf, self.cf, self.meas_rail, self.meas_base,
+            self.win, *self._window_args(),
+            int(out_every), self.kf, self.cf, self.measured, self.fast_rail, self.fast_base,
             outputs["F"], outputs["P"], outputs["wr"], outputs["zv"], outputs["eta"],
             int(i0), self.stats, int(self.newton_max_iter), int(self.steps_done),
         )

@@ -38,6 +38,7 @@ J. Sound Vib. 270:673–683, 2004.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -47,8 +48,8 @@ import scipy.sparse as sp
 from railseat.params import Track
 
 __all__ = [
-    "RAIL_MODELS", "TrackModel", "build_track", "euler_element", "timoshenko_element",
-    "timoshenko_shape",
+    "RAIL_MODELS", "TrackModel", "build_track", "euler_element", "static_reach",
+    "timoshenko_element", "timoshenko_shape", "with_absorbing_ends",
 ]
 
 #: Rail beam theories of :func:`build_track`.
@@ -189,9 +190,7 @@ class TrackModel:
     def period_bays(self) -> int:
         """Bays per period of the track along x (1; a floating slab's segment length in
         bays)."""
-        if self.track.base == "floating-slab":
-            return int(round(self.track.slab.segment_length / self.spacing))
-        return 1
+        return self.track.period_bays
 
     @property
     def element_length(self) -> float:
@@ -281,6 +280,55 @@ class TrackModel:
         """Static displacements K u = F for one or several load vectors (columns)."""
         F = np.asarray(F, dtype=float)
         return self.factorized_stiffness().solve(F)
+
+
+def static_reach(track: Track, tol: float = 1e-5, elements_per_bay: int = 4,
+                 rail_model: str = "timoshenko") -> float:
+    """Distance [m] from a static point load beyond which the rail deflection and the rail
+    seat loads stay below ``tol`` of their largest values.
+
+    Computed on a model long enough that its ends do not matter (lengthened until the
+    reach is under a third of its half length): a measure of how far along the track the
+    load is felt, used to size a moving window of track (:mod:`railseat.solver`).
+    """
+    n_bays = 120
+    a = track.fastening.spacing
+    while True:
+        m = build_track(track, n_bays=n_bays, elements_per_bay=elements_per_bay,
+                        rail_model=rail_model)
+        xc = (n_bays // 2 + 0.5) * a  # mid-bay, the case of the widest basin
+        u = m.solve_static(m.load_vector([xc], [1.0]))
+        reach = 0.0
+        for q in (np.abs(u[m.fastening_rail_dof]), np.abs(m.fastening_forces(u))):
+            far = np.abs(m.fastening_x - xc)[q > tol * q.max()]
+            reach = max(reach, float(far.max()))
+        if reach < m.length / 6 or n_bays > 4000:
+            return reach + a / 2
+        n_bays *= 2
+
+
+def with_absorbing_ends(model: TrackModel, length: float, rate: float) -> TrackModel:
+    """The model with an absorbing layer of ``length`` [m] at each end.
+
+    Caughey absorbing layer method (Semblat, Lenti & Gandomzadeh 2011, IJNME 85:1543): a
+    mass-proportional damping C_a = D M D, D = diag(√η(x)), graded from zero at the inner
+    edge of each layer to ``rate`` [1/s] at the model's end as η = rate·s², s the depth
+    into the layer over its length. Mass-proportional, so every layer of the track (rail,
+    support, ballast) decays at the same rate η/2; graded, so waves enter it with little
+    reflection and die out in it instead of coming back from the cut ends. Static
+    deflections are unchanged (no stiffness is added); so are the matrices outside the
+    layers.
+    """
+    if not 0 < length < model.length / 2:
+        raise ValueError(f"absorbing layer length must be in (0, {model.length / 2:g}) m, "
+                         f"got {length:g} m")
+    x0, x1 = model.rail_x[0], model.rail_x[-1]
+    depth = np.maximum(length - (model.dof_x - x0), length - (x1 - model.dof_x)) / length
+    eta = rate * np.clip(depth, 0.0, None) ** 2
+    D = sp.diags(np.sqrt(eta))
+    C = (model.C + D @ model.M @ D).tocsr()
+    C.eliminate_zeros()
+    return dataclasses.replace(model, C=C, _cache={})
 
 
 def _rayleigh(zeta: float, f1: float, f2: float) -> tuple[float, float]:

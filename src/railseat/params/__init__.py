@@ -330,6 +330,14 @@ class Track(ParameterSet):
         "subsoil")``)."""
         return ("fastening", *_BASE_TABLES[self.base])
 
+    @property
+    def period_bays(self) -> int:
+        """Fastening bays per period of the track along x: 1, a floating slab's segment
+        length in bays."""
+        if self.base == "floating-slab":
+            return int(round(self.slab.segment_length / self.fastening.spacing))
+        return 1
+
     def with_(self, **changes) -> Track:
         """A copy with nested changes, e.g. ``track.with_(fastening={"stiffness": 3e7})``."""
         data = self.model_dump()
