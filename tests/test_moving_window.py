@@ -24,7 +24,8 @@ from railseat.solver import shift_maps, track_dof_order
 from railseat.track import build_track, static_reach, with_absorbing_ends
 
 REF_MARGIN = 46.0  # 10 m + 36 m: a whole number of bays (0.6 m) and of slab segments (3.6 m)
-TOL = 1e-4
+TOL = 1e-4  # the issue's
+DOCUMENTED = 6e-5  # what railseat.simulation's docstring states (measured ≤ 1.1e-5)
 
 
 def _pair(monkeypatch, **run):
@@ -72,7 +73,7 @@ def test_window_equals_the_whole_track_model(monkeypatch, run):
         np.testing.assert_allclose(win.irregularity, ref.irregularity, atol=1e-12)
         assert float(np.abs(win.irregularity).max()) > 1e-4
     dP, dF = _errors(win, ref)
-    assert dP < TOL and dF < TOL
+    assert dP < DOCUMENTED < TOL and dF < DOCUMENTED
     # and the measured fastenings are the same ones at the same places
     np.testing.assert_allclose(win.fastening_x.values, ref.fastening_x.values - 36.0, atol=1e-9)
 
@@ -113,6 +114,24 @@ def test_shift_maps_translate_the_track_onto_itself(track):
                                    Ap[np.ix_(inner, inner)], rtol=0,
                                    atol=1e-12 * np.abs(Ap).max())
         assert np.abs(Ap[inner]).sum() > 0
+
+
+def test_the_window_always_reaches_its_extent_beyond_the_end_wheels():
+    """Step by step through a run: the model reaches at least the window's extent behind
+    the rear wheel and ahead of the front one, and it has moved on once per period."""
+    run = prepare_run(RunConfig(n_measured=2, irregularity=(), chunk_steps=10))
+    sysm, w = run.system, run.system.window
+    n = 400
+    out = {"F": np.zeros((n, run.stored.size)), "P": np.zeros((n, 4)),
+           "wr": np.zeros((n, run.stored.size)), "zv": np.zeros((n, 10)),
+           "eta": np.zeros((n, 4))}
+    for i in range(n):
+        sysm.run(1, 1, out, i)
+        x = run.x_wheel0 + sysm.speed * sysm.t - sysm.window_offset  # wheels in the model
+        assert x.min() >= w.extent - 1e-9
+        assert run.model.length - x.max() >= w.extent - 1e-9
+    travel = sysm.speed * sysm.t
+    assert sysm.window_shifts == int(travel / w.period)
 
 
 def test_a_long_measured_zone_costs_no_more_track():
