@@ -295,10 +295,12 @@ def test_influence_windows_from_periodicity_equal_exact_solves(track):
     env = S.envelope_arrays(sysm.ab)
     n, rail = sysm.ab.shape[1], sysm.perm_inv[:sysm.n_rail_dof]
     every, per = {}, {}
-    exact, W0 = S._influence_windows(env, rail, n, period=None, stats=every)
+    exact, row0, W0 = S._influence_windows(env, rail, n, period=None, stats=every)
     q = 2 * pr.model.elements_per_bay * pr.model.period_bays
-    periodic, W1 = S._influence_windows(env, rail, n, period=q, stats=per)
-    assert W0 == W1
+    table, row, W1 = S._influence_windows(env, rail, n, period=q, stats=per)
+    assert W0 == W1 and np.array_equal(row0, np.arange(rail.size))
+    exact, periodic = exact[row0], table[row]
+    assert table.shape[0] < rail.size / 2  # translates share their row
     np.testing.assert_allclose(periodic, exact, rtol=0, atol=1e-12 * np.abs(exact).max())
     # and the shortcut was taken: far fewer solves than one per rail DOF
     assert every == {"solved_columns": rail.size, "translated": False}

@@ -85,17 +85,36 @@ _FAST = {"reassoc", "contract"}
 
 
 @numba.njit(cache=True, fastmath=_FAST)
-def _csr_matvec2(Kd, Cd, indices, indptr, x, y, out):
-    """out = K x + C y for two matrices stored on the same CSR pattern."""
-    n = indptr.size - 1
+def _band_matvec2(Kb, Cb, x, y, out):
+    """out = K x + C y for two symmetric matrices in upper diagonal storage,
+    Kb[d, i] = K[i, i + d].
+
+    Diagonal by diagonal, so that every inner loop is a contiguous, branch-free sweep the
+    compiler vectorises (about twice as fast as a CSR loop on these matrices, whose band is
+    about a quarter full: the zeros cost less than the indirect indexing)."""
+    u1, n = Kb.shape
     for i in range(n):
-        s = 0.0
-        s2 = 0.0
-        for k in range(indptr[i], indptr[i + 1]):
-            j = indices[k]
-            s += Kd[k] * x[j]
-            s2 += Cd[k] * y[j]
-        out[i] = s + s2
+        out[i] = Kb[0, i] * x[i] + Cb[0, i] * y[i]
+    for d in range(1, u1):
+        for i in range(n - d):
+            out[i] += Kb[d, i] * x[i + d] + Cb[d, i] * y[i + d]
+        for i in range(n - d):
+            out[i + d] += Kb[d, i] * x[i] + Cb[d, i] * y[i]
+
+
+def upper_diagonals(A, u: int) -> np.ndarray:
+    """Upper diagonal storage B[d, i] = A[i, i + d], d = 0 … u, of a symmetric matrix
+    (refused if it is not symmetric or reaches beyond u)."""
+    A = sp.coo_matrix(A)
+    if A.nnz and int(np.max(np.abs(A.row - A.col))) > u:
+        raise ValueError("matrix reaches beyond its band")
+    asym = abs(A - A.T).max() if A.nnz else 0.0
+    if asym > 1e-12 * max(abs(A).max(), 1e-300):
+        raise ValueError(f"matrix is not symmetric (|A − Aᵀ| up to {asym:.3g})")
+    B = np.zeros((u + 1, A.shape[0]))
+    m = A.col >= A.row
+    np.add.at(B, (A.col[m] - A.row[m], A.row[m]), A.data[m])
+    return B
 
 
 @numba.njit(cache=True, fastmath=_FAST)
@@ -106,21 +125,34 @@ def _env_solve(cval, cptr, cfirst, rval, rptr, rlast, b, x):
     row i holds columns i … rlast[i] in rval[rptr[i]:rptr[i+1]] (diagonal first). The
     diagonal entries are stored as their reciprocals (a multiply instead of a divide on
     the sweeps' critical path).
-    Forward and backward sweeps read contiguous memory and only the envelope.
+    Forward and backward sweeps read contiguous memory and only the envelope. Each sweep is
+    a chain (x[j] needs x[j − 1]): the newest value is kept in a register (``prev``) and its
+    term subtracted last, so that the sum over the older ones does not wait for it to be
+    stored and loaded again (1.5× faster than one loop over the whole column here).
     """
     n = b.size
+    prev = 0.0
     for j in range(n):
+        c0 = cfirst[j]
+        base = cptr[j] - c0
         s = b[j]
-        base = cptr[j] - cfirst[j]
-        for i in range(cfirst[j], j):
+        for i in range(c0, j - 1):
             s -= cval[base + i] * x[i]
-        x[j] = s * cval[cptr[j + 1] - 1]
+        if c0 <= j - 1:
+            s -= cval[base + j - 1] * prev
+        prev = s * cval[cptr[j + 1] - 1]
+        x[j] = prev
+    prev = 0.0
     for i in range(n - 1, -1, -1):
         s = x[i]
         base = rptr[i] - i
-        for k in range(i + 1, rlast[i] + 1):
+        r1 = rlast[i]
+        for k in range(i + 2, r1 + 1):
             s -= rval[base + k] * x[k]
-        x[i] = s * rval[rptr[i]]
+        if r1 >= i + 1:
+            s -= rval[base + i + 1] * prev
+        prev = s * rval[rptr[i]]
+        x[i] = prev
 
 
 def envelope_arrays(ab: np.ndarray):
@@ -232,7 +264,7 @@ def _shift(x, src, tmp):
 def _run_chunk(
     n_steps, t0, dt, alpha, beta, gamma,
     # track (permuted ordering)
-    Kd, Cd, Ki, Kp, cval, cptr, cfirst, rval, rptr, rlast, perm_inv, Xw, W,
+    Kb, Cb, cval, cptr, cfirst, rval, rptr, rlast, perm_inv, Xw, Xrow, W,
     rail_x0, L, phi,
     u, v, a,
     # vehicle
@@ -299,7 +331,7 @@ def _run_chunk(
             vt[i] = v[i] + dt * (1 - gamma) * a[i]
             tmp[i] = (1 + alpha) * ut[i] - alpha * u[i]
             tmp2[i] = (1 + alpha) * vt[i] - alpha * v[i]
-        _csr_matvec2(Kd, Cd, Ki, Kp, tmp, tmp2, rhs)
+        _band_matvec2(Kb, Cb, tmp, tmp2, rhs)
         for i in range(n):
             rhs[i] = -rhs[i]
         # −α F_n (previous contact forces on the rail)
@@ -352,7 +384,7 @@ def _run_chunk(
                             # windowed column of rdofs[k, r]
                             off = dofs[j, q] - dofs[k, r] + W
                             if 0 <= off <= 2 * W:
-                                fr += Ns[j, q] * Xw[rdofs[k, r], off] * Ns[k, r]
+                                fr += Ns[j, q] * Xw[Xrow[rdofs[k, r]], off] * Ns[k, r]
                     Phi[j, k] = c1 * (fr + Sv_inv[wd, wheel_dof[k]])
             # Newton on p − P(δ* − Φp) = 0
             converged = False
@@ -412,13 +444,11 @@ def _run_chunk(
         # influence columns of the rail DOFs (exact to the window tolerance)
         for j in range(nw):
             for q in range(4):
-                c = rdofs[j, q]
+                xr = Xrow[rdofs[j, q]]
                 f = (1 + alpha) * p[j] * Ns[j, q]
                 i0 = dofs[j, q] - W
-                for k in range(2 * W + 1):
-                    i = i0 + k
-                    if 0 <= i < n:
-                        a0[i] += f * Xw[c, k]
+                for k in range(max(0, -i0), min(2 * W + 1, n - i0)):
+                    a0[i0 + k] += f * Xw[xr, k]
         for i in range(n):
             ai = a0[i]
             a[i] = ai
@@ -500,8 +530,12 @@ def _influence_windows(env, rail_perm, n, period: int | None = None,
                        stats: dict | None = None):
     """Columns of S⁻¹ for every rail DOF, truncated to a window of ±W permuted indices.
 
-    Returns (Xw, W) with Xw[c, k] = S⁻¹[rail_perm[c] − W + k, rail_perm[c]]; W is grown
-    until every dropped entry is below WINDOW_TOL × its column maximum.
+    Returns (Xw, row, W): the window of rail DOF c is the table row ``Xw[row[c]]``,
+    Xw[row[c], k] = S⁻¹[rail_perm[c] − W + k, rail_perm[c]]; W is grown until every dropped
+    entry is below WINDOW_TOL × its column maximum. Columns that are translates of one
+    another share a row, so the table the kernel reads each step stays small (one period
+    of columns and those near the ends: cache-resident, where one row per rail DOF of a
+    train-length model is megabytes).
 
     ``period``: rail DOFs per period of the track (2 × elements per bay × bays per period),
     or None. The track is periodic along x, so away from its ends a column is the column
@@ -524,24 +558,25 @@ def _influence_windows(env, rail_perm, n, period: int | None = None,
         radius = max(radius, int(np.max(np.abs(big - n))))
     W = min(int(1.2 * radius) + 4, n)
     while True:
-        Xw = np.zeros((rail_perm.size, 2 * W + 1))
-        worst, solved, translated = _fill_periodic(env, rail_perm, n, W, period, Xw)
+        Xw, row, worst, solved, translated = _fill_periodic(env, rail_perm, n, W, period)
         if worst <= WINDOW_TOL or 2 * W + 1 >= n:
             if stats is not None:
                 stats.update(solved_columns=solved, translated=translated)
-            return Xw, W
+            return Xw, row, W
         W = int(W * 1.5)
 
 
-def _fill_periodic(env, rail_perm, n, W, period, Xw) -> tuple[float, int, bool]:
-    """Fill Xw (see :func:`_influence_windows`); returns the largest dropped entry, the
-    number of columns solved and whether the periodic translation was used."""
+def _fill_periodic(env, rail_perm, n, W, period):
+    """The windows (see :func:`_influence_windows`): (table, row of each rail DOF, the
+    largest dropped entry, the number of columns solved, whether the periodic translation
+    was used)."""
     perm = rail_perm.astype(np.int64)
     nr = perm.size
     q = period or 0
 
     def solve_all():
-        return _fill_windows(*env, perm, W, Xw), nr, False
+        Xw = np.zeros((nr, 2 * W + 1))
+        return Xw, np.arange(nr, dtype=np.int64), _fill_windows(*env, perm, W, Xw), nr, False
 
     if q <= 0 or nr < 4 * q:
         return solve_all()
@@ -552,23 +587,25 @@ def _fill_periodic(env, rail_perm, n, W, period, Xw) -> tuple[float, int, bool]:
     interior = (perm >= margin) & (perm <= n - 1 - margin)
     if not shift_ok or not interior[c0:c0 + q].all():
         return solve_all()
-    ref = np.zeros((q, 2 * W + 1))
-    worst = _fill_windows(*env, perm[c0:c0 + q], W, ref)
-    c = np.flatnonzero(interior)
-    Xw[c] = ref[(c - c0) % q]
     exact = np.flatnonzero(~interior)  # near the ends: solved
+    Xw = np.zeros((q + exact.size, 2 * W + 1))
+    worst = _fill_windows(*env, perm[c0:c0 + q], W, Xw[:q])
+    c = np.flatnonzero(interior)
+    row = np.empty(nr, dtype=np.int64)
+    row[c] = (c - c0) % q
     if exact.size:
         sub = np.zeros((exact.size, 2 * W + 1))
         worst = max(worst, _fill_windows(*env, perm[exact], W, sub))
-        Xw[exact] = sub
+        Xw[q:] = sub
+        row[exact] = q + np.arange(exact.size)
     # check the translation on a few interior columns away from the reference period
     check = c[np.linspace(0, c.size - 1, 4).astype(int)]
     test = np.zeros((check.size, 2 * W + 1))
     _fill_windows(*env, perm[check], W, test)
     scale = np.abs(test).max(axis=1, keepdims=True)
-    if np.any(np.abs(test - Xw[check]) > 1e-11 * scale):
+    if np.any(np.abs(test - Xw[row[check]]) > 1e-11 * scale):
         return solve_all()
-    return worst, q + exact.size + check.size, True
+    return Xw, row, worst, q + exact.size + check.size, True
 
 
 @dataclass(frozen=True)
@@ -651,6 +688,7 @@ class CoupledSystem:
     perm: np.ndarray
     perm_inv: np.ndarray
     Xw: np.ndarray
+    Xrow: np.ndarray
     W: int
     rail_x0: float
     L: float
@@ -711,7 +749,7 @@ class CoupledSystem:
         ab = sla.cholesky_banded(ab_full, lower=False)
         n_rail = 2 * track_model.rail_x.size
         env = envelope_arrays(ab)
-        Xw, W = _influence_windows(env, perm_inv[:n_rail], n,
+        Xw, Xrow, W = _influence_windows(env, perm_inv[:n_rail], n,
                                    period=2 * track_model.elements_per_bay
                                    * track_model.period_bays)
         moving = isinstance(vehicle, MovingLoads)
@@ -742,7 +780,7 @@ class CoupledSystem:
         prof_z = np.zeros(0) if profile is None else np.asarray(profile.z, float)
         system = cls(
             dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=Kp, C=Cp, M=Mp, ab=ab, perm=perm,
-            perm_inv=perm_inv, Xw=Xw, W=W, rail_x0=float(track_model.rail_x[0]),
+            perm_inv=perm_inv, Xw=Xw, Xrow=Xrow, W=W, rail_x0=float(track_model.rail_x[0]),
             L=track_model.element_length, phi=track_model.phi, n_rail_dof=n_rail,
             Kv=Kv, Cv=Cv, Sv_inv=Sv_inv, gv=gv, wheel_dof=wheel_dof, moving_loads=moving,
             G=G, x_wheel0=np.asarray(x_wheel0, float), speed=float(speed),
@@ -774,14 +812,9 @@ class CoupledSystem:
         # fastening that is the model's fastening 0]
         w = self.window
         self.win = np.zeros(2) if w is None else np.array([w.start, float(w.start_bays)])
-        # kernel layouts: K and C on one CSR pattern (pattern of K + C), banded factor
-        pattern = (abs(self.K) + abs(self.C)).tocsr()
-        pattern.sort_indices()
-        rows = np.repeat(np.arange(pattern.shape[0]), np.diff(pattern.indptr))
-        cols = pattern.indices
-        self._Kd = np.asarray(self.K[rows, cols]).ravel()
-        self._Cd = np.asarray(self.C[rows, cols]).ravel()
-        self._Ki, self._Kp = cols.astype(np.int64), pattern.indptr.astype(np.int64)
+        # kernel layouts: K and C in upper diagonal storage, the factor's envelope
+        u = self.ab.shape[0] - 1
+        self._Kb, self._Cb = upper_diagonals(self.K, u), upper_diagonals(self.C, u)
         if not hasattr(self, "_env"):
             self._env = envelope_arrays(self.ab)
 
@@ -813,7 +846,7 @@ class CoupledSystem:
         """Advance n_steps; write every out_every-th step into ``outputs`` from row i0."""
         k = _run_chunk(
             int(n_steps), self.t, self.dt, self.alpha, self.beta, self.gamma,
-            self._Kd, self._Cd, self._Ki, self._Kp, *self._env, self.perm_inv, self.Xw, self.W,
+            self._Kb, self._Cb, *self._env, self.perm_inv, self.Xw, self.Xrow, self.W,
             self.rail_x0, self.L, self.phi,
             self.u, self.v, self.a,
             self.Kv, self.Cv, self.Sv_inv, self.gv, self.wheel_dof,
