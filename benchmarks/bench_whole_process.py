@@ -14,7 +14,8 @@ result, not the absolute times (this machine is shared and noisy). Figures:
 - in-process figures of ``railseat bench --json`` (one car, 6-car train: real-time factor);
 - ``railseat reproduce liu2021`` on 1 and 2 workers, each from an empty folder.
 
-Each figure is the minimum over ``--repeats`` runs.
+Each figure is the best over ``--repeats`` interleaved passes (this tree, the baseline, this
+tree, …): the least time, the largest real-time factor.
 """
 
 from __future__ import annotations
@@ -86,9 +87,19 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
     here = str(Path(__file__).resolve().parents[1] / "src")
-    res = {"this tree": measure(here, args.repeats)}
+    trees = {"this tree": here}
     if args.baseline_src:
-        res["baseline"] = measure(args.baseline_src, args.repeats)
+        trees["baseline"] = args.baseline_src
+    # interleaved: one pass of every figure for each tree in turn, repeated, the minimum
+    # kept (a busy spell of the shared machine then hits both trees alike)
+    res: dict = {name: {} for name in trees}
+    for _ in range(args.repeats):
+        for name, src in trees.items():
+            for k, v in measure(src, 1).items():
+                best = res[name].get(k)
+                res[name][k] = v if best is None else (min(best, v) if k.endswith("_s")
+                                                       else max(best, v))
+    if args.baseline_src:
         res["ratio baseline / this tree (> 1: faster now)"] = {
             k: (res["baseline"][k] / v if k.endswith("_s") else v / res["baseline"][k])
             for k, v in res["this tree"].items() if k in res["baseline"]}

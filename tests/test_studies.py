@@ -160,10 +160,20 @@ def test_rsl_history_single_wheel_and_superposition():
 
 
 @pytest.mark.slow
-def test_reproduce_quick(tmp_path):
+def test_reproduce_quick(tmp_path, monkeypatch):
+    import railseat.study.runner as runner
     from railseat.cases.liu2021_report import write_report
 
+    pools = []
+    made = runner.executor
+
+    def counted(*args, **kwargs):
+        pools.append(args)
+        return made(*args, **kwargs)
+
+    monkeypatch.setattr(runner, "executor", counted)
     res = liu2021.reproduce(tmp_path, quick=True, workers=2)
+    assert len(pools) == 1  # one pool (started once) served both studies
     assert not (tmp_path / "report.md").exists()  # computation writes no report text
     text = write_report(res).read_text()
     assert "Table 5" in text and "eq" in text

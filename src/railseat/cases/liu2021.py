@@ -18,6 +18,7 @@ doi:10.1155/2021/5530474, §4, Tables 3–5, eqs. (7)–(8), Fig. 11(a).
 
 from __future__ import annotations
 
+import os
 import tomllib
 from importlib.resources import files
 from pathlib import Path
@@ -252,18 +253,24 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     """
     from railseat.simulation import RunConfig
     from railseat.studies import design_study, sensitivity_study
+    from railseat.study.runner import executor, warm_worker
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     base = RunConfig(n_measured=4) if quick else RunConfig(n_measured=40)
-    runner = {"kind": kind, "workers": workers, "scheduler": scheduler, "progress": progress}
     stage = getattr(progress, "stage", None)
-    ver = verification(outdir / "verification")
-    if stage:
-        stage("sensitivity runs (Table 3)")
-    sens = sensitivity_study(base, outdir / "sensitivity", **runner)
-    if stage:
-        stage("orthogonal-test runs (Table 5)")
-    des = design_study(base, outdir / "design", **runner)
+    # one pool for both studies, started (and its workers warmed) while the verification
+    # runs here: the workers' start-up is paid once and overlaps other work
+    with executor(kind, workers, scheduler) as ex:
+        for _ in range(workers or os.cpu_count() or 1):
+            ex.submit(warm_worker)
+        runner = {"progress": progress, "executor_override": ex}
+        ver = verification(outdir / "verification")
+        if stage:
+            stage("sensitivity runs (Table 3)")
+        sens = sensitivity_study(base, outdir / "sensitivity", **runner)
+        if stage:
+            stage("orthogonal-test runs (Table 5)")
+        des = design_study(base, outdir / "design", **runner)
     return {"verification": ver, "sensitivity": sens, "design": des, "base": base,
             "quick": quick, "outdir": outdir}

@@ -178,6 +178,18 @@ def _run_one(config_json: str, path: str, method: str) -> dict:
     return summary
 
 
+def warm_worker() -> float:
+    """Load what a run needs (the simulation and LSR modules, numba's compiled kernels) in a
+    worker before its first run; returns the seconds it took. Submit one per worker when a
+    pool is started ahead of its studies, so that start-up overlaps other work."""
+    t0 = time.perf_counter()
+    from railseat.lsr.extract import extract_lsr  # noqa: F401  (imported for its cost)
+    from railseat.simulation import RunConfig, simulate
+
+    simulate(RunConfig(n_measured=1, margin=3.0, irregularity=(), moving_window=False))
+    return time.perf_counter() - t0
+
+
 def _worker_init(parent: int) -> None:
     """Worker processes end when the runner is gone (killed with SIGKILL, say): a daemon
     thread polls the parent's process id."""
