@@ -121,6 +121,27 @@ MUTATIONS = {
     "ramp_shape": (
         "src/railseat/solver.py", "z *= 0.5 * (1 - np.cos(np.pi * s_travel / ramp))",
         "z *= 1.0", "irregularity ramp-in removed in the kernel"),
+    "window_velocity_shift": (
+        "src/railseat/solver.py", "            _shift(v, shift_src, tmp)", "            pass",
+        "moving window: velocities not carried over at a shift"),
+    "window_contact_dofs": (
+        "src/railseat/solver.py",
+        "                    p_prev_dofs[j, q] = shift_dst[p_prev_dofs[j, q]]",
+        "                    pass", "moving window: last step's contact DOFs not moved"),
+    "window_reach": (
+        "src/railseat/simulation.py", "WINDOW_REACH_FACTOR = 2.0", "WINDOW_REACH_FACTOR = 1.0",
+        "moving window half as long"),
+    "window_trigger": (
+        "src/railseat/simulation.py", "trigger=margin - start + period,",
+        "trigger=margin - start + 2 * period,", "moving window moves a period late"),
+    "window_absorbing_layer": (
+        "src/railseat/simulation.py", "ABSORBING_RATE = 1500.0", "ABSORBING_RATE = 0.0",
+        "no absorbing layer at the window's ends"),
+    "window_shift_map": (
+        "src/railseat/solver.py",
+        "    step = int(round(bays * track_model.elements_per_bay * 1e6))",
+        "    step = int(round((bays * track_model.elements_per_bay + 1) * 1e6))",
+        "shift maps one element too far"),
 }
 
 

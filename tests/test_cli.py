@@ -71,6 +71,22 @@ def test_simulate_bad_run_file(tmp_path):
     assert r.exit_code == 2 and "dt = -1" in r.output
 
 
+def test_a_long_zone_runs_on_the_window_but_too_many_stored_steps_are_refused(tmp_path):
+    # 3 000 measured fastenings (1.8 km) stored every step would be ≈ 7.5 GiB: refused
+    # before any work, naming what to change; every 10th step fits
+    run = tmp_path / "run.toml"
+    run.write_text("n_measured = 3000\nirregularity = []\n", encoding="utf-8")
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "x.nc")])
+    assert r.exit_code == 2, r.output
+    assert "GiB" in r.output and "output_every ≥" in r.output and "n_measured" in r.output
+    assert not (tmp_path / "x.nc").exists()
+    from railseat.simulation import RunConfig, prepare_run
+
+    small = prepare_run(RunConfig(n_measured=10, irregularity=()))
+    long = prepare_run(RunConfig(n_measured=3000, irregularity=()))
+    assert long.model.n_dof == small.model.n_dof  # the same window of track
+
+
 def test_lsr_command(tmp_path):
     out = tmp_path / "r.nc"
     r = runner.invoke(app, ["simulate", "-o", str(out)])

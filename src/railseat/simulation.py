@@ -128,7 +128,9 @@ class RunConfig(StrictModel):
     seed: int = Field(0, ge=0, description="root seed of the irregularity")
     ramp_length: Annotated[float, _q("length", "ramp_length")] = Field(
         5.0, ge=0, description="irregularity ramp-in length [m]")
-    n_measured: int = Field(10, ge=1, le=400, description="number of measured fastenings")
+    n_measured: int = Field(10, ge=1, le=100_000, description="number of measured "
+                            "fastenings (the moving window's cost does not grow with it; "
+                            "the stored histories do: see MAX_OUTPUT_BYTES)")
     measure_all: bool = Field(False, description="store every fastening of the model, not "
                               "only the measurement zone")
     margin: Annotated[float, _q("length", "margin")] = Field(
@@ -493,6 +495,7 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
     n_out = n_steps // cfg.output_every
     nw = offsets.size
     nv = system.u_v.size
+    _check_output_size(n_out, stored.size, nw, nv, cfg)
     out = {"F": np.zeros((n_out, stored.size)), "P": np.zeros((n_out, nw)),
            "wr": np.zeros((n_out, stored.size)), "zv": np.zeros((n_out, nv)),
            "eta": np.zeros((n_out, nw))}
@@ -565,6 +568,23 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
                              {"units": "m or rad", "long_name": "vehicle displacements"})
         ds = ds.assign_coords(dof=("dof", list(veh.names)))
     return ds
+
+
+#: Largest stored result a run may allocate [bytes] (the histories of every stored
+#: fastening, wheel and vehicle DOF at every stored step).
+MAX_OUTPUT_BYTES = 4 * 2**30
+
+
+def _check_output_size(n_out: int, n_stored: int, nw: int, nv: int, cfg: RunConfig) -> None:
+    """Refuse, before any work, a run whose stored histories would not fit."""
+    size = 8 * n_out * (2 * n_stored + 3 * nw + nv)
+    if size > MAX_OUTPUT_BYTES:
+        every = math.ceil(size / MAX_OUTPUT_BYTES * cfg.output_every)
+        raise ParameterError(
+            f"the stored histories of this run would take {size / 2**30:.1f} GiB "
+            f"({n_out} stored steps × {n_stored} fastenings; limit "
+            f"{MAX_OUTPUT_BYTES / 2**30:g} GiB): store fewer steps (output_every ≥ {every}) "
+            "or fewer fastenings (n_measured, measure_all = false)")
 
 
 def _window_attrs(system, model) -> dict:
