@@ -285,3 +285,33 @@ def test_netcdf_writer_skips_xarray_dask_probe_and_still_writes_dask_arrays(tmp_
         np.testing.assert_array_equal(back.b.values, np.arange(6.0))
     with xr.open_dataset(tmp_path / "b.nc", engine="h5netcdf") as back:
         np.testing.assert_array_equal(back.b.values, np.arange(6.0))
+
+
+def test_a_simulation_result_is_built_without_importing_dask_array():
+    """simulate() builds its Dataset from numpy arrays on xarray's fast path: xarray's own
+    conversion would ask of every array whether it is a dask array and import dask.array
+    to find out (a cost of the first run of every process, e.g. each study worker). The
+    result is the same Dataset as one built the ordinary way."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from railseat.simulation import RunConfig, simulate\n"
+        "ds = simulate(RunConfig(n_measured=1, irregularity=()))\n"
+        "print('dask.array' in sys.modules, ds.sizes['dof'], str(ds.dof.values[0]))\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=True)
+    dask_imported, n_dof, first = r.stdout.split()
+    assert dask_imported == "False" and n_dof == "10" and first
+    import numpy as np
+    import xarray as xr
+
+    from railseat.simulation import RunConfig, simulate
+
+    ds = simulate(RunConfig(n_measured=1, irregularity=()))
+    plain = xr.Dataset({k: (v.dims, np.asarray(v.values), v.attrs)
+                        for k, v in ds.data_vars.items()},
+                       coords={k: (v.dims, np.asarray(v.values), v.attrs)
+                               for k, v in ds.coords.items()}, attrs=ds.attrs)
+    assert ds.identical(plain)

@@ -516,33 +516,38 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
     n_out = k
     t = cfg.time_step * cfg.output_every * np.arange(1, n_out + 1)
     x_w = x_wheel0[None, :] + cfg.speed * t[:, None]
+    data_vars = {
+        "fastening_force": (("time", "fastening"), out["F"][:n_out],
+                            {"units": "N", "long_name": "rail seat load (compression +)"}),
+        "rail_displacement": (("time", "fastening"), out["wr"][:n_out],
+                              {"units": "m", "long_name": "rail deflection at fastening "
+                               "(downward +)"}),
+        "wheel_rail_force": (("time", "wheel"), out["P"][:n_out],
+                             {"units": "N", "long_name": "wheel-rail contact force"}),
+        "wheel_position": (("time", "wheel"), x_w, {"units": "m",
+                                                     "long_name": "wheel position"}),
+        "irregularity": (("time", "wheel"), out["eta"][:n_out],
+                         {"units": "m", "long_name": "irregularity under wheel (dip +)"}),
+        "static_wheel_load": (("wheel",), p0, {"units": "N",
+                                               "long_name": "static wheel load"}),
+    }
+    coords = {
+        "time": ("time", t, {"units": "s", "long_name": "time", "standard_name": "time"}),
+        "fastening": ("fastening", stored),
+        "fastening_x": ("fastening", stored * a, {"units": "m",
+                                                  "long_name": "fastening position"}),
+        "in_zone": ("fastening", np.isin(stored, measured)),
+        "wheel": ("wheel", np.arange(nw)),
+        "wheel_offset": ("wheel", offsets, {"units": "m",
+                                            "long_name": "wheel offset behind the front "
+                                            "wheel"}),
+    }
+    if nv:
+        data_vars["vehicle_dof"] = (("time", "dof"), out["zv"][:n_out],
+                                    {"units": "m or rad", "long_name": "vehicle displacements"})
+        coords["dof"] = ("dof", np.array(veh.names))
     ds = xr.Dataset(
-        data_vars={
-            "fastening_force": (("time", "fastening"), out["F"][:n_out],
-                                {"units": "N", "long_name": "rail seat load (compression +)"}),
-            "rail_displacement": (("time", "fastening"), out["wr"][:n_out],
-                                  {"units": "m", "long_name": "rail deflection at fastening "
-                                   "(downward +)"}),
-            "wheel_rail_force": (("time", "wheel"), out["P"][:n_out],
-                                 {"units": "N", "long_name": "wheel-rail contact force"}),
-            "wheel_position": (("time", "wheel"), x_w, {"units": "m",
-                                                         "long_name": "wheel position"}),
-            "irregularity": (("time", "wheel"), out["eta"][:n_out],
-                             {"units": "m", "long_name": "irregularity under wheel (dip +)"}),
-            "static_wheel_load": (("wheel",), p0, {"units": "N",
-                                                   "long_name": "static wheel load"}),
-        },
-        coords={
-            "time": ("time", t, {"units": "s", "long_name": "time", "standard_name": "time"}),
-            "fastening": ("fastening", stored),
-            "fastening_x": ("fastening", stored * a, {"units": "m",
-                                                      "long_name": "fastening position"}),
-            "in_zone": ("fastening", np.isin(stored, measured)),
-            "wheel": ("wheel", np.arange(nw)),
-            "wheel_offset": ("wheel", offsets, {"units": "m",
-                                                "long_name": "wheel offset behind the front "
-                                                "wheel"}),
-        },
+        data_vars=_variables(data_vars), coords=_variables(coords),
         attrs={
             "title": RESULT_TITLE, "Conventions": "CF-1.8",
             "result_format_version": RESULT_FORMAT_VERSION,
@@ -563,11 +568,18 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
             "vehicle": cfg.vehicle,
         },
     )
-    if nv:
-        ds["vehicle_dof"] = (("time", "dof"), out["zv"][:n_out],
-                             {"units": "m or rad", "long_name": "vehicle displacements"})
-        ds = ds.assign_coords(dof=("dof", list(veh.names)))
     return ds
+
+
+def _variables(table: dict) -> dict:
+    """(dims, data[, attrs]) tuples as xarray Variables built on the fast path (the data are
+    numpy arrays already): xarray's own conversion asks whether each one is a dask array,
+    which imports dask.array when dask is installed — 0.45 s of a one-car run here."""
+    out = {}
+    for name, (dims, data, *attrs) in table.items():
+        out[name] = xr.Variable(dims, np.asarray(data), attrs[0] if attrs else None,
+                                fastpath=True)
+    return out
 
 
 #: Largest stored result a run may allocate [bytes] (the histories of every stored
