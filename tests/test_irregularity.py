@@ -157,3 +157,16 @@ def test_china_ballastless_coefficients_are_continuous():
     for fb in _CHINA_V[0]:
         lo, hi = china_ballastless_vertical([fb * (1 - 1e-9), fb * (1 + 1e-9)])
         assert lo == pytest.approx(hi, rel=0.01), fb
+
+
+def test_fft_length_is_scipys_next_fast_len():
+    """The profile's FFT length comes from a 5-smooth search of our own (to spare the
+    scipy.fft import): the same numbers as scipy's next_fast_len for real transforms, so a
+    seed gives the profile it gave before."""
+    from scipy.fft import next_fast_len
+
+    from railseat.irregularity import _next_5_smooth
+
+    rng = np.random.default_rng(3)
+    for t in [1, 2, 7, 11, 97, 1000, 1021, 4097, *rng.integers(1, 10**7, 300)]:
+        assert _next_5_smooth(int(t)) == next_fast_len(int(t), real=True), t

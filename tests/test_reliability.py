@@ -315,3 +315,39 @@ def test_a_simulation_result_is_built_without_importing_dask_array():
                        coords={k: (v.dims, np.asarray(v.values), v.attrs)
                                for k, v in ds.coords.items()}, attrs=ds.attrs)
     assert ds.identical(plain)
+
+
+def test_netcdf_writer_answers_xarrays_dask_array_probe_only_while_no_dask_array_can_exist(
+        tmp_path):
+    """A result with text (the vehicle DOF names) makes xarray ask whether dask.array is
+    there; while dask.array was never imported no dask array can exist, so the writer
+    answers no for the write instead of importing it (0.45 s) — and forgets the answer:
+    dask arrays made afterwards in the same process are still recognised and written."""
+    import subprocess
+    import sys
+
+    a, b = tmp_path / "a.nc", tmp_path / "b.nc"
+    code = (
+        "import sys, numpy as np, xarray as xr\n"
+        "from railseat.io import write_netcdf\n"
+        "V = lambda d, x: xr.Variable(d, x, fastpath=True)  # no probe while building\n"
+        "ds = xr.Dataset({'v': V(('dof',), np.arange(3.0))},\n"
+        "                coords={'dof': V(('dof',), np.array(['bounce', 'pitch', 'roll']))})\n"
+        "assert 'dask.array' not in sys.modules\n"
+        f"write_netcdf(ds, {str(a)!r})\n"
+        "print('dask.array' in sys.modules)\n"
+        "import dask.array as da\n"
+        "from xarray.namedarray.pycompat import array_type\n"
+        "lazy = ds.chunk({'dof': 2})\n"
+        "print(isinstance(lazy.v.data, array_type('dask')) and len(array_type('dask')) > 0)\n"
+        f"write_netcdf(lazy, {str(b)!r})\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=True)
+    assert r.stdout.split() == ["False", "True"]
+    import numpy as np
+    import xarray as xr
+
+    for p in (a, b):
+        with xr.open_dataset(p, engine="h5netcdf") as back:
+            np.testing.assert_array_equal(back.v.values, np.arange(3.0))
+            assert list(back.dof.values) == ["bounce", "pitch", "roll"]

@@ -165,6 +165,25 @@ def open_result(path: str | Path, what: str = "simulation result",
 _NETCDF_LOCK = threading.Lock()
 
 
+def _dask_array_probe() -> dict | None:
+    """xarray's cache of duck-array modules, when a write may answer its "is dask.array
+    there?" probe with no: dask.array not imported (so no dask array can exist in this
+    process) and not probed yet. Its string coder asks while encoding a text variable
+    (the result's ``dof`` names), and importing dask.array to answer takes about 0.45 s.
+    The answer is dropped from the cache after the write, so later calls ask again. None
+    (no shortcut) when xarray keeps that cache elsewhere."""
+    if "dask.array" in sys.modules:
+        return None
+    try:
+        from xarray.namedarray import pycompat
+    except ImportError:  # pragma: no cover - depends on the xarray version
+        return None
+    cache = getattr(pycompat, "_cached_duck_array_modules", None)
+    if not isinstance(cache, dict) or "dask" in cache:
+        return None
+    return cache
+
+
 def write_netcdf(ds, path: str | Path) -> Path:
     """Write an xarray Dataset as netCDF-4 (h5netcdf) atomically (:func:`atomic_write`).
 
@@ -173,12 +192,16 @@ def write_netcdf(ds, path: str | Path) -> Path:
     import of about 0.3–0.5 s in a process that does not use it. Where distributed is not
     imported yet — so no distributed client can exist in this process — the probe is
     answered "not available" for the duration of the write (the import is blocked, then
-    unblocked); where it is, the write is xarray's own.
+    unblocked); where it is, the write is xarray's own. The same for xarray's probe of
+    dask.array (:func:`_dask_array_probe`).
     """
     def write(tmp: Path) -> None:
         with _NETCDF_LOCK:
             # dask.base.get_scheduler imports the `distributed` package itself
             blocked = [m for m in ("distributed", "dask.distributed") if m not in sys.modules]
+            probe = _dask_array_probe()
+            if probe is not None:
+                blocked.append("dask.array")
             for m in blocked:
                 sys.modules[m] = None  # type: ignore[assignment]
             try:
@@ -187,5 +210,7 @@ def write_netcdf(ds, path: str | Path) -> Path:
                 for m in blocked:
                     if m in sys.modules and sys.modules[m] is None:
                         del sys.modules[m]
+                if probe is not None:
+                    probe.pop("dask", None)  # asked again next time, dask.array importable
 
     return atomic_write(path, write)

@@ -316,6 +316,28 @@ def sample_period(components, length: float) -> float:
     return period
 
 
+def _next_5_smooth(target: int) -> int:
+    """The least 2^i·3^j·5^k ≥ target: what ``scipy.fft.next_fast_len(target, real=True)``
+    returns (tests/test_irregularity.py compares them), without importing scipy.fft for it
+    (a tenth of a second of every run's start-up)."""
+    best = None
+    p5 = 1
+    while True:
+        p35 = p5
+        while True:
+            q = p35
+            while q < target:
+                q *= 2
+            best = q if best is None else min(best, q)
+            if p35 >= target:
+                break
+            p35 *= 3
+        if p5 >= target:
+            break
+        p5 *= 5
+    return best
+
+
 def generate_profile(components: list[IrregularityComponent] | tuple, length: float,
                      dx: float = 0.01, seed: int | np.random.SeedSequence = 0,
                      x0: float = 0.0) -> Profile:
@@ -349,11 +371,9 @@ def generate_profile(components: list[IrregularityComponent] | tuple, length: fl
         x0, dx = m.x0, m.dx
         n = m.z.size + m.z.size % 2
     else:
-        from scipy.fft import next_fast_len
-
         # an FFT-friendly number of points (a length with a large prime factor makes the
         # IFFT several times slower); the sample is then a little longer than asked
-        n = next_fast_len(int(np.ceil(length / dx)) + 1, real=True)
+        n = _next_5_smooth(int(np.ceil(length / dx)) + 1)
         n += n % 2
     L = n * dx
     z = np.zeros(n)
