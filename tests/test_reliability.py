@@ -351,3 +351,26 @@ def test_netcdf_writer_answers_xarrays_dask_array_probe_only_while_no_dask_array
         with xr.open_dataset(p, engine="h5netcdf") as back:
             np.testing.assert_array_equal(back.v.values, np.arange(3.0))
             assert list(back.dof.values) == ["bounce", "pitch", "roll"]
+
+
+def test_railseat_simulate_never_imports_dask_array(tmp_path):
+    """The whole `railseat simulate` (run, summary, netCDF write) in a fresh process without
+    importing dask.array (0.45 s of its start-up): the result and the summary from numpy
+    arrays, the writer's probe answered while no dask array can exist."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "run.nc"
+    code = (
+        "import sys\n"
+        "from typer.testing import CliRunner\n"
+        "from railseat.cli import app\n"
+        f"r = CliRunner().invoke(app, ['simulate', '-o', {str(out)!r}, '--json'])\n"
+        "assert r.exit_code == 0, r.output\n"
+        "print('dask.array' in sys.modules)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=True)
+    assert r.stdout.split()[-1] == "False"
+    from railseat.io import open_result
+
+    assert open_result(out).sizes["dof"] == 10

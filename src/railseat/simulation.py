@@ -640,8 +640,10 @@ def _contact_attrs(system, x_wheel0, cfg: RunConfig, measured, a: float) -> dict
 def result_summary(ds: xr.Dataset) -> dict:
     """The key figures of a simulation result, with warnings a user must see (loss of
     contact, an irregularity band that the model length cuts)."""
-    F = ds.fastening_force.where(ds.in_zone, drop=True)
-    P = ds.wheel_rail_force
+    # numpy selections: xarray's where() would import dask.array to ask whether these are
+    # dask arrays (0.45 s of a `railseat simulate` here)
+    F = ds.fastening_force.values[:, ds.in_zone.values]
+    P = ds.wheel_rail_force.values
     cfg = json.loads(ds.attrs["config"])
     warnings = []
     n_lost = int(ds.attrs.get("lost_contact_wheel_steps", 0))
@@ -658,9 +660,9 @@ def result_summary(ds: xr.Dataset) -> dict:
     return {
         "vehicle": cfg["vehicle"], "track": cfg["track"],
         "speed_m_per_s": float(ds.attrs["speed"]), "speed_km_per_h": float(ds.attrs["speed"]) * 3.6,
-        "dt_s": float(ds.attrs["dt"]), "simulated_time_s": float(ds.time[-1]),
+        "dt_s": float(ds.attrs["dt"]), "simulated_time_s": float(ds.time.values[-1]),
         "n_dof_track": int(ds.attrs["n_dof_track"]), "n_steps": int(ds.attrs["n_steps"]),
-        "static_wheel_load_N": float(ds.static_wheel_load.max()),
+        "static_wheel_load_N": float(ds.static_wheel_load.values.max()),
         "peak_fastening_force_N": float(F.max()),
         "peak_wheel_rail_force_N": float(P.max()), "min_wheel_rail_force_N": float(P.min()),
         "lost_contact_wheel_steps": n_lost,
@@ -672,7 +674,7 @@ def result_summary(ds: xr.Dataset) -> dict:
 def _lost_in_zone(ds: xr.Dataset) -> bool:
     """Whether a stored sample has a wheel off the rail within 3a of a measured fastening."""
     a = float(ds.attrs["fastening_spacing"])
-    xz = ds.fastening_x.where(ds.in_zone, drop=True).values
+    xz = ds.fastening_x.values[ds.in_zone.values]
     P = ds.wheel_rail_force.values
     xw = ds.wheel_position.values
     near = (xw[..., None] >= xz.min() - 3 * a) & (xw[..., None] <= xz.max() + 3 * a)
