@@ -10,7 +10,9 @@ average acceleration). In acceleration form,
     S = M + (1+α)(γΔt C + βΔt² K),  β = (1−α)²/4, γ = (1−2α)/2,
     ũ = u_n + Δt v_n + Δt²(½−β) a_n,  ṽ = v_n + Δt(1−γ) a_n,
 
-so S is factorised once (envelope Cholesky with the DOFs ordered along the track). The
+so S is factorised once (envelope Cholesky with the DOFs ordered along the track); with a
+moving window of track (:class:`MovingWindow`) the state is shifted by one period of the
+track as the vehicle advances and S, its factor and the influence columns stay. The
 contact forces p_{n+1} enter F_{n+1} linearly through the shape functions B (rail) and the
 wheel DOFs E (vehicle); their effect on the compressions is δ = δ* − Φ p with the
 contact flexibility Φ = (1+α)βΔt² (Bᵀ S⁻¹ B + Eᵀ S_v⁻¹ E), built each step from a
@@ -273,7 +275,8 @@ def _run_chunk(
     x_wheel0, speed, Gc, moving_loads, p, p_prev_dofs, p_prev_N,
     # irregularity
     x0g, dxg, zg, ramp,
-    # moving window of track: state [X0, shifts], period, trigger, DOF maps
+    # moving window of track: state [left end x, track index of the model's fastening 0],
+    # period, trigger, bays per period, DOF maps, rear wheel's initial position
     win, win_period, win_trigger, win_bays, shift_src, shift_dst, x_rear0,
     # output: global fastening indices, permuted rail / support DOF of each model fastening
     out_every, kf, cf, meas_g, fast_rail, fast_base,
