@@ -374,3 +374,14 @@ def test_railseat_simulate_never_imports_dask_array(tmp_path):
     from railseat.io import open_result
 
     assert open_result(out).sizes["dof"] == 10
+    # nor does a study worker's run (simulate, LSR, summary, write)
+    code = (
+        "import sys\n"
+        "from railseat.simulation import RunConfig\n"
+        "from railseat.study.runner import _run_one\n"
+        "cfg = RunConfig(n_measured=2, irregularity=()).model_dump_json()\n"
+        f"res = _run_one(cfg, {str(tmp_path / 'w.nc')!r}, 'bogie-half')\n"
+        "print('dask.array' in sys.modules, res['peak_fastening_force_N'] > 0)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=True)
+    assert r.stdout.split() == ["False", "True"]

@@ -167,8 +167,10 @@ def _run_one(config_json: str, path: str, method: str) -> dict:
     summary["curve_x"] = curve.grid.tolist()
     summary["curve_mean"] = [None if v != v else float(v) for v in curve.mean]
     summary["wall_time_s"] = time.perf_counter() - t0
-    summary["peak_fastening_force_N"] = float(ds.fastening_force.where(ds.in_zone).max())
-    summary["static_wheel_load_N"] = float(ds.static_wheel_load.max())
+    # numpy selections (xarray's where() would import dask.array in every worker to ask)
+    zone = ds.in_zone.values
+    summary["peak_fastening_force_N"] = float(ds.fastening_force.values[:, zone].max())
+    summary["static_wheel_load_N"] = float(ds.static_wheel_load.values.max())
     summary["lost_contact_wheel_steps"] = int(ds.attrs.get("lost_contact_wheel_steps", 0))
     summary["warnings"] = curve.warnings
     ds.attrs["lsr_summary"] = json.dumps({k: v for k, v in summary.items()
