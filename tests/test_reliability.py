@@ -251,22 +251,24 @@ def test_usage_errors_are_plain_text():
     assert "No such option: --bogus" in r.stderr and "╭" not in r.stderr
 
 
+def _fresh_process(code: str) -> subprocess.CompletedProcess:
+    """Run ``code`` in a new interpreter (what a module imports is only visible there)."""
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          check=True)
+
+
 def test_netcdf_writer_skips_xarray_dask_probe_and_still_writes_dask_arrays(tmp_path):
     """railseat.io.write_netcdf: without dask.distributed in use, the write does not import
     it (xarray's scheduler probe is what made a process's first write slow); the file reads
     back equal; a dask-backed dataset is written by xarray as before, and so is one written
     while a distributed client exists (the probe is not blocked then)."""
-    import subprocess
-    import sys
-
     code = (
         "import sys, numpy as np, xarray as xr\n"
         "from railseat.io import write_netcdf\n"
         "ds = xr.Dataset({'a': (('t',), np.arange(5.0))})\n"
         f"write_netcdf(ds, {str(tmp_path / 'a.nc')!r})\n"
         "print('distributed' in sys.modules, 'dask.distributed' in sys.modules)\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       check=True)
+    r = _fresh_process(code)
     assert r.stdout.split() == ["False", "False"]
     import numpy as np
     import xarray as xr
@@ -292,16 +294,12 @@ def test_a_simulation_result_is_built_without_importing_dask_array():
     conversion would ask of every array whether it is a dask array and import dask.array
     to find out (a cost of the first run of every process, e.g. each study worker). The
     result is the same Dataset as one built the ordinary way."""
-    import subprocess
-    import sys
-
     code = (
         "import sys\n"
         "from railseat.simulation import RunConfig, simulate\n"
         "ds = simulate(RunConfig(n_measured=1, irregularity=()))\n"
         "print('dask.array' in sys.modules, ds.sizes['dof'], str(ds.dof.values[0]))\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       check=True)
+    r = _fresh_process(code)
     dask_imported, n_dof, first = r.stdout.split()
     assert dask_imported == "False" and n_dof == "10" and first
     import numpy as np
@@ -323,9 +321,6 @@ def test_netcdf_writer_answers_xarrays_dask_array_probe_only_while_no_dask_array
     there; while dask.array was never imported no dask array can exist, so the writer
     answers no for the write instead of importing it (0.45 s) — and forgets the answer:
     dask arrays made afterwards in the same process are still recognised and written."""
-    import subprocess
-    import sys
-
     a, b = tmp_path / "a.nc", tmp_path / "b.nc"
     code = (
         "import sys, numpy as np, xarray as xr\n"
@@ -341,8 +336,7 @@ def test_netcdf_writer_answers_xarrays_dask_array_probe_only_while_no_dask_array
         "lazy = ds.chunk({'dof': 2})\n"
         "print(isinstance(lazy.v.data, array_type('dask')) and len(array_type('dask')) > 0)\n"
         f"write_netcdf(lazy, {str(b)!r})\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       check=True)
+    r = _fresh_process(code)
     assert r.stdout.split() == ["False", "True"]
     import numpy as np
     import xarray as xr
@@ -357,9 +351,6 @@ def test_railseat_simulate_never_imports_dask_array(tmp_path):
     """The whole `railseat simulate` (run, summary, netCDF write) in a fresh process without
     importing dask.array (0.45 s of its start-up): the result and the summary from numpy
     arrays, the writer's probe answered while no dask array can exist."""
-    import subprocess
-    import sys
-
     out = tmp_path / "run.nc"
     code = (
         "import sys\n"
@@ -368,8 +359,7 @@ def test_railseat_simulate_never_imports_dask_array(tmp_path):
         f"r = CliRunner().invoke(app, ['simulate', '-o', {str(out)!r}, '--json'])\n"
         "assert r.exit_code == 0, r.output\n"
         "print('dask.array' in sys.modules)\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       check=True)
+    r = _fresh_process(code)
     assert r.stdout.split()[-1] == "False"
     from railseat.io import open_result
 
@@ -382,6 +372,5 @@ def test_railseat_simulate_never_imports_dask_array(tmp_path):
         "cfg = RunConfig(n_measured=2, irregularity=()).model_dump_json()\n"
         f"res = _run_one(cfg, {str(tmp_path / 'w.nc')!r}, 'bogie-half')\n"
         "print('dask.array' in sys.modules, res['peak_fastening_force_N'] > 0)\n")
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       check=True)
+    r = _fresh_process(code)
     assert r.stdout.split() == ["False", "True"]
