@@ -188,3 +188,28 @@ def test_the_window_follows_the_speed_and_the_margin():
     assert slow == pytest.approx(simulation.WINDOW_REACH_FACTOR * reach)
     assert simulation.window_extent(t, 50.0) == pytest.approx(2 * slow)
     assert simulation.window_extent(t, 20.0, margin=40.0) == 40.0
+
+
+def test_the_window_keeps_up_even_when_a_step_is_longer_than_a_period():
+    """The kinematics alone (the speed set far beyond anything physical after set-up): the
+    model moves on as many periods as the vehicle advanced in a step, so the wheels never
+    leave it."""
+    run = prepare_run(RunConfig(vehicle="moving-loads", irregularity=(), n_measured=2))
+    sysm, w = run.system, run.system.window
+    sysm.speed = 2.5 * w.period / sysm.dt  # 2.5 periods a step
+    n = 6
+    out = {"F": np.zeros((n, run.stored.size)), "P": np.zeros((n, 1)),
+           "wr": np.zeros((n, run.stored.size)), "zv": np.zeros((n, 0)),
+           "eta": np.zeros((n, 1))}
+    for i in range(n):
+        sysm.run(1, 1, out, i)
+        x = run.x_wheel0 + sysm.speed * sysm.t - sysm.window_offset
+        assert w.trigger - w.period <= x.min() < w.trigger
+    assert sysm.window_shifts == int(sysm.speed * sysm.t / w.period)
+
+
+def test_a_support_too_soft_to_size_a_window_is_refused():
+    from railseat.params import ParameterError
+
+    with pytest.raises(ParameterError, match="moving window cannot be sized"):
+        static_reach(load_track(), tol=1e-300)  # never "far enough": the model's cap

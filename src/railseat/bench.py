@@ -24,9 +24,9 @@ CASES = {
 
 
 def _child(overrides: dict, queue) -> None:
-    from railseat.simulation import RunConfig, simulate
+    from railseat.simulation import RunConfig, simulate, warm_up
 
-    simulate(RunConfig(n_measured=1, margin=3.0, irregularity=()))  # compile / warm caches
+    warm_up()  # compile / warm caches
     cfg = RunConfig(**overrides)
     t0 = time.perf_counter()
     ds = simulate(cfg)

@@ -56,7 +56,7 @@ from railseat.vehicle import MovingLoads, build_vehicle
 
 __all__ = ["DEFAULT_IRREGULARITY", "OutputOptions", "PreparedRun", "RUN_PARTS", "RunConfig",
            "Scenario", "SimulationResult", "SolverOptions", "TrackModelOptions", "load_run",
-           "prepare_run", "simulate", "write_netcdf"]
+           "prepare_run", "simulate", "warm_up", "write_netcdf"]
 
 SimulationResult = xr.Dataset
 
@@ -139,8 +139,9 @@ class RunConfig(StrictModel):
         "(it sizes itself from the track and speed, usually further)")
     elements_per_bay: int = Field(4, ge=1, le=32, description="rail elements per bay")
     moving_window: bool = Field(True, description="model only the track around the vehicle "
-                                "(margin beyond each end wheel) and move it along with the "
-                                "vehicle; false: model the whole length run over")
+                                "(sized from the track's static reach and the speed, at "
+                                "least margin beyond each end wheel) and move it along with "
+                                "the vehicle; false: model the whole length run over")
     rail_model: Literal["timoshenko", "rayleigh", "euler"] = Field(
         "timoshenko", description="rail beam: Timoshenko (shear and rotary inertia), Rayleigh "
         "(Euler–Bernoulli bending with rotary inertia) or pure Euler–Bernoulli")
@@ -370,7 +371,7 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
     Each step reads one part of the run: the track model, the scenario (vehicle, speed,
     irregularity), the solver options and the outputs."""
     sc, tm, so, out = cfg.scenario, cfg.track_model, cfg.solver, cfg.outputs
-    track = load_track(tm.track, **tm.track_overrides)
+    track = cfg.track_set()
     a = track.fastening.spacing
     veh = _vehicle(cfg)
     offsets = np.asarray(veh.wheel_offsets, float)
@@ -391,7 +392,7 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
     model = build_track(track, n_bays=n_model, elements_per_bay=tm.elements_per_bay,
                         rail_model=tm.rail_model)
     if window is not None:
-        model = with_absorbing_ends(model, ABSORBING_FRACTION * window.extent, ABSORBING_RATE)
+        model = with_absorbing_ends(model, window.absorbing_layer, ABSORBING_RATE)
     per = out.output_every
     n_steps = int(math.ceil(travel / sc.speed / so.time_step / per)) * per
     x_wheel0 = x_lead0 + offsets
@@ -463,7 +464,8 @@ def _moving_window(track, span: float, margin: float, extent: float):
     start = -k * period
     n_win = math.ceil((k * period + margin + span + extent + period) / a - 1e-9)
     return n_win, S.MovingWindow(period=period, trigger=margin - start + period, bays=bays,
-                                 start=start, start_bays=-k * bays, extent=extent)
+                                 start=start, extent=extent,
+                                 absorbing_layer=ABSORBING_FRACTION * extent)
 
 
 def simulate(config: RunConfig | None = None, progress: Callable[[float], None] | None = None,
@@ -606,7 +608,14 @@ def _window_attrs(system, model) -> dict:
         return {"track_model": "whole length run over"}
     return {"track_model": "moving window", "window_length_m": model.length,
             "window_extent_m": w.extent, "window_shifts": system.window_shifts,
-            "absorbing_layer_m": ABSORBING_FRACTION * w.extent}
+            "absorbing_layer_m": w.absorbing_layer}
+
+
+def warm_up() -> None:
+    """Load what a run needs into this process (numba's compiled kernels from their cache,
+    compiling them the first time) with a tiny run, so that a timed or parallel run after
+    it does not pay for that."""
+    simulate(RunConfig(n_measured=1, margin=3.0, irregularity=(), moving_window=False))
 
 
 def _check_contact_newton(system, x_wheel0, cfg: RunConfig) -> None:

@@ -317,7 +317,8 @@ def _run_chunk(
         # moves one period on (the track is invariant under that translation): the state
         # of every DOF is taken from its translate one period ahead, the period entering
         # in front starts at rest, the one behind is dropped
-        if x_rear0 + s_travel - win[0] >= win_trigger:
+        # (`while`: a step is far shorter than a period, but none may leave the wheels behind)
+        while x_rear0 + s_travel - win[0] >= win_trigger:
             _shift(u, shift_src, tmp)
             _shift(v, shift_src, tmp)
             _shift(a, shift_src, tmp)
@@ -516,15 +517,24 @@ def _fill_windows(cval, cptr, cfirst, rval, rptr, rlast, rail_perm, W, Xw):
     return worst
 
 
+#: Grid of DOF positions: 1 / POSITION_GRID of an element length.
+POSITION_GRID = 10**6
+
+
+def position_key(track_model) -> np.ndarray:
+    """Each DOF's position as an integer on a grid of 1e-6 element lengths: DOFs at one x
+    (computed by different sums, an ulp apart) tie exactly, so orderings and translations
+    built on it are exact on a periodic track."""
+    return np.round(track_model.dof_x / track_model.element_length
+                    * POSITION_GRID).astype(np.int64)
+
+
 def track_dof_order(track_model) -> np.ndarray:
     """DOF ordering along the track: by position, the deeper layer first (ballast, then
     the support, then the rail node above it). For this chain-like structure it gives about
     half the Cholesky envelope of a reverse Cuthill–McKee ordering (6.5 k against 12.1 k
     entries for a 71 m monolithic track)."""
-    # positions on a grid of 1e-6 element lengths: DOFs at one x (computed by different
-    # sums, an ulp apart) tie exactly and are then ordered by layer, so the ordering is
-    # periodic along a periodic track
-    key = np.round(track_model.dof_x / track_model.element_length * 1e6).astype(np.int64)
+    key = position_key(track_model)
     kind = -track_model.dof_layer
     return np.lexsort((np.arange(key.size), kind, key)).astype(np.int64)
 
@@ -621,22 +631,28 @@ class MovingWindow:
     from its translate one period ahead (:func:`shift_maps`), the period that enters in
     front starts at rest and the one behind is dropped. The matrices, their factor and the
     influence windows stay as they are. The model must reach far enough beyond the wheels
-    at both ends that the track there is at rest to the stated tolerance (a margin as long
-    as the whole-track model's).
+    at both ends that the track there is at rest to the stated tolerance
+    (:func:`railseat.simulation.window_extent` sizes it).
 
     period : shift length [m] (``bays`` · a); trigger : rear-wheel position in the model
     at which it moves on [m]; bays : fastening bays per shift; start : position of the
     model's left end on the track at t = 0 [m] (a whole number of periods, ≤ 0: the model
-    may reach behind the track's origin); start_bays : the same in bays; extent : how far
-    the model reaches beyond the end wheels [m] (at least).
+    may reach behind the track's origin); extent : how far the model reaches beyond the
+    end wheels [m] (at least); absorbing_layer : length of the absorbing layer at each of
+    its ends [m] (:func:`railseat.track.with_absorbing_ends`; 0: none).
     """
 
     period: float
     trigger: float
     bays: int
     start: float = 0.0
-    start_bays: int = 0
     extent: float = 0.0
+    absorbing_layer: float = 0.0
+
+    @property
+    def start_bays(self) -> int:
+        """``start`` in fastening bays."""
+        return int(round(self.start / self.period)) * self.bays
 
 
 def shift_maps(track_model, perm_inv, bays: int) -> tuple[np.ndarray, np.ndarray]:
@@ -648,8 +664,8 @@ def shift_maps(track_model, perm_inv, bays: int) -> tuple[np.ndarray, np.ndarray
     end). A DOF's translate is found by its position on the grid that
     :func:`track_dof_order` uses, so the maps are exact on a periodic track.
     """
-    key = np.round(track_model.dof_x / track_model.element_length * 1e6).astype(np.int64)
-    step = int(round(bays * track_model.elements_per_bay * 1e6))
+    key = position_key(track_model)
+    step = bays * track_model.elements_per_bay * POSITION_GRID
     layer = np.asarray(track_model.dof_layer, np.int64)
     n = key.size
     order = np.lexsort((np.arange(n), layer, key))  # rank of a DOF among its (x, layer)
@@ -657,11 +673,12 @@ def shift_maps(track_model, perm_inv, bays: int) -> tuple[np.ndarray, np.ndarray
     start = np.maximum.accumulate(np.where(group, np.arange(n), 0))
     rank = np.empty(n, np.int64)
     rank[order] = np.arange(n) - start
-    code = (key * 8 + layer) * 16 + rank
-    if layer.max() >= 8 or rank.max() >= 16:
+    n_layer, n_rank = 8, 16  # (x, layer, rank) packed into one integer
+    if layer.max() >= n_layer or rank.max() >= n_rank:
         raise ValueError("shift_maps: more layers or DOFs at one point than its code holds")
+    code = (key * n_layer + layer) * n_rank + rank
     srt = np.argsort(code)
-    want = code + step * 128
+    want = code + step * n_layer * n_rank
     pos = np.clip(np.searchsorted(code[srt], want), 0, n - 1)
     hit = code[srt][pos] == want
     src_orig = np.where(hit, srt[pos], -1)  # original index, original numbering

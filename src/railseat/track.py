@@ -45,7 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from railseat.params import Track
+from railseat.params import ParameterError, Track
 
 __all__ = [
     "RAIL_MODELS", "TrackModel", "build_track", "euler_element", "static_reach",
@@ -282,18 +282,24 @@ class TrackModel:
         return self.factorized_stiffness().solve(F)
 
 
+#: Longest model :func:`static_reach` may build [bays] (it doubles from 120: at most 1 920).
+STATIC_REACH_MAX_BAYS = 2000
+
+
 def static_reach(track: Track, tol: float = 1e-5, elements_per_bay: int = 4,
                  rail_model: str = "timoshenko") -> float:
     """Distance [m] from a static point load beyond which the rail deflection and the rail
     seat loads stay below ``tol`` of their largest values.
 
     Computed on a model long enough that its ends do not matter (lengthened until the
-    reach is under a third of its half length): a measure of how far along the track the
-    load is felt, used to size a moving window of track (:mod:`railseat.solver`).
+    reach is under a third of its half length, up to STATIC_REACH_MAX_BAYS): a measure of
+    how far along the track the load is felt, used to size a moving window of track
+    (:func:`railseat.simulation.window_extent`). A track whose load is felt further is
+    refused (ParameterError) rather than given a reach that the model's ends cut short.
     """
     n_bays = 120
     a = track.fastening.spacing
-    while True:
+    while n_bays <= STATIC_REACH_MAX_BAYS:
         m = build_track(track, n_bays=n_bays, elements_per_bay=elements_per_bay,
                         rail_model=rail_model)
         xc = (n_bays // 2 + 0.5) * a  # mid-bay, the case of the widest basin
@@ -302,9 +308,14 @@ def static_reach(track: Track, tol: float = 1e-5, elements_per_bay: int = 4,
         for q in (np.abs(u[m.fastening_rail_dof]), np.abs(m.fastening_forces(u))):
             far = np.abs(m.fastening_x - xc)[q > tol * q.max()]
             reach = max(reach, float(far.max()))
-        if reach < m.length / 6 or n_bays > 4000:
+        if reach < m.length / 6:
             return reach + a / 2
         n_bays *= 2
+    raise ParameterError(
+        f"track {track.name!r}: a static point load is still felt (above {tol:g} of its "
+        f"peak) {reach:.4g} m away on a {m.length:.4g} m model; a moving window cannot be "
+        "sized for so soft a support — check its stiffnesses, or set moving_window = false "
+        "and a margin that long")
 
 
 def with_absorbing_ends(model: TrackModel, length: float, rate: float) -> TrackModel:
