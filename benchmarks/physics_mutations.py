@@ -94,11 +94,11 @@ MUTATIONS = {
         "return (1 - alpha) ** 2 / 4 + 0.25, 1.0 - alpha",
         "heavily damped first-order integrator (γ = 1 − α)"),
     "hht_alpha_force": (
-        "src/railseat/solver.py", "rhs[p_prev_dofs[j, q]] -= alpha * p[j] * p_prev_N[j, q]",
+        "src/railseat/kernel/source.py", "rhs[p_prev_dofs[j, q]] -= alpha * p[j] * p_prev_N[j, q]",
         "rhs[p_prev_dofs[j, q]] -= 0.0 * alpha * p[j] * p_prev_N[j, q]",
         "the −αF_n term of the contact force dropped"),
     "hertz_exponent": (
-        "src/railseat/solver.py", "Pj = (dj / Gc[j]) ** 1.5", "Pj = (dj / Gc[j]) ** 1.4",
+        "src/railseat/kernel/source.py", "Pj = (dj / Gc[j]) ** 1.5", "Pj = (dj / Gc[j]) ** 1.4",
         "Hertz exponent 1.4 in the kernel"),
     "hertz_constant": (
         "src/railseat/contact.py", "return 4.57 * wheel_radius**-0.149 * 1e-8",
@@ -119,13 +119,14 @@ MUTATIONS = {
         "src/railseat/units.py", '"MN/m": (1e6, "stiffness")', '"MN/m": (1e5, "stiffness")',
         "MN/m taken as 1e5 N/m"),
     "ramp_shape": (
-        "src/railseat/solver.py", "z *= 0.5 * (1 - np.cos(np.pi * s_travel / ramp))",
+        "src/railseat/kernel/source.py", "z *= 0.5 * (1 - np.cos(np.pi * s_travel / ramp))",
         "z *= 1.0", "irregularity ramp-in removed in the kernel"),
     "window_velocity_shift": (
-        "src/railseat/solver.py", "            _shift(v, shift_src, tmp)", "            pass",
+        "src/railseat/kernel/source.py", "            _shift(v, shift_src, tmp)",
+        "            pass",
         "moving window: velocities not carried over at a shift"),
     "window_contact_dofs": (
-        "src/railseat/solver.py",
+        "src/railseat/kernel/source.py",
         "                    p_prev_dofs[j, q] = shift_dst[p_prev_dofs[j, q]]",
         "                    pass", "moving window: last step's contact DOFs not moved"),
     "window_reach": (

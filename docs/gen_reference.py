@@ -170,7 +170,7 @@ API = {
                              "railseat.io"],
     "Models": ["railseat.track", "railseat.vehicle", "railseat.contact",
                "railseat.irregularity"],
-    "Simulation": ["railseat.simulation", "railseat.solver"],
+    "Simulation": ["railseat.simulation", "railseat.solver", "railseat.kernel"],
     "LSR": ["railseat.lsr.fit", "railseat.lsr.static", "railseat.lsr.classical",
             "railseat.lsr.dynamic_factors", "railseat.lsr.extract", "railseat.lsr.superpose"],
     "Studies and prediction": ["railseat.study.design", "railseat.study.regression",

@@ -798,6 +798,30 @@ def bench_cmd(
     console.print(t)
 
 
+@command(app, "kernel")
+def kernel_cmd(
+    build_now: Annotated[bool, typer.Option("--build", help="Build the compiled kernel now "
+                                            "if it is not there yet.")] = False,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the status as JSON.")] = False,
+) -> None:
+    """Which time-stepping kernel runs (compiled ahead of time, or numba's JIT) and where
+    the compiled one is cached (set by RAILSEAT_KERNEL and RAILSEAT_CACHE_DIR)."""
+    from railseat import kernel
+
+    if build_now and not kernel.module_path().exists():
+        kernel.build()
+    info = {**kernel.status(), "loaded": kernel.entry_points().origin}
+    if as_json:
+        typer.echo(json.dumps(info, indent=2))
+        return
+    t = Table(title="railseat kernel")
+    t.add_column("quantity")
+    t.add_column("value")
+    for k, v in info.items():
+        t.add_row(k, str(v))
+    console.print(t)
+
+
 @command(app, "lsr")
 def lsr_cmd(
     result: Annotated[Path, typer.Argument(help="Simulation result (netCDF from "

@@ -21,8 +21,9 @@ few Newton iterations on the n_w unknowns only — the contact is implicit (no c
 stiffness stability limit), the structure needs no refactorisation.
 
 Why hand-written: no library integrates a banded linear system with a small nonlinear
-contact block this way at O(DOF) cost per step; the kernel is compiled with numba and
-called in chunks so that progress bars, Ctrl-C and divergence checks run between chunks.
+contact block this way at O(DOF) cost per step; the kernel (:mod:`railseat.kernel`) is
+compiled (ahead of time, or by numba's JIT) and called in chunks so that progress bars,
+Ctrl-C and divergence checks run between chunks.
 
 A reference implementation of the same scheme in plain numpy/scipy
 (:func:`integrate_reference`) is kept to test the compiled kernel.
@@ -38,11 +39,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 import scipy.linalg as sla
 import scipy.sparse as sp
 
+from railseat import kernel
 from railseat.errors import RuntimeFailure
 
 __all__ = ["ContactNotConverged", "CoupledSystem", "MovingWindow", "SimulationDiverged",
@@ -78,31 +79,10 @@ def hht_parameters(alpha: float) -> tuple[float, float]:
     return (1 - alpha) ** 2 / 4, (1 - 2 * alpha) / 2
 
 
-# --------------------------------------------------------------------------- kernels
-#: Fast-math flags of the two linear-algebra kernels: reassociation and fused multiply-add
-#: only (they let LLVM vectorise the sums; the kernel matches the numpy reference to 1e-7,
-#: tests/test_simulation.py). Not "nnan"/"ninf": a NaN or infinity must propagate so that
-#: the divergence check sees it.
-_FAST = {"reassoc", "contract"}
-
-
-@numba.njit(cache=True, fastmath=_FAST)
-def _band_matvec2(Kb, Cb, x, y, out):
-    """out = K x + C y for two symmetric matrices in upper diagonal storage,
-    Kb[d, i] = K[i, i + d].
-
-    Diagonal by diagonal, so that every inner loop is a contiguous, branch-free sweep the
-    compiler vectorises (about twice as fast as a CSR loop on these matrices, whose band is
-    about a quarter full: the zeros cost less than the indirect indexing)."""
-    u1, n = Kb.shape
-    for i in range(n):
-        out[i] = Kb[0, i] * x[i] + Cb[0, i] * y[i]
-    for d in range(1, u1):
-        for i in range(n - d):
-            out[i] += Kb[d, i] * x[i + d] + Cb[d, i] * y[i + d]
-        for i in range(n - d):
-            out[i + d] += Kb[d, i] * x[i] + Cb[d, i] * y[i]
-
+# --------------------------------------------------------------------------- kernel layouts
+def _fill_windows(*args) -> float:
+    """The kernel's ``_fill_windows`` (:mod:`railseat.kernel.source`), as loaded."""
+    return kernel.entry_points().fill_windows(*args)
 
 def upper_diagonals(A, u: int) -> np.ndarray:
     """Upper diagonal storage B[d, i] = A[i, i + d], d = 0 … u, of a symmetric matrix
@@ -117,45 +97,6 @@ def upper_diagonals(A, u: int) -> np.ndarray:
     m = A.col >= A.row
     np.add.at(B, (A.col[m] - A.row[m], A.row[m]), A.data[m])
     return B
-
-
-@numba.njit(cache=True, fastmath=_FAST)
-def _env_solve(cval, cptr, cfirst, rval, rptr, rlast, b, x):
-    """Solve UᵀU x = b with U upper triangular in envelope (skyline) storage.
-
-    Column j of U holds rows cfirst[j] … j in cval[cptr[j]:cptr[j+1]] (diagonal last);
-    row i holds columns i … rlast[i] in rval[rptr[i]:rptr[i+1]] (diagonal first). The
-    diagonal entries are stored as their reciprocals (a multiply instead of a divide on
-    the sweeps' critical path).
-    Forward and backward sweeps read contiguous memory and only the envelope. Each sweep is
-    a chain (x[j] needs x[j − 1]): the newest value is kept in a register (``prev``) and its
-    term subtracted last, so that the sum over the older ones does not wait for it to be
-    stored and loaded again (1.5× faster than one loop over the whole column here).
-    """
-    n = b.size
-    prev = 0.0
-    for j in range(n):
-        c0 = cfirst[j]
-        base = cptr[j] - c0
-        s = b[j]
-        for i in range(c0, j - 1):
-            s -= cval[base + i] * x[i]
-        if c0 <= j - 1:
-            s -= cval[base + j - 1] * prev
-        prev = s * cval[cptr[j + 1] - 1]
-        x[j] = prev
-    prev = 0.0
-    for i in range(n - 1, -1, -1):
-        s = x[i]
-        base = rptr[i] - i
-        r1 = rlast[i]
-        for k in range(i + 2, r1 + 1):
-            s -= rval[base + k] * x[k]
-        if r1 >= i + 1:
-            s -= rval[base + i + 1] * prev
-        prev = s * rval[rptr[i]]
-        x[i] = prev
-
 
 def envelope_arrays(ab: np.ndarray):
     """Envelope layouts (column- and row-wise) of an upper banded Cholesky factor.
@@ -192,330 +133,10 @@ def envelope_arrays(ab: np.ndarray):
     rval[rptr[:-1]] = 1.0 / rval[rptr[:-1]]
     return cval, cptr, cfirst, rval, rptr, rlast
 
-
-@numba.njit(cache=True)
-def _small_solve(A, b, x):
-    """Solve A x = b in place (Gaussian elimination, partial pivoting; A, b overwritten)."""
-    n = b.size
-    for c in range(n):
-        piv = c
-        big = abs(A[c, c])
-        for r in range(c + 1, n):
-            if abs(A[r, c]) > big:
-                big = abs(A[r, c])
-                piv = r
-        if piv != c:
-            for k in range(n):
-                A[c, k], A[piv, k] = A[piv, k], A[c, k]
-            b[c], b[piv] = b[piv], b[c]
-        for r in range(c + 1, n):
-            f = A[r, c] / A[c, c]
-            if f != 0.0:
-                for k in range(c, n):
-                    A[r, k] -= f * A[c, k]
-                b[r] -= f * b[c]
-    for r in range(n - 1, -1, -1):
-        s = b[r]
-        for k in range(r + 1, n):
-            s -= A[r, k] * x[k]
-        x[r] = s / A[r, r]
-
-
-@numba.njit(cache=True)
-def _shape(x, x_start, L, phi, N):
-    """Rail element index at x; writes the 4 Timoshenko shape functions into N."""
-    e = int(np.floor((x - x_start) / L))
-    xi = (x - x_start) / L - e
-    a = 1.0 / (1.0 + phi)
-    x2 = xi * xi
-    x3 = x2 * xi
-    N[0] = a * (2 * x3 - 3 * x2 - phi * xi + 1 + phi)
-    N[1] = a * L * (x3 - (2 + phi / 2) * x2 + (1 + phi / 2) * xi)
-    N[2] = a * (-2 * x3 + 3 * x2 + phi * xi)
-    N[3] = a * L * (x3 - (1 - phi / 2) * x2 - (phi / 2) * xi)
-    return e
-
-
-@numba.njit(cache=True)
-def _irr(x, s_travel, x0g, dxg, zg, ramp):
-    if zg.size == 0:
-        return 0.0
-    t = (x - x0g) / dxg
-    i = int(np.floor(t))
-    if i < 0 or i >= zg.size - 1:
-        return 0.0
-    f = t - i
-    z = (1 - f) * zg[i] + f * zg[i + 1]
-    if ramp > 0 and s_travel < ramp:
-        z *= 0.5 * (1 - np.cos(np.pi * s_travel / ramp))
-    return z
-
-
-@numba.njit(cache=True)
-def _shift(x, src, tmp):
-    """x[i] ← x[src[i]] (0 where src[i] < 0), through tmp."""
-    n = x.size
-    for i in range(n):
-        s = src[i]
-        tmp[i] = x[s] if s >= 0 else 0.0
-    for i in range(n):
-        x[i] = tmp[i]
-
-
-@numba.njit(cache=True)
-def _run_chunk(
-    n_steps, t0, dt, alpha, beta, gamma,
-    # track (permuted ordering)
-    Kb, Cb, cval, cptr, cfirst, rval, rptr, rlast, perm_inv, Xw, Xrow, W,
-    rail_x0, L, phi,
-    u, v, a,
-    # vehicle
-    Kv, Cv, Sv_inv, gv, wheel_dof, u_v, v_v, a_v,
-    # contact
-    x_wheel0, speed, Gc, moving_loads, p, p_prev_dofs, p_prev_N,
-    # irregularity
-    x0g, dxg, zg, ramp,
-    # moving window of track: state [left end x, track index of the model's fastening 0],
-    # period, trigger, bays per period, DOF maps, rear wheel's initial position
-    win, win_period, win_trigger, win_bays, shift_src, shift_dst, x_rear0,
-    # output: global fastening indices, permuted rail / support DOF of each model fastening
-    out_every, kf, cf, meas_g, fast_rail, fast_base,
-    out_F, out_P, out_wr, out_zv, out_eta, out_i0, stats, newton_max_iter, step0,
-):
-    n = u.size
-    nw = x_wheel0.size
-    nv = u_v.size
-    ut = np.empty(n)
-    vt = np.empty(n)
-    rhs = np.empty(n)
-    tmp = np.empty(n)
-    tmp2 = np.empty(n)
-    a0 = np.empty(n)
-    dofs = np.empty((nw, 4), dtype=np.int64)
-    rdofs = np.empty((nw, 4), dtype=np.int64)
-    Ns = np.empty((nw, 4))
-    Phi = np.empty((nw, nw))
-    dstar = np.empty(nw)
-    eta = np.empty(nw)
-    uvt = np.empty(nv)
-    vvt = np.empty(nv)
-    rv = np.empty(nv)
-    wu = np.empty(nv)
-    wv = np.empty(nv)
-    av0 = np.empty(nv)
-    J = np.empty((nw, nw))
-    res = np.empty(nw)
-    dp = np.empty(nw)
-    nm = meas_g.size
-    nf = fast_rail.size
-    k_out = out_i0
-    c1 = (1 + alpha) * beta * dt * dt
-    for step in range(n_steps):
-        t1 = t0 + (step + 1) * dt
-        s_travel = speed * t1
-        # ---- moving window: when the rear wheel is a period past its trigger, the model
-        # moves one period on (the track is invariant under that translation): the state
-        # of every DOF is taken from its translate one period ahead, the period entering
-        # in front starts at rest, the one behind is dropped
-        # (`while`: a step is far shorter than a period, but none may leave the wheels behind)
-        while x_rear0 + s_travel - win[0] >= win_trigger:
-            _shift(u, shift_src, tmp)
-            _shift(v, shift_src, tmp)
-            _shift(a, shift_src, tmp)
-            for j in range(nw):
-                for q in range(4):
-                    p_prev_dofs[j, q] = shift_dst[p_prev_dofs[j, q]]
-            win[0] += win_period
-            win[1] += win_bays
-        x_win = win[0]
-        f_shift = int(win[1])
-        # ---- track predictor
-        for i in range(n):
-            ut[i] = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
-            vt[i] = v[i] + dt * (1 - gamma) * a[i]
-            tmp[i] = (1 + alpha) * ut[i] - alpha * u[i]
-            tmp2[i] = (1 + alpha) * vt[i] - alpha * v[i]
-        _band_matvec2(Kb, Cb, tmp, tmp2, rhs)
-        for i in range(n):
-            rhs[i] = -rhs[i]
-        # −α F_n (previous contact forces on the rail)
-        for j in range(nw):
-            for q in range(4):
-                rhs[p_prev_dofs[j, q]] -= alpha * p[j] * p_prev_N[j, q]
-        _env_solve(cval, cptr, cfirst, rval, rptr, rlast, rhs, a0)
-        # ---- contact geometry at n+1
-        for j in range(nw):
-            xj = x_wheel0[j] + s_travel
-            e = _shape(xj - x_win, rail_x0, L, phi, Ns[j])
-            for q in range(4):
-                dofs[j, q] = perm_inv[2 * e + q]
-                rdofs[j, q] = 2 * e + q
-            eta[j] = _irr(xj, s_travel, x0g, dxg, zg, ramp)
-        if not moving_loads:
-            # vehicle predictor
-            for i in range(nv):
-                uvt[i] = u_v[i] + dt * v_v[i] + dt * dt * (0.5 - beta) * a_v[i]
-                vvt[i] = v_v[i] + dt * (1 - gamma) * a_v[i]
-            for k in range(nv):
-                wu[k] = (1 + alpha) * uvt[k] - alpha * u_v[k]
-                wv[k] = (1 + alpha) * vvt[k] - alpha * v_v[k]
-            for i in range(nv):
-                s = gv[i]
-                for k in range(nv):
-                    s -= Kv[i, k] * wu[k] + Cv[i, k] * wv[k]
-                rv[i] = s
-            for j in range(nw):
-                rv[wheel_dof[j]] += alpha * p[j]  # −α F_n with F_n = −p on wheels
-            for i in range(nv):
-                s = 0.0
-                for k in range(nv):
-                    s += Sv_inv[i, k] * rv[k]
-                av0[i] = s
-            # predicted compressions and contact flexibility
-            for j in range(nw):
-                wr = 0.0
-                for q in range(4):
-                    d = dofs[j, q]
-                    wr += Ns[j, q] * (ut[d] + beta * dt * dt * a0[d])
-                wd = wheel_dof[j]
-                zw = uvt[wd] + beta * dt * dt * av0[wd]
-                dstar[j] = zw - wr - eta[j]
-                for k in range(nw):
-                    fr = 0.0
-                    for q in range(4):
-                        for r in range(4):
-                            # S⁻¹ between rail DOFs rq and rdofs[k, r] from the
-                            # windowed column of rdofs[k, r]
-                            off = dofs[j, q] - dofs[k, r] + W
-                            if 0 <= off <= 2 * W:
-                                fr += Ns[j, q] * Xw[Xrow[rdofs[k, r]], off] * Ns[k, r]
-                    Phi[j, k] = c1 * (fr + Sv_inv[wd, wheel_dof[k]])
-            # Newton on p − P(δ* − Φp) = 0
-            converged = False
-            worst = 0
-            for _it in range(newton_max_iter):
-                for j in range(nw):
-                    for k in range(nw):
-                        J[j, k] = 1.0 if j == k else 0.0
-                for j in range(nw):
-                    dj = dstar[j]
-                    for k in range(nw):
-                        dj -= Phi[j, k] * p[k]
-                    if dj > 0:
-                        Pj = (dj / Gc[j]) ** 1.5
-                        dP = 1.5 * np.sqrt(dj) / Gc[j] ** 1.5
-                    else:
-                        Pj = 0.0
-                        dP = 0.0
-                    res[j] = p[j] - Pj
-                    for k in range(nw):
-                        J[j, k] += dP * Phi[j, k]
-                _small_solve(J, res, dp)
-                err = 0.0
-                scale = 1.0
-                for j in range(nw):
-                    p[j] -= dp[j]
-                    if p[j] < 0:
-                        p[j] = 0.0
-                    if abs(dp[j]) > err:
-                        err = abs(dp[j])
-                        worst = j
-                    scale = max(scale, abs(p[j]))
-                stats[0] += 1.0
-                if err < 1e-10 * scale:
-                    converged = True
-                    break
-            if not converged:
-                stats[1] += 1.0
-                if stats[2] < 0:
-                    stats[2] = step0 + step + 1
-                    stats[3] = worst
-            for j in range(nw):
-                if p[j] == 0.0:
-                    stats[4] += 1.0
-                    if stats[5] < 0:
-                        stats[5] = step0 + step + 1
-                        stats[6] = j
-            # vehicle update: a_v = av0 − (1+α) Σ_j S_v⁻¹[:, w_j] p_j
-            for i in range(nv):
-                s = av0[i]
-                for j in range(nw):
-                    s -= (1 + alpha) * Sv_inv[i, wheel_dof[j]] * p[j]
-                a_v[i] = s
-                u_v[i] = uvt[i] + beta * dt * dt * s
-                v_v[i] = vvt[i] + gamma * dt * s
-        # ---- track update with contact forces: a = a0 + (1+α) S⁻¹ B p, from the windowed
-        # influence columns of the rail DOFs (exact to the window tolerance)
-        for j in range(nw):
-            for q in range(4):
-                xr = Xrow[rdofs[j, q]]
-                f = (1 + alpha) * p[j] * Ns[j, q]
-                i0 = dofs[j, q] - W
-                for k in range(max(0, -i0), min(2 * W + 1, n - i0)):
-                    a0[i0 + k] += f * Xw[xr, k]
-        for i in range(n):
-            ai = a0[i]
-            a[i] = ai
-            u[i] = ut[i] + beta * dt * dt * ai
-            v[i] = vt[i] + gamma * dt * ai
-        for j in range(nw):
-            for q in range(4):
-                p_prev_dofs[j, q] = dofs[j, q]
-                p_prev_N[j, q] = Ns[j, q]
-        # ---- output
-        if (step + 1) % out_every == 0:
-            for m in range(nm):
-                fl = meas_g[m] - f_shift  # the fastening in the model (outside: at rest)
-                if fl < 0 or fl >= nf:
-                    out_F[k_out, m] = 0.0
-                    out_wr[k_out, m] = 0.0
-                    continue
-                rel = u[fast_rail[fl]]
-                relv = v[fast_rail[fl]]
-                if fast_base[fl] >= 0:
-                    rel -= u[fast_base[fl]]
-                    relv -= v[fast_base[fl]]
-                out_F[k_out, m] = kf * rel + cf * relv
-                out_wr[k_out, m] = u[fast_rail[fl]]
-            for j in range(nw):
-                out_P[k_out, j] = p[j]
-                out_eta[k_out, j] = eta[j]
-            for i in range(nv):
-                out_zv[k_out, i] = u_v[i]
-            k_out += 1
-    return k_out
-
-
 # --------------------------------------------------------------------------- system
 #: Influence columns of S⁻¹ are kept where |S⁻¹| exceeds this fraction of the column's
 #: largest entry (S⁻¹ of the effective matrix decays exponentially along the track).
 WINDOW_TOL = 1e-13
-
-
-@numba.njit(cache=True)
-def _fill_windows(cval, cptr, cfirst, rval, rptr, rlast, rail_perm, W, Xw):
-    """Xw[c, k] = S⁻¹[rail_perm[c] − W + k, rail_perm[c]]; returns the largest dropped
-    entry relative to its column maximum."""
-    n = cptr.size - 1
-    e = np.zeros(n)
-    x = np.empty(n)
-    worst = 0.0
-    for c in range(rail_perm.size):
-        r = rail_perm[c]
-        e[r] = 1.0
-        _env_solve(cval, cptr, cfirst, rval, rptr, rlast, e, x)
-        e[r] = 0.0
-        cmax = 0.0
-        for i in range(n):
-            cmax = max(cmax, abs(x[i]))
-        for i in range(n):
-            k = i - r + W
-            if 0 <= k <= 2 * W:
-                Xw[c, k] = x[i]
-            else:
-                worst = max(worst, abs(x[i]) / cmax)
-    return worst
-
 
 #: Grid of DOF positions: 1 / POSITION_GRID of an element length.
 POSITION_GRID = 10**6
@@ -864,7 +485,7 @@ class CoupledSystem:
 
     def run(self, n_steps: int, out_every: int, outputs: dict, i0: int) -> int:
         """Advance n_steps; write every out_every-th step into ``outputs`` from row i0."""
-        k = _run_chunk(
+        k = kernel.entry_points().run_chunk(
             int(n_steps), self.t, self.dt, self.alpha, self.beta, self.gamma,
             self._Kb, self._Cb, *self._env, self.perm_inv, self.Xw, self.Xrow, self.W,
             self.rail_x0, self.L, self.phi,

@@ -1,0 +1,358 @@
+"""The time-stepping kernel, loaded compiled ahead of time or through numba's JIT.
+
+The kernel's source is :mod:`railseat.kernel.source` (numba's Python dialect). A process
+that runs it through numba's JIT pays, before its first step, for importing numba (about
+0.3 s here) and for numba's set-up of its compiler context when it loads the cached machine
+code (about 0.25 s) — most of a one-car ``railseat simulate``. So the same source is also
+compiled ahead of time (numba's ``pycc``, for this machine's CPU) into an extension module
+in a cache folder, the first time it is needed; later processes import that module (about
+0.02 s) and never import numba. Both run the same compiled code: their results are
+identical (tests/test_kernel.py).
+
+How the kernel is loaded is set by the environment variable ``RAILSEAT_KERNEL``:
+
+- ``auto`` (default): the compiled module; built on first use (about 10 s, about as long
+  as numba's first JIT compilation it replaces); where it cannot be built (no C compiler,
+  say) the JIT kernel, and the reason is remembered so the build is not tried again for
+  this source;
+- ``compiled``: the compiled module, building it if needed; an error if it cannot be;
+- ``jit``: numba's JIT with its on-disk cache (what railseat ≤ 0.4 did).
+
+The cache folder is ``RAILSEAT_CACHE_DIR`` if set, else ``__pycache__`` beside this file
+where that is writable, else the user's cache folder (``$XDG_CACHE_HOME/railseat`` or
+``~/.cache/railseat``). A module's name carries a hash of the kernel source, its argument
+types, the numba and numpy versions, the Python ABI and the CPU, so an edit of the source,
+an upgrade or another machine sharing the folder gets its own module.
+
+An ahead-of-time compiled function trusts its arguments' types (it checks only the item
+size of arrays): every call goes through :func:`_checked`, which refuses an argument of
+another type, dimension or memory layout than :data:`SIGNATURES` states.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import logging
+import os
+import sys
+import tempfile
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from railseat.errors import InputError, RuntimeFailure
+
+__all__ = ["SIGNATURES", "Kernel", "KernelBuildError", "build", "cache_dir", "entry_points",
+           "module_path", "status"]
+
+log = logging.getLogger("railseat.kernel")
+
+#: The entry points and their arguments (name, type) in order: ``i8`` int64, ``f8``
+#: float64, ``b1`` bool, ``[::1]`` a C-contiguous 1-d array, ``[:, ::1]`` a C-contiguous
+#: 2-d array. The one statement of the kernel's calling convention: the compiled module is
+#: built with it and every call is checked against it.
+SIGNATURES: dict[str, tuple[tuple[str, str], ...]] = {
+    "run_chunk": tuple(tuple(a.split(":", 1)) for a in (
+        "n_steps:i8 t0:f8 dt:f8 alpha:f8 beta:f8 gamma:f8 Kb:f8[:,::1] Cb:f8[:,::1] "
+        "cval:f8[::1] cptr:i8[::1] cfirst:i8[::1] rval:f8[::1] rptr:i8[::1] rlast:i8[::1] "
+        "perm_inv:i8[::1] Xw:f8[:,::1] Xrow:i8[::1] W:i8 rail_x0:f8 L:f8 phi:f8 "
+        "u:f8[::1] v:f8[::1] a:f8[::1] Kv:f8[:,::1] Cv:f8[:,::1] Sv_inv:f8[:,::1] gv:f8[::1] "
+        "wheel_dof:i8[::1] u_v:f8[::1] v_v:f8[::1] a_v:f8[::1] x_wheel0:f8[::1] speed:f8 "
+        "Gc:f8[::1] moving_loads:b1 p:f8[::1] p_prev_dofs:i8[:,::1] p_prev_N:f8[:,::1] "
+        "x0g:f8 dxg:f8 zg:f8[::1] ramp:f8 win:f8[::1] win_period:f8 win_trigger:f8 "
+        "win_bays:i8 shift_src:i8[::1] shift_dst:i8[::1] x_rear0:f8 out_every:i8 kf:f8 "
+        "cf:f8 meas_g:i8[::1] fast_rail:i8[::1] fast_base:i8[::1] out_F:f8[:,::1] "
+        "out_P:f8[:,::1] out_wr:f8[:,::1] out_zv:f8[:,::1] out_eta:f8[:,::1] out_i0:i8 "
+        "stats:f8[::1] newton_max_iter:i8 step0:i8").split()),
+    "fill_windows": tuple(tuple(a.split(":", 1)) for a in (
+        "cval:f8[::1] cptr:i8[::1] cfirst:i8[::1] rval:f8[::1] rptr:i8[::1] rlast:i8[::1] "
+        "rail_perm:i8[::1] W:i8 Xw:f8[:,::1]").split()),
+}
+#: The source function of each entry point in :mod:`railseat.kernel.source`.
+SOURCE_FUNCTIONS = {"run_chunk": "_run_chunk", "fill_windows": "_fill_windows"}
+#: Return type of each entry point.
+RETURNS = {"run_chunk": "i8", "fill_windows": "f8"}
+
+_DTYPES = {"f8": np.dtype(np.float64), "i8": np.dtype(np.int64)}
+_MODES = ("auto", "compiled", "jit")
+
+
+class KernelBuildError(RuntimeFailure):
+    """The ahead-of-time compiled kernel could not be built here."""
+
+
+@dataclass(frozen=True)
+class Kernel:
+    """The loaded entry points (argument-checked) and how they were loaded."""
+
+    run_chunk: Callable
+    fill_windows: Callable
+    kind: str  # "compiled" or "jit"
+    origin: str  # the module's file, or "numba JIT"
+
+
+def _checked(name: str, fn: Callable) -> Callable:
+    """``fn`` with its arguments checked against :data:`SIGNATURES` ``[name]``: arrays must
+    match exactly (dtype, dimensions, C order), scalars are converted to the stated type."""
+    spec = SIGNATURES[name]
+    conv = {"i8": int, "f8": float, "b1": bool}
+
+    def call(*args):
+        if len(args) != len(spec):
+            raise TypeError(f"kernel {name}: {len(args)} arguments, expected {len(spec)}")
+        out = []
+        for (arg, code), value in zip(spec, args, strict=True):
+            if "[" in code:
+                dtype, ndim = _DTYPES[code[:2]], code.count(",") + 1
+                if not (isinstance(value, np.ndarray) and value.dtype == dtype
+                        and value.ndim == ndim and value.flags.c_contiguous):
+                    got = (f"{value.dtype} {value.ndim}-d array, C-contiguous: "
+                           f"{value.flags.c_contiguous}" if isinstance(value, np.ndarray)
+                           else type(value).__name__)
+                    raise TypeError(f"kernel {name}: argument {arg} must be a C-contiguous "
+                                    f"{ndim}-d {dtype} array, got {got}")
+                out.append(value)
+            else:
+                if code == "i8" and isinstance(value, (float, np.floating)):
+                    raise TypeError(f"kernel {name}: argument {arg} must be an integer, got "
+                                    f"{value!r}")
+                out.append(conv[code](value))
+        return fn(*out)
+
+    call.__name__ = name
+    call.__doc__ = f"Kernel entry point {name} (arguments checked)."
+    return call
+
+
+# ----------------------------------------------------------------------- where and what
+def _cpu_id() -> str | None:
+    """What identifies this CPU's instruction set (Linux: model name and flags), or None
+    where it is not known — then the module is built for a generic CPU of this
+    architecture."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as fh:
+            text = fh.read(65536)
+    except OSError:
+        return None
+    first = text.split("\n\n", 1)[0]
+    keep = [ln for ln in first.splitlines()
+            if ln.split(":")[0].strip() in ("vendor_id", "model name", "flags", "Features",
+                                             "CPU part", "CPU implementer")]
+    return "\n".join(keep) or None
+
+
+def _numba_version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("numba")
+    except PackageNotFoundError:  # pragma: no cover - numba is a dependency
+        return "none"
+
+
+def _module_key(source: bytes | None = None) -> str:
+    """Hash of what the compiled module depends on: the kernel source (``source``, default
+    the file's bytes), the calling convention, numba, numpy, the Python ABI, the CPU."""
+    h = hashlib.sha256()
+    h.update(source if source is not None else Path(__file__).with_name("source.py")
+             .read_bytes())
+    h.update(repr((SIGNATURES, RETURNS, SOURCE_FUNCTIONS)).encode())
+    cpu = _cpu_id()
+    for part in (_numba_version(), np.__version__, sys.implementation.cache_tag,
+                 sys.platform, os.uname().machine if hasattr(os, "uname") else "",
+                 cpu or "generic"):
+        h.update(b"\0" + part.encode())
+    return h.hexdigest()[:16]
+
+
+def cache_dir() -> Path:
+    """The folder of the compiled kernel modules (see the module's docstring)."""
+    env = os.environ.get("RAILSEAT_CACHE_DIR")
+    if env:
+        return Path(env).expanduser()
+    here = Path(__file__).parent / "__pycache__"
+    try:
+        here.mkdir(exist_ok=True)
+        if os.access(here, os.W_OK):
+            return here
+    except OSError:
+        pass
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "railseat"
+
+
+def _suffix() -> str:
+    import importlib.machinery
+
+    return importlib.machinery.EXTENSION_SUFFIXES[0]
+
+
+def module_path() -> Path:
+    """Where this source's compiled module is (or will be) in :func:`cache_dir`."""
+    return cache_dir() / f"railseat_kernel_{_module_key()}{_suffix()}"
+
+
+def _sibling(path: Path, ext: str) -> Path:
+    """The lock or failure-note file beside a compiled module."""
+    return path.with_name(path.name.split(".", 1)[0] + ext)
+
+
+def _mode() -> str:
+    mode = os.environ.get("RAILSEAT_KERNEL", "auto").strip().lower() or "auto"
+    if mode not in _MODES:
+        raise InputError(f"environment variable RAILSEAT_KERNEL={mode!r}: must be one of "
+                         f"{', '.join(_MODES)}")
+    return mode
+
+
+# ----------------------------------------------------------------------- build and load
+def _numba_signature(name: str):
+    from numba import types
+
+    scalar = {"i8": types.int64, "f8": types.float64, "b1": types.boolean}
+
+    def t(code: str):
+        if code in scalar:
+            return scalar[code]
+        base = scalar[code[:2]]
+        return base[::1] if "," not in code else base[:, ::1]
+
+    return scalar[RETURNS[name]](*(t(code) for _, code in SIGNATURES[name]))
+
+
+def build(path: Path | None = None) -> Path:
+    """Compile :mod:`railseat.kernel.source` ahead of time into the extension module
+    ``path`` (default :func:`module_path`) and return its path. Needs numba and a C
+    compiler; raises :class:`KernelBuildError` with the reason where it cannot."""
+    path = Path(path) if path is not None else module_path()
+    name = path.name[: -len(_suffix())] if path.name.endswith(_suffix()) else path.stem
+    path.parent.mkdir(parents=True, exist_ok=True)
+    import warnings
+
+    try:
+        with warnings.catch_warnings(), tempfile.TemporaryDirectory(
+                prefix=".build-", dir=path.parent) as tmp:
+            # numba marks pycc "pending deprecation"; distutils' compiler classes warn too
+            warnings.simplefilter("ignore")
+            from numba.pycc import CC
+
+            from railseat.kernel import source
+
+            cc = CC(name)
+            cc.output_dir = tmp
+            cc.verbose = False
+            if _cpu_id() is not None:
+                cc.target_cpu = "host"
+            for entry, fname in SOURCE_FUNCTIONS.items():
+                cc.export(entry, _numba_signature(entry))(getattr(source, fname).py_func)
+            cc.compile()
+            built = [p for p in Path(tmp).iterdir() if p.name.startswith(name + ".")
+                     and p.suffix in (".so", ".pyd", ".dylib")]
+            if not built:
+                raise KernelBuildError(f"numba.pycc wrote no module {name} into {tmp}")
+            os.replace(built[0], path)
+    except KernelBuildError:
+        raise
+    except Exception as exc:  # compiler missing or failing: pycc raises many kinds
+        raise KernelBuildError(f"the ahead-of-time kernel could not be built "
+                               f"({type(exc).__name__}: {exc})") from exc
+    return path
+
+
+def _import_module(path: Path):
+    name = path.name.split(".", 1)[0]
+    spec = importlib.util.spec_from_file_location(name, path)
+    if spec is None or spec.loader is None:
+        raise ImportError(f"cannot import {path}")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+class _Lock:
+    """An exclusive lock on a file (POSIX ``flock``; none where that does not exist), so
+    that parallel workers build one module, not one each."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def __enter__(self):
+        self.fh = open(self.path, "a")  # noqa: SIM115 - closed in __exit__
+        try:
+            import fcntl
+
+            fcntl.flock(self.fh, fcntl.LOCK_EX)
+        except ImportError:  # pragma: no cover - not POSIX
+            pass
+        return self
+
+    def __exit__(self, *exc):
+        self.fh.close()
+
+
+def _compiled() -> Kernel:
+    """The compiled module, built if missing; KernelBuildError where it cannot be."""
+    path = module_path()
+    failed = _sibling(path, ".failed")
+    if not path.exists():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with _Lock(_sibling(path, ".lock")):
+            if not path.exists():  # another process may have built it meanwhile
+                log.info("building the compiled kernel %s (once for this source)", path)
+                try:
+                    build(path)
+                except KernelBuildError as exc:
+                    failed.write_text(str(exc), encoding="utf-8")
+                    raise
+                failed.unlink(missing_ok=True)
+    mod = _import_module(path)
+    return Kernel(_checked("run_chunk", mod.run_chunk),
+                  _checked("fill_windows", mod.fill_windows), "compiled", str(path))
+
+
+def _jit() -> Kernel:
+    from railseat.kernel import source
+
+    return Kernel(*(_checked(e, getattr(source, f)) for e, f in SOURCE_FUNCTIONS.items()),
+                  "jit", "numba JIT")
+
+
+_LOADED: dict[str, Kernel] = {}
+
+
+def entry_points() -> Kernel:
+    """The kernel for this process (loaded once; see the module docstring for how)."""
+    mode = _mode()
+    k = _LOADED.get(mode)
+    if k is not None:
+        return k
+    if mode == "jit":
+        k = _jit()
+    elif mode == "compiled":
+        k = _compiled()
+    else:
+        path = module_path()
+        failed = _sibling(path, ".failed")
+        if failed.exists() and not path.exists():
+            k = _jit()
+        else:
+            try:
+                k = _compiled()
+            except (KernelBuildError, ImportError, OSError) as exc:
+                log.info("using numba's JIT kernel: %s", exc)
+                k = _jit()
+    _LOADED[mode] = k
+    return k
+
+
+def status() -> dict:
+    """Which kernel this process uses and where the compiled one is (for ``railseat
+    kernel``)."""
+    path = module_path()
+    failed = _sibling(path, ".failed")
+    return {"mode": _mode(), "cache_dir": str(path.parent), "compiled_module": str(path),
+            "compiled_module_exists": path.exists(),
+            "build_failed": failed.read_text(encoding="utf-8") if failed.exists() else None}

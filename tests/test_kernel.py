@@ -1,0 +1,152 @@
+"""The time-stepping kernel: compiled ahead of time and by numba's JIT, the same results;
+its calling convention checked; the build's failure falls back, once; a process that
+runs the compiled kernel does not import numba."""
+
+from __future__ import annotations
+
+import inspect
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from railseat import kernel
+from railseat.cli import app
+from railseat.simulation import RunConfig, simulate
+
+runner = CliRunner()
+
+
+@pytest.fixture()
+def fresh_kernel(monkeypatch):
+    """entry_points() loads anew in this test (and again after it)."""
+    monkeypatch.setattr(kernel, "_LOADED", {})
+    return monkeypatch
+
+
+def _run(mode: str, monkeypatch, cfg: RunConfig):
+    monkeypatch.setenv("RAILSEAT_KERNEL", mode)
+    ds = simulate(cfg)
+    assert kernel.entry_points().kind == mode
+    return ds
+
+
+@pytest.mark.parametrize("cfg", [
+    RunConfig(n_measured=12),  # the reference case: one car, irregularities, window moving
+    RunConfig(vehicle="moving-loads", n_measured=6, irregularity=(), speed=30.0),
+], ids=["one-car", "moving-loads"])
+def test_compiled_and_jit_kernels_give_the_same_results(cfg, fresh_kernel):
+    """The compiled module is the same source compiled by the same compiler for this CPU:
+    contact forces, rail seat loads and rail deflections agree to rounding (1e-9 of the
+    wheel load; measured: identical). RAILSEAT_KERNEL=compiled: the test fails, rather than
+    compare JIT with JIT, where the module cannot be built."""
+    a = _run("compiled", fresh_kernel, cfg)
+    b = _run("jit", fresh_kernel, cfg)
+    assert a.attrs["window_shifts"] > 0
+    P0 = float(a.static_wheel_load.max())
+    for v in ("wheel_rail_force", "fastening_force"):
+        np.testing.assert_allclose(a[v].values, b[v].values, rtol=0, atol=1e-9 * P0)
+    np.testing.assert_allclose(a.rail_displacement.values, b.rail_displacement.values,
+                               rtol=0, atol=1e-15)
+
+
+def test_the_calling_convention_is_the_sources():
+    """SIGNATURES names every argument of the source functions, in order (the compiled
+    module is built from it: a drift would mis-assign arguments)."""
+    from railseat.kernel import source
+
+    for entry, fname in kernel.SOURCE_FUNCTIONS.items():
+        params = list(inspect.signature(getattr(source, fname).py_func).parameters)
+        assert [name for name, _ in kernel.SIGNATURES[entry]] == params
+
+
+@pytest.mark.parametrize("mode", ["compiled", "jit"])
+def test_arguments_of_another_type_or_layout_are_refused(mode, fresh_kernel):
+    """A compiled function checks only the item size of an array: a float64 array where
+    int64 indices are expected would be read as garbage. Every call is checked: dtype,
+    dimensions, C order, and integers where integers are expected."""
+    fresh_kernel.setenv("RAILSEAT_KERNEL", mode)
+    fill = kernel.entry_points().fill_windows
+    n = 3
+    env = [np.ones(n), np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64),
+           np.ones(n), np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64)]
+    perm, Xw = np.array([1], dtype=np.int64), np.zeros((1, 3))
+    cases = [
+        ((*env[:1], env[1].astype(float), *env[2:], perm, 1, Xw), "cptr must be a C-contig"),
+        ((*env, perm.astype(np.int32), 1, Xw), "rail_perm must be"),
+        ((*env, perm, 1, np.zeros((3, 2)).T), "Xw must be a C-contiguous 2-d"),
+        ((*env, perm, 1, np.zeros(3)), "Xw must be a C-contiguous 2-d"),
+        ((*env, perm, 1.0, Xw), "W must be an integer"),
+        ((*env, perm, 1), "8 arguments, expected 9"),
+    ]
+    for args, msg in cases:
+        with pytest.raises(TypeError, match=msg):
+            fill(*args)
+
+
+def test_a_failed_build_falls_back_to_the_jit_kernel_once(tmp_path, fresh_kernel):
+    """auto: where the module cannot be built, numba's JIT runs the same source; the reason
+    is written beside the module's place and the build is not tried again; 'compiled'
+    refuses instead; `railseat kernel` shows it."""
+    fresh_kernel.setenv("RAILSEAT_CACHE_DIR", str(tmp_path))
+    calls = []
+
+    def no_compiler(path=None):
+        calls.append(path)
+        raise kernel.KernelBuildError("no C compiler here (test)")
+
+    fresh_kernel.setattr(kernel, "build", no_compiler)
+    fresh_kernel.setenv("RAILSEAT_KERNEL", "auto")
+    assert kernel.entry_points().kind == "jit" and len(calls) == 1
+    assert kernel.status()["build_failed"] == "no C compiler here (test)"
+    kernel._LOADED.clear()
+    assert kernel.entry_points().kind == "jit" and len(calls) == 1  # not tried again
+    fresh_kernel.setenv("RAILSEAT_KERNEL", "compiled")
+    with pytest.raises(kernel.KernelBuildError, match="no C compiler"):
+        kernel.entry_points()
+    fresh_kernel.setenv("RAILSEAT_KERNEL", "auto")
+    r = runner.invoke(app, ["kernel", "--json"])
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.stdout)
+    assert info["loaded"] == "numba JIT" and info["build_failed"].startswith("no C compiler")
+    assert not any(tmp_path.glob("*.so"))
+
+
+def test_the_module_name_follows_the_source():
+    """An edited kernel source gets its own compiled module (never a stale one)."""
+    from pathlib import Path
+
+    src = Path(kernel.__file__).with_name("source.py").read_bytes()
+    assert kernel._module_key() == kernel._module_key(src)
+    assert kernel._module_key(src + b"\n# edited\n") != kernel._module_key(src)
+
+
+def test_an_unknown_kernel_mode_is_refused_through_the_cli():
+    r = subprocess.run([sys.executable, "-m", "railseat.cli", "kernel"], capture_output=True,
+                       text=True, env={**_env(), "RAILSEAT_KERNEL": "fast"})
+    assert r.returncode == 2
+    assert "RAILSEAT_KERNEL='fast': must be one of auto, compiled, jit" in r.stderr
+
+
+def _env() -> dict:
+    import os
+
+    return {k: v for k, v in os.environ.items() if k != "RAILSEAT_KERNEL"}
+
+
+def test_a_run_on_the_compiled_kernel_does_not_import_numba():
+    """What the compiled module is for: `railseat simulate` without numba's start-up (its
+    import and compiler context, about 0.5 s)."""
+    kernel.entry_points()  # built here if this is the first run
+    code = ("import sys\n"
+            "from railseat.simulation import RunConfig, simulate\n"
+            "from railseat import kernel\n"
+            "ds = simulate(RunConfig(n_measured=2))\n"
+            "print(kernel.entry_points().kind, 'numba' in sys.modules, "
+            "'llvmlite' in sys.modules)\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=True, env={**_env(), "RAILSEAT_KERNEL": "compiled"})
+    assert r.stdout.split() == ["compiled", "False", "False"]
