@@ -150,3 +150,46 @@ def test_a_run_on_the_compiled_kernel_does_not_import_numba():
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                        check=True, env={**_env(), "RAILSEAT_KERNEL": "compiled"})
     assert r.stdout.split() == ["compiled", "False", "False"]
+
+
+def _band_spd(n: int, u: int, rng) -> np.ndarray:
+    """A random symmetric positive definite matrix of half bandwidth u (diagonally
+    dominant)."""
+    A = np.zeros((n, n))
+    for d in range(1, u + 1):
+        off = rng.uniform(-1, 1, n - d)
+        A[np.arange(n - d), np.arange(d, n)] = off
+    A = A + A.T
+    A[np.diag_indices(n)] = np.abs(A).sum(axis=1) + rng.uniform(0.1, 1, n)
+    return A
+
+
+@pytest.mark.parametrize("n,u", [(1, 0), (7, 1), (40, 6), (25, 24)])
+def test_banded_cholesky_is_lapacks(n, u, rng):
+    """kernel.cholesky_banded (compiled, so a run needs no scipy.linalg) gives LAPACK's
+    factor (scipy.linalg.cholesky_banded) to rounding, and cho_solve_banded solves with it
+    (residual at rounding, one and several right-hand sides)."""
+    import scipy.linalg as sla
+    import scipy.sparse as sp
+
+    A = _band_spd(n, u, rng)
+    ab = kernel.upper_band(sp.csr_matrix(A))
+    assert ab.shape == (u + 1, n)
+    U = kernel.cholesky_banded(ab)
+    np.testing.assert_allclose(U, sla.cholesky_banded(ab, lower=False), rtol=1e-12,
+                               atol=1e-12 * np.abs(U).max())
+    for b in (rng.standard_normal(n), rng.standard_normal((n, 3))):
+        b0 = b.copy()
+        x = kernel.cho_solve_banded(U, b)
+        assert x.shape == b.shape
+        np.testing.assert_array_equal(b, b0)  # the right-hand side is not overwritten
+        np.testing.assert_allclose(A @ x, b, rtol=0, atol=1e-11 * np.abs(b).max())
+
+
+def test_banded_cholesky_refuses_a_matrix_that_is_not_positive_definite(rng):
+    import scipy.sparse as sp
+
+    A = _band_spd(10, 2, rng)
+    A[4, 4] = -1.0
+    with pytest.raises(kernel.NotPositiveDefinite, match="leading minor of order 5"):
+        kernel.cholesky_banded(kernel.upper_band(sp.csr_matrix(A)))

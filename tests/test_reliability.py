@@ -374,3 +374,83 @@ def test_railseat_simulate_never_imports_dask_array(tmp_path):
         "print('dask.array' in sys.modules, res['peak_fastening_force_N'] > 0)\n")
     r = _fresh_process(code)
     assert r.stdout.split() == ["False", "True"]
+
+
+def test_railseat_simulate_imports_no_xarray_scipy_linalg_or_numba(tmp_path):
+    """`railseat simulate` writes its result without xarray and pandas, factorises without
+    scipy.linalg and runs the compiled kernel without numba (together about 1 s of its
+    start-up before 0.5); the file it writes is a complete result (open_result)."""
+    from railseat import kernel
+
+    kernel.entry_points()  # the compiled kernel, built here on a first run
+    out = tmp_path / "run.nc"
+    code = (
+        "import sys\n"
+        "from railseat.cli import main\n"
+        f"sys.argv = ['railseat', 'simulate', '-o', {str(out)!r}, '--json']\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit as e:\n"
+        "    assert not e.code, e.code\n"
+        "print(*[m in sys.modules for m in ('xarray', 'pandas', 'scipy.linalg', 'numba')])\n")
+    r = _fresh_process(code)
+    assert r.stdout.split()[-4:] == ["False"] * 4, r.stdout[-300:]
+    from railseat.io import open_result
+
+    ds = open_result(out)
+    assert ds.sizes["wheel"] == 4 and float(ds.fastening_force.max()) > 0
+
+
+def _h5_layout(path) -> dict:
+    """Every variable's dtype, fill value and attributes as h5py sees them (the object
+    references of the dimension scales left out), and the global attributes."""
+    import h5py
+    import numpy as np
+
+    out = {}
+    with h5py.File(path, "r") as f:
+        out["/"] = {k: repr(v) for k, v in f.attrs.items() if k != "_NCProperties"}
+        for name, v in f.items():
+            attrs = {k: repr(a) for k, a in v.attrs.items()
+                     if k not in ("DIMENSION_LIST", "REFERENCE_LIST", "_Netcdf4Dimid",
+                                  "_Netcdf4Coordinates")}
+            fill = v.fillvalue
+            fill = "nan" if isinstance(fill, float) and np.isnan(fill) else repr(fill)
+            out[name] = (str(v.dtype), v.shape, fill, attrs)
+    return out
+
+
+def test_an_array_dataset_is_written_as_xarray_writes_its_dataset(tmp_path):
+    """railseat.io.write_netcdf of an ArrayDataset (no xarray: what `railseat simulate`
+    writes) gives the file that xarray writes of the same Dataset: the same variables,
+    types, fill values and attributes (floats with NaN _FillValue, a bool as int8 with
+    dtype = "bool", text as variable-length strings, each variable's `coordinates`, an
+    unattached coordinate in the global one), and both read back identical — for a
+    synthetic dataset with every kind and for a simulation result."""
+    import numpy as np
+    import xarray as xr
+
+    from railseat.io import ArrayDataset, open_result, write_netcdf
+    from railseat.simulation import RunConfig, simulate_arrays
+
+    synthetic = ArrayDataset(
+        data_vars={"f": (("t", "k"), np.arange(6.0).reshape(3, 2), {"units": "N"}),
+                   "i": ("k", np.array([3, 4]), {}),
+                   "flag": ("t", np.array([True, False, True]), {"long_name": "a flag"})},
+        coords={"t": ("t", np.array([0.1, 0.2, 0.3]), {"units": "s"}),
+                "k": ("k", np.array(["left", "right"]), {}),
+                "kx": ("k", np.array([1.5, 2.5]), {"units": "m"}),
+                "in": ("k", np.array([True, False]), {}),
+                "lonely": ("z", np.array([7, 8, 9]), {})},
+        attrs={"title": "test", "n": 3, "x": 0.5, "text": "é ü"})
+    result = simulate_arrays(RunConfig(n_measured=3, irregularity=()))
+    for k, arrays in enumerate((synthetic, result)):
+        direct, via = tmp_path / f"direct{k}.nc", tmp_path / f"via{k}.nc"
+        write_netcdf(arrays, direct)
+        write_netcdf(arrays.to_xarray(), via)
+        assert _h5_layout(direct) == _h5_layout(via)
+        with xr.open_dataset(direct, engine="h5netcdf") as a, \
+                xr.open_dataset(via, engine="h5netcdf") as b:
+            xr.testing.assert_identical(a.load(), b.load())
+    ds = open_result(tmp_path / "direct1.nc")
+    xr.testing.assert_identical(ds, open_result(tmp_path / "via1.nc"))

@@ -734,11 +734,12 @@ def _simulation_progress(label: str):
     return ctx()
 
 
-def _run_with_progress(cfg, label: str):
-    from railseat.simulation import simulate
+def _run_with_progress(cfg, label: str, arrays: bool = False):
+    """simulate (or, ``arrays``, simulate_arrays) with a progress bar."""
+    from railseat.simulation import simulate, simulate_arrays
 
     with _simulation_progress(label) as progress:
-        return simulate(cfg, progress=progress)
+        return (simulate_arrays if arrays else simulate)(cfg, progress=progress)
 
 
 @command(app, "simulate")
@@ -758,7 +759,8 @@ def simulate_cmd(
     check_output(output, (".nc",), "--output")
     cfg = load_run(run_file)
     t0 = time.perf_counter()
-    ds = _run_with_progress(cfg, "simulating")
+    # numpy arrays written as netCDF without xarray (its import is ≈ 0.4 s of this command)
+    ds = _run_with_progress(cfg, "simulating", arrays=True)
     wall = time.perf_counter() - t0
     write_netcdf(ds, output)
     summary = {"output": str(output), **result_summary(ds), "wall_time_s": wall}

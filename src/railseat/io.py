@@ -16,13 +16,14 @@ import sys
 import threading
 import uuid
 from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
 
 from railseat.errors import InputError
 
-__all__ = ["RESULT_FORMAT_VERSION", "RESULT_TITLE", "RSL_TITLE", "atomic_write", "write_netcdf",
-           "atomic_write_text", "check_output",
-           "check_output_dir", "open_result"]
+__all__ = ["RESULT_FORMAT_VERSION", "RESULT_TITLE", "RSL_TITLE", "ArrayDataset", "atomic_write",
+           "atomic_write_text", "check_output", "check_output_dir", "open_result",
+           "write_netcdf"]
 
 #: Version of the layout of railseat's netCDF results; a reader refuses other versions.
 RESULT_FORMAT_VERSION = 2
@@ -165,6 +166,94 @@ def open_result(path: str | Path, what: str = "simulation result",
 _NETCDF_LOCK = threading.Lock()
 
 
+@dataclass(frozen=True)
+class ArrayDataset:
+    """A dataset as numpy arrays, before xarray: ``data_vars`` and ``coords`` map each name
+    to ``(dims, data, attrs)``; ``attrs`` are the global attributes. What a simulation
+    computes; :meth:`to_xarray` gives the ``xarray.Dataset`` a user works with, and
+    :func:`write_netcdf` writes either to the same netCDF-4 file (tested: both read back
+    identical). It exists so that ``railseat simulate`` can write its result without
+    importing xarray and pandas (about 0.4 s of the command's start-up)."""
+
+    data_vars: dict
+    coords: dict
+    attrs: dict
+
+    def __post_init__(self):
+        for table in (self.data_vars, self.coords):
+            for name, (dims, data, *attrs) in list(table.items()):
+                table[name] = ((dims,) if isinstance(dims, str) else tuple(dims), data,
+                               dict(attrs[0]) if attrs else {})
+
+    def values(self, name: str):
+        """The data of variable or coordinate ``name``."""
+        table = self.data_vars if name in self.data_vars else self.coords
+        return table[name][1]
+
+    def to_xarray(self):
+        """The ``xarray.Dataset`` (built on xarray's fast path: the data are numpy arrays
+        already, and xarray's own conversion would ask of each one whether it is a dask
+        array, importing dask.array to find out — 0.45 s of a one-car run here)."""
+        import numpy as np
+        import xarray as xr
+
+        def variables(table):
+            return {name: xr.Variable(dims, np.asarray(data), dict(attrs), fastpath=True)
+                    for name, (dims, data, attrs) in table.items()}
+
+        return xr.Dataset(data_vars=variables(self.data_vars),
+                          coords=variables(self.coords), attrs=dict(self.attrs))
+
+
+def _write_arrays(ds: ArrayDataset, path: Path) -> None:
+    """Write an :class:`ArrayDataset` as netCDF-4 through h5netcdf, encoded as xarray's
+    h5netcdf backend encodes the same Dataset (CF conventions): floating-point variables
+    with a NaN ``_FillValue``; booleans as int8 with ``dtype = "bool"``; text as
+    variable-length strings; each data variable's ``coordinates`` attribute naming the
+    non-dimension coordinates on its dimensions, the others in a global one; dimension
+    coordinates as the dimensions' scales. Written by hand because xarray, whose encoder
+    this follows, costs the import this function exists to avoid."""
+    import h5netcdf
+    import h5py
+    import numpy as np
+
+    sizes: dict[str, int] = {}
+    for dims, data, _ in (*ds.data_vars.values(), *ds.coords.values()):
+        for d, n in zip(dims, np.shape(data), strict=True):
+            if sizes.setdefault(d, n) != n:
+                raise ValueError(f"dimension {d!r} has sizes {sizes[d]} and {n}")
+    non_dim = [c for c, (dims, _, _) in ds.coords.items() if tuple(dims) != (c,)]
+    used: set[str] = set()
+    with h5netcdf.File(path, "w") as f:
+        f.dimensions = sizes
+        for name, (dims, data, attrs) in (*ds.coords.items(), *ds.data_vars.items()):
+            data = np.asarray(data)
+            attrs = dict(attrs)
+            kw: dict = {}
+            if data.dtype.kind == "f":
+                kw["fillvalue"] = np.array(np.nan, dtype=data.dtype)
+            elif data.dtype.kind == "b":
+                data = data.astype(np.int8)
+                attrs["dtype"] = "bool"
+            elif data.dtype.kind in "US":
+                data = data.astype(str).astype(object)
+                kw["dtype"] = h5py.string_dtype()
+            if name in ds.data_vars:
+                on = sorted(c for c in non_dim if set(ds.coords[c][0]) <= set(dims))
+                if on:
+                    attrs["coordinates"] = " ".join(on)
+                    used.update(on)
+            v = f.create_variable(name, dims, dtype=kw.pop("dtype", data.dtype), **kw)
+            v[...] = data
+            for k, val in attrs.items():
+                v.attrs[k] = val
+        for k, val in ds.attrs.items():
+            f.attrs[k] = val
+        rest = sorted(c for c in non_dim if c not in used)
+        if rest:
+            f.attrs["coordinates"] = " ".join(rest)
+
+
 def _dask_array_probe() -> dict | None:
     """xarray's cache of duck-array modules, when a write may answer its "is dask.array
     there?" probe with no: dask.array not imported (so no dask array can exist in this
@@ -185,7 +274,10 @@ def _dask_array_probe() -> dict | None:
 
 
 def write_netcdf(ds, path: str | Path) -> Path:
-    """Write an xarray Dataset as netCDF-4 (h5netcdf) atomically (:func:`atomic_write`).
+    """Write an xarray Dataset or an :class:`ArrayDataset` as netCDF-4 (h5netcdf) atomically
+    (:func:`atomic_write`).
+
+    An :class:`ArrayDataset` is written without xarray (:func:`_write_arrays`).
 
     Written by hand around ``Dataset.to_netcdf`` for one reason: on every call xarray probes
     for a dask.distributed scheduler (``import distributed``, ``dask.distributed``), an
@@ -195,6 +287,9 @@ def write_netcdf(ds, path: str | Path) -> Path:
     unblocked); where it is, the write is xarray's own. The same for xarray's probe of
     dask.array (:func:`_dask_array_probe`).
     """
+    if isinstance(ds, ArrayDataset):
+        return atomic_write(path, lambda tmp: _write_arrays(ds, tmp))
+
     def write(tmp: Path) -> None:
         with _NETCDF_LOCK:
             # dask.base.get_scheduler imports the `distributed` package itself

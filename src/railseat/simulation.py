@@ -31,14 +31,13 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, fields
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 import numpy as np
-import xarray as xr
 from pydantic import BeforeValidator, Field, model_validator
 
 from railseat import solver as S
-from railseat.io import RESULT_FORMAT_VERSION, RESULT_TITLE, write_netcdf
+from railseat.io import RESULT_FORMAT_VERSION, RESULT_TITLE, ArrayDataset, write_netcdf
 from railseat.irregularity import IrregularityComponent, generate_profile, sample_period
 from railseat.params import (
     ParameterError,
@@ -54,11 +53,23 @@ from railseat.track import build_track, static_reach, with_absorbing_ends
 from railseat.units import QUANTITIES, axle_load_mass, to_si
 from railseat.vehicle import MovingLoads, build_vehicle
 
-__all__ = ["DEFAULT_IRREGULARITY", "OutputOptions", "PreparedRun", "RUN_PARTS", "RunConfig",
-           "Scenario", "SimulationResult", "SolverOptions", "TrackModelOptions", "load_run",
-           "prepare_run", "simulate", "warm_up", "write_netcdf"]
+if TYPE_CHECKING:
+    import xarray as xr
 
-SimulationResult = xr.Dataset
+__all__ = ["DEFAULT_IRREGULARITY", "ArrayDataset", "OutputOptions", "PreparedRun", "RUN_PARTS",
+           "RunConfig", "Scenario", "SolverOptions", "TrackModelOptions", "load_run",
+           "prepare_run", "simulate", "simulate_arrays", "warm_up", "write_netcdf"]
+
+
+
+def __getattr__(name: str):
+    # SimulationResult is xarray's Dataset, looked up on use: this module does not import
+    # xarray (a run written by `railseat simulate` never needs it)
+    if name == "SimulationResult":
+        import xarray as xr
+
+        return xr.Dataset
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 #: Default travel of the vehicle per time step [m]. The halving test (README): at 80 and
 #: 120 km/h with irregularities, halving this changes the peak fastening force by < 0.2 %,
@@ -472,6 +483,8 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
              ) -> xr.Dataset:
     """Run the coupled simulation and return its result as an xarray Dataset.
 
+    The same as :func:`simulate_arrays` ``(config, progress).to_xarray()``.
+
     Parameters
     ----------
     config : RunConfig, optional
@@ -485,6 +498,15 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
         NaN/inf or a runaway response; the message states dt and the highest natural
         frequency of the track model.
     """
+    return simulate_arrays(config, progress).to_xarray()
+
+
+def simulate_arrays(config: RunConfig | None = None,
+                    progress: Callable[[float], None] | None = None) -> ArrayDataset:
+    """:func:`simulate`'s result as numpy arrays (a :class:`railseat.io.ArrayDataset`: the
+    variables, coordinates and attributes of the Dataset), for a caller that writes it
+    (:func:`write_netcdf`) or reads a few figures (:func:`result_summary`) without
+    importing xarray."""
     from railseat._version import __version__
 
     cfg = config or RunConfig()
@@ -535,11 +557,11 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
     }
     coords = {
         "time": ("time", t, {"units": "s", "long_name": "time", "standard_name": "time"}),
-        "fastening": ("fastening", stored),
+        "fastening": ("fastening", stored, {}),
         "fastening_x": ("fastening", stored * a, {"units": "m",
                                                   "long_name": "fastening position"}),
-        "in_zone": ("fastening", np.isin(stored, measured)),
-        "wheel": ("wheel", np.arange(nw)),
+        "in_zone": ("fastening", np.isin(stored, measured), {}),
+        "wheel": ("wheel", np.arange(nw), {}),
         "wheel_offset": ("wheel", offsets, {"units": "m",
                                             "long_name": "wheel offset behind the front "
                                             "wheel"}),
@@ -547,9 +569,9 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
     if nv:
         data_vars["vehicle_dof"] = (("time", "dof"), out["zv"][:n_out],
                                     {"units": "m or rad", "long_name": "vehicle displacements"})
-        coords["dof"] = ("dof", np.array(veh.names))
-    ds = xr.Dataset(
-        data_vars=_variables(data_vars), coords=_variables(coords),
+        coords["dof"] = ("dof", np.array(veh.names), {})
+    return ArrayDataset(
+        data_vars=data_vars, coords=coords,
         attrs={
             "title": RESULT_TITLE, "Conventions": "CF-1.8",
             "result_format_version": RESULT_FORMAT_VERSION,
@@ -570,18 +592,6 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
             "vehicle": cfg.vehicle,
         },
     )
-    return ds
-
-
-def _variables(table: dict) -> dict:
-    """(dims, data[, attrs]) tuples as xarray Variables built on the fast path (the data are
-    numpy arrays already): xarray's own conversion asks whether each one is a dask array,
-    which imports dask.array when dask is installed — 0.45 s of a one-car run here."""
-    out = {}
-    for name, (dims, data, *attrs) in table.items():
-        out[name] = xr.Variable(dims, np.asarray(data), attrs[0] if attrs else None,
-                                fastpath=True)
-    return out
 
 
 #: Largest stored result a run may allocate [bytes] (the histories of every stored
@@ -646,13 +656,14 @@ def _contact_attrs(system, x_wheel0, cfg: RunConfig, measured, a: float) -> dict
     return out
 
 
-def result_summary(ds: xr.Dataset) -> dict:
+def result_summary(ds: xr.Dataset | ArrayDataset) -> dict:
     """The key figures of a simulation result, with warnings a user must see (loss of
     contact, an irregularity band that the model length cuts)."""
     # numpy selections: xarray's where() would import dask.array to ask whether these are
     # dask arrays (0.45 s of a `railseat simulate` here)
-    F = ds.fastening_force.values[:, ds.in_zone.values]
-    P = ds.wheel_rail_force.values
+    val = _values(ds)
+    F = val("fastening_force")[:, val("in_zone")]
+    P = val("wheel_rail_force")
     cfg = json.loads(ds.attrs["config"])
     warnings = []
     n_lost = int(ds.attrs.get("lost_contact_wheel_steps", 0))
@@ -669,9 +680,9 @@ def result_summary(ds: xr.Dataset) -> dict:
     return {
         "vehicle": cfg["vehicle"], "track": cfg["track"],
         "speed_m_per_s": float(ds.attrs["speed"]), "speed_km_per_h": float(ds.attrs["speed"]) * 3.6,
-        "dt_s": float(ds.attrs["dt"]), "simulated_time_s": float(ds.time.values[-1]),
+        "dt_s": float(ds.attrs["dt"]), "simulated_time_s": float(val("time")[-1]),
         "n_dof_track": int(ds.attrs["n_dof_track"]), "n_steps": int(ds.attrs["n_steps"]),
-        "static_wheel_load_N": float(ds.static_wheel_load.values.max()),
+        "static_wheel_load_N": float(val("static_wheel_load").max()),
         "peak_fastening_force_N": float(F.max()),
         "peak_wheel_rail_force_N": float(P.max()), "min_wheel_rail_force_N": float(P.min()),
         "lost_contact_wheel_steps": n_lost,
@@ -680,12 +691,20 @@ def result_summary(ds: xr.Dataset) -> dict:
     }
 
 
-def _lost_in_zone(ds: xr.Dataset) -> bool:
+def _values(ds: xr.Dataset | ArrayDataset) -> Callable[[str], np.ndarray]:
+    """The numpy data of a variable by name, of a Dataset or an ArrayDataset."""
+    if isinstance(ds, ArrayDataset):
+        return ds.values
+    return lambda name: ds[name].values
+
+
+def _lost_in_zone(ds: xr.Dataset | ArrayDataset) -> bool:
     """Whether a stored sample has a wheel off the rail within 3a of a measured fastening."""
+    val = _values(ds)
     a = float(ds.attrs["fastening_spacing"])
-    xz = ds.fastening_x.values[ds.in_zone.values]
-    P = ds.wheel_rail_force.values
-    xw = ds.wheel_position.values
+    xz = val("fastening_x")[val("in_zone")]
+    P = val("wheel_rail_force")
+    xw = val("wheel_position")
     near = (xw[..., None] >= xz.min() - 3 * a) & (xw[..., None] <= xz.max() + 3 * a)
     return bool(np.any((P == 0) & near[..., 0]))
 

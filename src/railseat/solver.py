@@ -40,11 +40,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 import scipy.sparse as sp
 
 from railseat import kernel
 from railseat.errors import RuntimeFailure
+from railseat.track import POSITION_GRID, position_key, track_dof_order
 
 __all__ = ["ContactNotConverged", "CoupledSystem", "MovingWindow", "SimulationDiverged",
            "hht_parameters", "integrate_reference", "shift_maps"]
@@ -137,28 +137,6 @@ def envelope_arrays(ab: np.ndarray):
 #: Influence columns of S⁻¹ are kept where |S⁻¹| exceeds this fraction of the column's
 #: largest entry (S⁻¹ of the effective matrix decays exponentially along the track).
 WINDOW_TOL = 1e-13
-
-#: Grid of DOF positions: 1 / POSITION_GRID of an element length.
-POSITION_GRID = 10**6
-
-
-def position_key(track_model) -> np.ndarray:
-    """Each DOF's position as an integer on a grid of 1e-6 element lengths: DOFs at one x
-    (computed by different sums, an ulp apart) tie exactly, so orderings and translations
-    built on it are exact on a periodic track."""
-    return np.round(track_model.dof_x / track_model.element_length
-                    * POSITION_GRID).astype(np.int64)
-
-
-def track_dof_order(track_model) -> np.ndarray:
-    """DOF ordering along the track: by position, the deeper layer first (ballast, then
-    the support, then the rail node above it). For this chain-like structure it gives about
-    half the Cholesky envelope of a reverse Cuthill–McKee ordering (6.5 k against 12.1 k
-    entries for a 71 m monolithic track)."""
-    key = position_key(track_model)
-    kind = -track_model.dof_layer
-    return np.lexsort((np.arange(key.size), kind, key)).astype(np.int64)
-
 
 def _influence_windows(env, rail_perm, n, period: int | None = None,
                        stats: dict | None = None):
@@ -381,13 +359,8 @@ class CoupledSystem:
         perm_inv[perm] = np.arange(perm.size)
         Sp = S[perm][:, perm].tocsr()
         Kp, Cp, Mp = (A[perm][:, perm].tocsr() for A in (K, C, M))
-        coo = Sp.tocoo()
-        u = int(np.max(np.abs(coo.row - coo.col)))
         n = Sp.shape[0]
-        ab_full = np.zeros((u + 1, n))
-        mask = coo.col >= coo.row
-        ab_full[u + coo.row[mask] - coo.col[mask], coo.col[mask]] = coo.data[mask]
-        ab = sla.cholesky_banded(ab_full, lower=False)
+        ab = kernel.cholesky_banded(kernel.upper_band(Sp))
         n_rail = 2 * track_model.rail_x.size
         env = envelope_arrays(ab)
         Xw, Xrow, W = _influence_windows(env, perm_inv[:n_rail], n,

@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
+from railseat import kernel
 from railseat.params import ParameterError, Track
 
 __all__ = [
@@ -268,18 +269,44 @@ class TrackModel:
             out = out + f.damping * relv
         return out
 
-    def factorized_stiffness(self):
-        """Sparse LU of K (cached)."""
-        if "lu" not in self._cache:
-            import scipy.sparse.linalg as spla
-
-            self._cache["lu"] = spla.splu(self.K.tocsc())
-        return self._cache["lu"]
+    def factorized_stiffness(self) -> tuple[np.ndarray, np.ndarray]:
+        """Banded Cholesky factor of K with the DOFs in track order (:func:`track_dof_order`,
+        a narrow band), cached: (permutation, factor in LAPACK upper band storage)."""
+        if "chol" not in self._cache:
+            perm = track_dof_order(self)
+            Kp = self.K.tocsr()[perm][:, perm]
+            self._cache["chol"] = perm, kernel.cholesky_banded(kernel.upper_band(Kp))
+        return self._cache["chol"]
 
     def solve_static(self, F: np.ndarray) -> np.ndarray:
         """Static displacements K u = F for one or several load vectors (columns)."""
         F = np.asarray(F, dtype=float)
-        return self.factorized_stiffness().solve(F)
+        perm, U = self.factorized_stiffness()
+        x = np.empty_like(F)
+        x[perm] = kernel.cho_solve_banded(U, F[perm])
+        return x
+
+
+#: Grid of DOF positions: 1 / POSITION_GRID of an element length.
+POSITION_GRID = 10**6
+
+
+def position_key(track_model) -> np.ndarray:
+    """Each DOF's position as an integer on a grid of 1e-6 element lengths: DOFs at one x
+    (computed by different sums, an ulp apart) tie exactly, so orderings and translations
+    built on it are exact on a periodic track."""
+    return np.round(track_model.dof_x / track_model.element_length
+                    * POSITION_GRID).astype(np.int64)
+
+
+def track_dof_order(track_model) -> np.ndarray:
+    """DOF ordering along the track: by position, the deeper layer first (ballast, then
+    the support, then the rail node above it). For this chain-like structure it gives about
+    half the Cholesky envelope of a reverse Cuthill–McKee ordering (6.5 k against 12.1 k
+    entries for a 71 m monolithic track)."""
+    key = position_key(track_model)
+    kind = -track_model.dof_layer
+    return np.lexsort((np.arange(key.size), kind, key)).astype(np.int64)
 
 
 #: Longest model :func:`static_reach` may build [bays] (it doubles from 120: at most 1 920).

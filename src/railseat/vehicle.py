@@ -26,7 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg as sla
 
 from railseat.params import Consist, Vehicle
 
@@ -134,9 +133,24 @@ class VehicleModel:
 
     def natural_frequencies(self) -> np.ndarray:
         """Undamped natural frequencies with the wheels held fixed (rigid track) [Hz]."""
+        import scipy.linalg as sla
+
         f = np.setdiff1d(np.arange(self.n_dof), self.wheel_dofs)
         lam = sla.eigh(self.K[np.ix_(f, f)], self.M[np.ix_(f, f)], eigvals_only=True)
         return np.sqrt(np.clip(lam, 0, None)) / (2 * np.pi)
+
+
+def _block_diag(blocks: list[np.ndarray]) -> np.ndarray:
+    """The block-diagonal matrix of square blocks (scipy.linalg.block_diag, without
+    importing scipy.linalg in a run)."""
+    n = sum(b.shape[0] for b in blocks)
+    out = np.zeros((n, n))
+    i = 0
+    for b in blocks:
+        k = b.shape[0]
+        out[i:i + k, i:i + k] = b
+        i += k
+    return out
 
 
 def build_vehicle(consist: Consist | Vehicle) -> VehicleModel:
@@ -156,14 +170,14 @@ def build_vehicle(consist: Consist | Vehicle) -> VehicleModel:
         offs.append(centre + o)
         radius += [v.wheel_radius] * 4
         names += [f"car{k + 1}_{n}" for n in DOF_NAMES]
-    M = sla.block_diag(*blocks_M)
+    M = _block_diag(blocks_M)
     n = M.shape[0]
     g = np.zeros(n)
     trans = np.array([i for i in range(n) if (i % 10) in (0, 2, 4, 6, 7, 8, 9)])
     g[trans] = M[trans, trans] * GRAVITY
     offsets = np.concatenate(offs)
     return VehicleModel(
-        M=M, C=sla.block_diag(*blocks_C), K=sla.block_diag(*blocks_K), gravity_force=g,
+        M=M, C=_block_diag(blocks_C), K=_block_diag(blocks_K), gravity_force=g,
         wheel_dofs=np.concatenate([10 * k + _WHEELS for k in range(len(cars))]),
         wheel_offsets=offsets - offsets[0], wheel_radius=np.array(radius),
         names=tuple(names), n_cars=len(cars),

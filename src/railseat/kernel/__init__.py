@@ -45,8 +45,9 @@ import numpy as np
 
 from railseat.errors import InputError, RuntimeFailure
 
-__all__ = ["SIGNATURES", "Kernel", "KernelBuildError", "build", "cache_dir", "entry_points",
-           "module_path", "status"]
+__all__ = ["SIGNATURES", "Kernel", "KernelBuildError", "NotPositiveDefinite", "build",
+           "cache_dir", "cho_solve_banded", "cholesky_banded", "entry_points", "module_path",
+           "status", "upper_band"]
 
 log = logging.getLogger("railseat.kernel")
 
@@ -70,11 +71,15 @@ SIGNATURES: dict[str, tuple[tuple[str, str], ...]] = {
     "fill_windows": tuple(tuple(a.split(":", 1)) for a in (
         "cval:f8[::1] cptr:i8[::1] cfirst:i8[::1] rval:f8[::1] rptr:i8[::1] rlast:i8[::1] "
         "rail_perm:i8[::1] W:i8 Xw:f8[:,::1]").split()),
+    "band_cholesky": (("ab", "f8[:,::1]"),),
+    "band_solve": (("ab", "f8[:,::1]"), ("b", "f8[:,::1]")),
 }
 #: The source function of each entry point in :mod:`railseat.kernel.source`.
-SOURCE_FUNCTIONS = {"run_chunk": "_run_chunk", "fill_windows": "_fill_windows"}
+SOURCE_FUNCTIONS = {"run_chunk": "_run_chunk", "fill_windows": "_fill_windows",
+                    "band_cholesky": "_band_cholesky", "band_solve": "_band_solve"}
 #: Return type of each entry point.
-RETURNS = {"run_chunk": "i8", "fill_windows": "f8"}
+RETURNS = {"run_chunk": "i8", "fill_windows": "f8", "band_cholesky": "i8",
+           "band_solve": "none"}
 
 _DTYPES = {"f8": np.dtype(np.float64), "i8": np.dtype(np.int64)}
 _MODES = ("auto", "compiled", "jit")
@@ -84,12 +89,18 @@ class KernelBuildError(RuntimeFailure):
     """The ahead-of-time compiled kernel could not be built here."""
 
 
+class NotPositiveDefinite(RuntimeFailure):
+    """A matrix given to :func:`cholesky_banded` is not positive definite."""
+
+
 @dataclass(frozen=True)
 class Kernel:
     """The loaded entry points (argument-checked) and how they were loaded."""
 
     run_chunk: Callable
     fill_windows: Callable
+    band_cholesky: Callable
+    band_solve: Callable
     kind: str  # "compiled" or "jit"
     origin: str  # the module's file, or "numba JIT"
 
@@ -212,7 +223,7 @@ def _mode() -> str:
 def _numba_signature(name: str):
     from numba import types
 
-    scalar = {"i8": types.int64, "f8": types.float64, "b1": types.boolean}
+    scalar = {"i8": types.int64, "f8": types.float64, "b1": types.boolean, "none": types.void}
 
     def t(code: str):
         if code in scalar:
@@ -309,8 +320,8 @@ def _compiled() -> Kernel:
                     raise
                 failed.unlink(missing_ok=True)
     mod = _import_module(path)
-    return Kernel(_checked("run_chunk", mod.run_chunk),
-                  _checked("fill_windows", mod.fill_windows), "compiled", str(path))
+    return Kernel(*(_checked(e, getattr(mod, e)) for e in SOURCE_FUNCTIONS), "compiled",
+                  str(path))
 
 
 def _jit() -> Kernel:
@@ -356,3 +367,37 @@ def status() -> dict:
     return {"mode": _mode(), "cache_dir": str(path.parent), "compiled_module": str(path),
             "compiled_module_exists": path.exists(),
             "build_failed": failed.read_text(encoding="utf-8") if failed.exists() else None}
+
+
+# ----------------------------------------------------------------------- banded algebra
+def upper_band(A) -> np.ndarray:
+    """LAPACK's upper band storage ab[u + i − j, j] = A[i, j] of a symmetric sparse matrix
+    (its upper triangle is read), u its half bandwidth."""
+    coo = A.tocoo()
+    n = A.shape[0]
+    u = int(np.max(np.abs(coo.row - coo.col))) if coo.nnz else 0
+    ab = np.zeros((u + 1, n))
+    m = coo.col >= coo.row
+    np.add.at(ab, (u + coo.row[m] - coo.col[m], coo.col[m]), coo.data[m])
+    return ab
+
+
+def cholesky_banded(ab: np.ndarray) -> np.ndarray:
+    """The upper Cholesky factor U (A = UᵀU) of a symmetric positive definite band matrix
+    in LAPACK's upper band storage (:func:`upper_band`), as ``scipy.linalg.cholesky_banded``
+    (tested against it) but compiled in the kernel: the run needs no scipy.linalg import
+    (about 0.2 s). Raises :class:`NotPositiveDefinite`."""
+    U = np.array(ab, dtype=np.float64, order="C", copy=True)
+    info = entry_points().band_cholesky(U)
+    if info:
+        raise NotPositiveDefinite(f"the matrix is not positive definite (leading minor of "
+                                  f"order {info})")
+    return U
+
+
+def cho_solve_banded(U: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with UᵀU x = b, U from :func:`cholesky_banded`; b of shape (n,) or (n, m)."""
+    b = np.asarray(b, dtype=np.float64)
+    X = np.array(b.reshape(b.shape[0], -1).T, order="C")  # a copy: b is left as it is
+    entry_points().band_solve(U, X)
+    return X.T.reshape(b.shape)

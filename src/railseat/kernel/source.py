@@ -393,3 +393,53 @@ def _fill_windows(cval, cptr, cfirst, rval, rptr, rlast, rail_perm, W, Xw):
             else:
                 worst = max(worst, abs(x[i]) / cmax)
     return worst
+
+
+@numba.njit(cache=True)
+def _band_cholesky(ab):
+    """Cholesky factor U (A = UᵀU) of a symmetric positive definite band matrix, in place.
+
+    ``ab`` is LAPACK's upper band storage (as scipy.linalg.cholesky_banded):
+    ab[u + i − j, j] = A[i, j] for max(0, j − u) ≤ i ≤ j, overwritten by U. Returns 0, or
+    j + 1 where the leading minor of order j + 1 is not positive definite (LAPACK's info).
+    Column by column, the unblocked form of LAPACK's dpbtf2 (Golub & Van Loan, Matrix
+    Computations, 4th ed., alg. 4.3.5).
+    """
+    u1, n = ab.shape
+    u = u1 - 1
+    for j in range(n):
+        k0 = max(0, j - u)
+        s = ab[u, j]
+        for k in range(k0, j):
+            s -= ab[u + k - j, j] ** 2
+        if not s > 0.0:
+            return j + 1
+        d = np.sqrt(s)
+        ab[u, j] = d
+        for i in range(j + 1, min(n, j + u + 1)):
+            # U[j, i] = (A[j, i] − Σ_k U[k, j] U[k, i]) / U[j, j], k over both columns' bands
+            t = ab[u + j - i, i]
+            for k in range(max(0, i - u), j):
+                t -= ab[u + k - j, j] * ab[u + k - i, i]
+            ab[u + j - i, i] = t / d
+    return 0
+
+
+@numba.njit(cache=True)
+def _band_solve(ab, b):
+    """Solve UᵀU x = b in place for each row b[c] of b (one right-hand side per row, so
+    each sweep reads contiguous memory), U from :func:`_band_cholesky`."""
+    u1, n = ab.shape
+    u = u1 - 1
+    for c in range(b.shape[0]):
+        x = b[c]
+        for j in range(n):  # Uᵀ y = b
+            s = x[j]
+            for k in range(max(0, j - u), j):
+                s -= ab[u + k - j, j] * x[k]
+            x[j] = s / ab[u, j]
+        for j in range(n - 1, -1, -1):  # U x = y
+            s = x[j]
+            for i in range(j + 1, min(n, j + u + 1)):
+                s -= ab[u + j - i, i] * x[i]
+            x[j] = s / ab[u, j]
