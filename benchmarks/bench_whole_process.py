@@ -9,8 +9,9 @@ both are measured side by side on the same machine in the same minutes: the *rat
 result, not the absolute times (this machine is shared and noisy). Figures:
 
 - ``import railseat`` (process start to exit);
-- ``railseat simulate`` of the reference case, whole process, with a warm numba cache
-  (after one unmeasured run) and with a cold one (an empty ``NUMBA_CACHE_DIR``);
+- ``railseat simulate`` of the reference case, whole process, with a warm cache (after one
+  unmeasured run) and with a cold one (empty ``NUMBA_CACHE_DIR`` and ``RAILSEAT_CACHE_DIR``:
+  numba's JIT cache and, from 0.5, the compiled kernel are built in that run);
 - in-process figures of ``railseat bench --json`` (one car, 6-car train: real-time factor);
 - ``railseat reproduce liu2021`` on 1 and 2 workers, each from an empty folder.
 
@@ -36,8 +37,9 @@ def _env(src: str | None, cache: str | None = None) -> dict:
     env = dict(os.environ)
     if src:
         env["PYTHONPATH"] = src + os.pathsep + env.get("PYTHONPATH", "")
-    if cache:
+    if cache:  # cold: numba's cache and railseat's compiled kernel (≥ 0.5) start empty
         env["NUMBA_CACHE_DIR"] = cache
+        env["RAILSEAT_CACHE_DIR"] = cache
     return env
 
 

@@ -154,6 +154,20 @@ def test_version_info_and_dir():
     assert {"simulate", "PredictionModel", "RunConfig"} <= set(dir(railseat))
 
 
+def test_one_version_everywhere():
+    """The version is written once (railseat/_version.py): the installed metadata
+    (pyproject.toml reads it from there) and CITATION.cff say the same."""
+    import re
+    from importlib.metadata import version
+    from pathlib import Path
+
+    import railseat
+
+    assert version("railseat") == railseat.__version__
+    cff = (Path(__file__).parents[1] / "CITATION.cff").read_text(encoding="utf-8")
+    assert re.search(r"^version: (.+)$", cff, re.M).group(1) == railseat.__version__
+
+
 def test_predict_plot(tmp_path):
     png = tmp_path / "gamma.png"
     r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "30 MN/m",

@@ -1,8 +1,7 @@
-"""The installed version of railseat (``0+unknown`` when run from a bare source tree)."""
+"""The version of railseat: the one place it is written (pyproject.toml reads it from here).
 
-from importlib.metadata import PackageNotFoundError, version
+A plain string rather than the installed package's metadata: reading that imports
+importlib.metadata at every start (about 0.04 s), and an editable install's metadata keeps
+the version of the day it was installed."""
 
-try:
-    __version__ = version("railseat")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree
-    __version__ = "0+unknown"
+__version__ = "0.5.0"
