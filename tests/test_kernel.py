@@ -93,6 +93,7 @@ def test_a_failed_build_falls_back_to_the_jit_kernel_once(tmp_path, fresh_kernel
     refuses instead; `railseat kernel` shows it."""
     fresh_kernel.setenv("RAILSEAT_CACHE_DIR", str(tmp_path))
     calls = []
+    real_build = kernel.build
 
     def no_compiler(path=None):
         calls.append(path)
@@ -113,6 +114,15 @@ def test_a_failed_build_falls_back_to_the_jit_kernel_once(tmp_path, fresh_kernel
     info = json.loads(r.stdout)
     assert info["loaded"] == "numba JIT" and info["build_failed"].startswith("no C compiler")
     assert not any(tmp_path.glob("*.so"))
+    # where a compiler is found again, `railseat kernel --build` builds it and the failure
+    # is forgotten
+    fresh_kernel.setattr(kernel, "build", real_build)
+    kernel._LOADED.clear()
+    r = runner.invoke(app, ["kernel", "--build", "--json"])
+    assert r.exit_code == 0, r.output
+    info = json.loads(r.stdout)
+    assert info["build_failed"] is None and info["loaded"] == info["compiled_module"]
+    assert info["compiled_module"].startswith(str(tmp_path))
 
 
 def test_the_module_name_follows_the_source():

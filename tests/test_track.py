@@ -199,3 +199,61 @@ def test_shape_functions_give_exact_cantilever_deflection(xi):
     w = np.linalg.solve(K[2:, 2:], N[2:])
     s = xi * L
     assert w[0] == pytest.approx(s**2 * (3 * L - s) / (6 * EI) + s / kGA, rel=1e-12)
+
+
+def test_coo_matrix_is_the_sparse_matrix_of_its_triplets(rng):
+    """track.CooMatrix (the track's K, C, M without scipy.sparse): duplicates summed and
+    exact zeros dropped as scipy does; products, sums, indexing and dense form equal to
+    scipy's matrix of the same triplets."""
+    import scipy.sparse as sp
+
+    from railseat.track import CooMatrix
+
+    n = 9
+    r = rng.integers(0, n - 1, 60)  # row n − 1 only for the duplicates below
+    c = rng.integers(0, n, 60)
+    v = rng.standard_normal(60)
+    v[:5] = 0.0
+    r[10:14], c[10:14], v[10:14] = n - 1, 4, [1.0, -1.0, 2.0, -2.0]  # duplicates, sum 0
+    A = CooMatrix.from_triplets(r, c, v, (n, n))
+    S = sp.coo_matrix((v, (r, c)), shape=(n, n)).tocsr()
+    S.sum_duplicates()
+    S.eliminate_zeros()
+    assert A.nnz == S.nnz and not np.any(A.row == n - 1)
+    np.testing.assert_array_equal(A.toarray(), S.toarray())
+    x, X = rng.standard_normal(n), rng.standard_normal((n, 3))
+    np.testing.assert_allclose(A @ x, S @ x, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(A @ X, S @ X, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(x @ A, x @ S, rtol=1e-14, atol=1e-14)
+    np.testing.assert_allclose(X.T @ A, X.T @ S, rtol=1e-14, atol=1e-14)
+    assert abs((A - S) - (A.tocsr() - S)).max() == 0
+    np.testing.assert_array_equal((A + A).toarray(), 2 * S.toarray())
+    assert A[2, 5] == S[2, 5]
+    np.testing.assert_array_equal(A.diagonal(), S.diagonal())
+    np.testing.assert_array_equal(A.tocsc().toarray(), S.toarray())
+
+
+def test_diagonal_storage_refuses_an_unsymmetric_matrix_or_one_beyond_its_band():
+    """solver.upper_diagonals, the kernel's layout of K and C: B[d, i] = A[i, i + d] from
+    the coordinates (in a DOF order), refused where A ≠ Aᵀ or A reaches beyond the band."""
+    from railseat.solver import upper_diagonals
+    from railseat.track import CooMatrix
+
+    dense = np.array([[4.0, 1.0, 0.0], [1.0, 5.0, 2.0], [0.0, 2.0, 6.0]])
+    r, c = np.nonzero(dense)
+    A = CooMatrix.from_triplets(r, c, dense[r, c], (3, 3))
+    B = upper_diagonals(A, 1)
+    np.testing.assert_array_equal(B, [[4.0, 5.0, 6.0], [1.0, 2.0, 0.0]])
+    order = np.array([2, 1, 0])
+    np.testing.assert_array_equal(upper_diagonals(A, 1, order), [[6.0, 5.0, 4.0],
+                                                                  [2.0, 1.0, 0.0]])
+    skew = dense.copy()
+    skew[0, 1] = 1.5
+    r, c = np.nonzero(skew)
+    with pytest.raises(ValueError, match="not symmetric"):
+        upper_diagonals(CooMatrix.from_triplets(r, c, skew[r, c], (3, 3)), 1)
+    wide = dense.copy()
+    wide[0, 2] = wide[2, 0] = 1.0
+    r, c = np.nonzero(wide)
+    with pytest.raises(ValueError, match="beyond the band 1"):
+        upper_diagonals(CooMatrix.from_triplets(r, c, wide[r, c], (3, 3)), 1)

@@ -1,7 +1,7 @@
 """Speed and memory benchmark of the coupled simulation (``railseat bench``).
 
 Each case runs in a fresh spawned process (so its peak resident memory is its own and the
-numba compile of the first call is excluded by a warm-up run inside that process). Run on
+kernel's loading or first compile is excluded by a warm-up run inside that process). Run on
 demand; targets live here and in the README, never in unit tests.
 """
 

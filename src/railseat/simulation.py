@@ -622,9 +622,9 @@ def _window_attrs(system, model) -> dict:
 
 
 def warm_up() -> None:
-    """Load what a run needs into this process (numba's compiled kernels from their cache,
-    compiling them the first time) with a tiny run, so that a timed or parallel run after
-    it does not pay for that."""
+    """Load what a run needs into this process (the compiled kernel, built the first time
+    on this machine; or numba's JIT kernel from its cache) with a tiny run, so that a timed
+    or parallel run after it does not pay for that."""
     simulate(RunConfig(n_measured=1, margin=3.0, irregularity=(), moving_window=False))
 
 

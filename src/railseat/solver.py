@@ -40,7 +40,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from railseat import kernel
 from railseat.errors import RuntimeFailure
@@ -84,19 +83,34 @@ def _fill_windows(*args) -> float:
     """The kernel's ``_fill_windows`` (:mod:`railseat.kernel.source`), as loaded."""
     return kernel.entry_points().fill_windows(*args)
 
-def upper_diagonals(A, u: int) -> np.ndarray:
+def upper_diagonals(A, u: int, order: np.ndarray | None = None) -> np.ndarray:
     """Upper diagonal storage B[d, i] = A[i, i + d], d = 0 … u, of a symmetric matrix
-    (refused if it is not symmetric or reaches beyond u)."""
-    A = sp.coo_matrix(A)
-    if A.nnz and int(np.max(np.abs(A.row - A.col))) > u:
-        raise ValueError("matrix reaches beyond its band")
-    asym = abs(A - A.T).max() if A.nnz else 0.0
-    if asym > 1e-12 * max(abs(A).max(), 1e-300):
+    (anything with ``tocoo()``; rows and columns in ``order``, see
+    :func:`railseat.kernel.upper_band`), refused if it is not symmetric or reaches beyond
+    u."""
+    upper = kernel.upper_band(A, order, u)
+    lower = kernel.upper_band(_transposed(A), order, u)  # Aᵀ's upper triangle: A's lower
+    asym = np.abs(upper[:-1] - lower[:-1]).max() if u else 0.0
+    if asym > 1e-12 * max(np.abs(upper).max(), 1e-300):
         raise ValueError(f"matrix is not symmetric (|A − Aᵀ| up to {asym:.3g})")
-    B = np.zeros((u + 1, A.shape[0]))
-    m = A.col >= A.row
-    np.add.at(B, (A.col[m] - A.row[m], A.row[m]), A.data[m])
+    # ab[u − d, j] = A[j − d, j] = B[d, j − d]
+    B = np.zeros_like(upper)
+    for d in range(u + 1):
+        B[d, : upper.shape[1] - d] = upper[u - d, d:]
     return B
+
+
+class _transposed:
+    """Aᵀ as coordinates (for :func:`upper_diagonals`)."""
+
+    def __init__(self, A):
+        coo = A.tocoo()
+        self.row, self.col, self.data = coo.col, coo.row, coo.data
+        self.shape = A.shape[::-1]
+
+    def tocoo(self):
+        return self
+
 
 def envelope_arrays(ab: np.ndarray):
     """Envelope layouts (column- and row-wise) of an upper banded Cholesky factor.
@@ -300,9 +314,9 @@ class CoupledSystem:
     alpha: float
     beta: float
     gamma: float
-    K: sp.csr_matrix
-    C: sp.csr_matrix
-    M: sp.csr_matrix
+    K: object  # the track model's K, C, M (original DOF order; anything with tocoo())
+    C: object
+    M: object
     ab: np.ndarray
     perm: np.ndarray
     perm_inv: np.ndarray
@@ -353,14 +367,15 @@ class CoupledSystem:
 
         beta, gamma = hht_parameters(alpha)
         K, C, M = track_model.K, track_model.C, track_model.M
-        S = (M + (1 + alpha) * (gamma * dt * C + beta * dt * dt * K)).tocsr()
         perm = track_dof_order(track_model)
         perm_inv = np.empty_like(perm)
         perm_inv[perm] = np.arange(perm.size)
-        Sp = S[perm][:, perm].tocsr()
-        Kp, Cp, Mp = (A[perm][:, perm].tocsr() for A in (K, C, M))
-        n = Sp.shape[0]
-        ab = kernel.cholesky_banded(kernel.upper_band(Sp))
+        # S = M + (1+α)(γΔt C + βΔt² K) in band storage, DOFs in track order
+        bands = [kernel.upper_band(A, perm) for A in (K, C, M)]
+        u = max(b.shape[0] for b in bands) - 1
+        Kb, Cb, Mb = (np.pad(b, ((u + 1 - b.shape[0], 0), (0, 0))) for b in bands)
+        n = K.shape[0]
+        ab = kernel.cholesky_banded(Mb + (1 + alpha) * (gamma * dt * Cb + beta * dt * dt * Kb))
         n_rail = 2 * track_model.rail_x.size
         env = envelope_arrays(ab)
         Xw, Xrow, W = _influence_windows(env, perm_inv[:n_rail], n,
@@ -393,7 +408,7 @@ class CoupledSystem:
         f = track_model.track.fastening
         prof_z = np.zeros(0) if profile is None else np.asarray(profile.z, float)
         system = cls(
-            dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=Kp, C=Cp, M=Mp, ab=ab, perm=perm,
+            dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=K, C=C, M=M, ab=ab, perm=perm,
             perm_inv=perm_inv, Xw=Xw, Xrow=Xrow, W=W, rail_x0=float(track_model.rail_x[0]),
             L=track_model.element_length, phi=track_model.phi, n_rail_dof=n_rail,
             Kv=Kv, Cv=Cv, Sv_inv=Sv_inv, gv=gv, wheel_dof=wheel_dof, moving_loads=moving,
@@ -428,7 +443,8 @@ class CoupledSystem:
         self.win = np.zeros(2) if w is None else np.array([w.start, float(w.start_bays)])
         # kernel layouts: K and C in upper diagonal storage, the factor's envelope
         u = self.ab.shape[0] - 1
-        self._Kb, self._Cb = upper_diagonals(self.K, u), upper_diagonals(self.C, u)
+        if not hasattr(self, "_Kb"):
+            self._Kb, self._Cb = (upper_diagonals(A, u, self.perm) for A in (self.K, self.C))
         if not hasattr(self, "_env"):
             self._env = envelope_arrays(self.ab)
 

@@ -43,13 +43,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from railseat import kernel
 from railseat.params import ParameterError, Track
 
 __all__ = [
-    "RAIL_MODELS", "TrackModel", "build_track", "euler_element", "static_reach",
+    "RAIL_MODELS", "CooMatrix", "TrackModel", "build_track", "euler_element", "static_reach",
     "timoshenko_element", "timoshenko_shape", "with_absorbing_ends",
 ]
 
@@ -135,6 +134,87 @@ def timoshenko_shape(xi: np.ndarray, L: float, phi: float) -> np.ndarray:
     ], axis=-1)
 
 
+@dataclass(frozen=True, eq=False)
+class CooMatrix:
+    """A sparse matrix as coordinates (row, col, data), duplicates summed and zeros dropped:
+    what :func:`build_track` assembles.
+
+    Why not a scipy.sparse matrix: importing scipy.sparse costs about 0.17 s of every
+    run's start-up, and a run needs only the coordinates (the solver builds band storage
+    from them). scipy's matrices are made on demand — :meth:`tocsr`, :meth:`tocsc`; the
+    products ``A @ x``, ``x @ A``, sums and differences, indexing and :meth:`toarray` work
+    as on a scipy matrix (through scipy, except the products).
+    """
+
+    row: np.ndarray
+    col: np.ndarray
+    data: np.ndarray
+    shape: tuple[int, int]
+
+    __array_ufunc__ = None  # `x @ A` with a numpy x comes to __rmatmul__
+
+    @classmethod
+    def from_triplets(cls, row, col, data, shape) -> CooMatrix:
+        """Duplicates summed, exact zeros dropped, entries in row-major order."""
+        row, col = np.asarray(row, np.int64).ravel(), np.asarray(col, np.int64).ravel()
+        key, inv = np.unique(row * shape[1] + col, return_inverse=True)
+        vals = np.bincount(inv.ravel(), weights=np.asarray(data, float).ravel(),
+                           minlength=key.size)
+        keep = vals != 0.0
+        key = key[keep]
+        return cls(key // shape[1], key % shape[1], vals[keep], (int(shape[0]), int(shape[1])))
+
+    @property
+    def nnz(self) -> int:
+        return int(self.data.size)
+
+    def tocoo(self) -> CooMatrix:
+        return self
+
+    def tocsr(self):
+        import scipy.sparse as sp
+
+        return sp.csr_matrix((self.data, (self.row, self.col)), shape=self.shape)
+
+    def tocsc(self):
+        return self.tocsr().tocsc()
+
+    def toarray(self) -> np.ndarray:
+        out = np.zeros(self.shape)
+        out[self.row, self.col] = self.data
+        return out
+
+    def diagonal(self) -> np.ndarray:
+        d = np.zeros(min(self.shape))
+        on = self.row == self.col
+        d[self.row[on]] = self.data[on]
+        return d
+
+    def __matmul__(self, x):
+        x = np.asarray(x, dtype=float)
+        out = np.zeros((self.shape[0], *x.shape[1:]))
+        np.add.at(out, self.row, self.data.reshape(-1, *([1] * (x.ndim - 1))) * x[self.col])
+        return out
+
+    def __rmatmul__(self, x):
+        x = np.asarray(x, dtype=float)
+        return (CooMatrix(self.col, self.row, self.data, self.shape[::-1]) @ x.T).T
+
+    def __getitem__(self, key):
+        return self.tocsr()[key]
+
+    def __add__(self, other):
+        return self.tocsr() + (other.tocsr() if isinstance(other, CooMatrix) else other)
+
+    def __sub__(self, other):
+        return self.tocsr() - (other.tocsr() if isinstance(other, CooMatrix) else other)
+
+    __radd__ = __add__
+
+    def __rsub__(self, other):
+        return other - self.tocsr()
+
+
 @dataclass(frozen=True)
 class TrackModel:
     """Assembled track: sparse K, C, M, node and fastening layout, shape functions.
@@ -150,8 +230,9 @@ class TrackModel:
         Rail node coordinates [m].
     fastening_x : numpy.ndarray
         Fastening coordinates [m].
-    K, C, M : scipy.sparse.csr_matrix
-        Stiffness [N/m], damping [N·s/m], mass [kg] (consistent), n_dof × n_dof.
+    K, C, M : CooMatrix
+        Stiffness [N/m], damping [N·s/m], mass [kg] (consistent), n_dof × n_dof
+        (``.tocsr()`` for scipy's matrix).
     fastening_rail_dof, fastening_base_dof : numpy.ndarray
         Global index of the rail w-DOF above each fastening and of the support w-DOF
         below it (trackbed, sleeper or slab; −1 on a rigid base).
@@ -166,9 +247,9 @@ class TrackModel:
     elements_per_bay: int
     rail_x: np.ndarray
     fastening_x: np.ndarray
-    K: sp.csr_matrix
-    C: sp.csr_matrix
-    M: sp.csr_matrix
+    K: CooMatrix
+    C: CooMatrix
+    M: CooMatrix
     fastening_rail_dof: np.ndarray
     fastening_base_dof: np.ndarray
     phi: float
@@ -239,8 +320,11 @@ class TrackModel:
         np.add.at(F, dofs.ravel(), (w * loads.ravel()[:, None]).ravel())
         return F
 
-    def unit_load_matrix(self, positions) -> sp.csc_matrix:
-        """Sparse (n_dof, n_pos) matrix whose column j is the load vector of 1 N at x_j."""
+    def unit_load_matrix(self, positions):
+        """Sparse (n_dof, n_pos) matrix (scipy CSC) whose column j is the load vector of
+        1 N at x_j."""
+        import scipy.sparse as sp
+
         positions = np.atleast_1d(np.asarray(positions, float))
         dofs, w = self.rail_shape(positions)
         cols = np.repeat(np.arange(positions.size), 4)
@@ -274,8 +358,8 @@ class TrackModel:
         a narrow band), cached: (permutation, factor in LAPACK upper band storage)."""
         if "chol" not in self._cache:
             perm = track_dof_order(self)
-            Kp = self.K.tocsr()[perm][:, perm]
-            self._cache["chol"] = perm, kernel.cholesky_banded(kernel.upper_band(Kp))
+            self._cache["chol"] = perm, kernel.cholesky_banded(
+                kernel.upper_band(self.K, order=perm))
         return self._cache["chol"]
 
     def solve_static(self, F: np.ndarray) -> np.ndarray:
@@ -363,9 +447,11 @@ def with_absorbing_ends(model: TrackModel, length: float, rate: float) -> TrackM
     x0, x1 = model.rail_x[0], model.rail_x[-1]
     depth = np.maximum(length - (model.dof_x - x0), length - (x1 - model.dof_x)) / length
     eta = rate * np.clip(depth, 0.0, None) ** 2
-    D = sp.diags(np.sqrt(eta))
-    C = (model.C + D @ model.M @ D).tocsr()
-    C.eliminate_zeros()
+    # C + D M D, D = diag(√η): the mass entries scaled by √η of their row and column
+    d, C, M = np.sqrt(eta), model.C.tocoo(), model.M.tocoo()
+    C = CooMatrix.from_triplets(np.concatenate([C.row, M.row]), np.concatenate([C.col, M.col]),
+                                np.concatenate([C.data, d[M.row] * M.data * d[M.col]]),
+                                C.shape)
     return dataclasses.replace(model, C=C, _cache={})
 
 
@@ -454,12 +540,8 @@ def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = N
     rows, cols, kvals, cvals, mvals = (list(t) for t in zip(*triplets, strict=True))
     R, Cc = np.concatenate(rows), np.concatenate(cols)
     shape = (n_dof, n_dof)
-    K = sp.csr_matrix((np.concatenate(kvals), (R, Cc)), shape=shape)
-    M = sp.csr_matrix((np.concatenate(mvals), (R, Cc)), shape=shape)
-    C = sp.csr_matrix((np.concatenate(cvals), (R, Cc)), shape=shape)
-    for A in (K, M, C):
-        A.sum_duplicates()
-        A.eliminate_zeros()
+    K, M, C = (CooMatrix.from_triplets(R, Cc, np.concatenate(v), shape)
+               for v in (kvals, mvals, cvals))
     return TrackModel(
         track=track, n_bays=int(n_bays), elements_per_bay=int(epb),
         rail_x=np.linspace(0.0, n_bays * a, n_rail_nodes), fastening_x=a * np.arange(n_bays + 1),

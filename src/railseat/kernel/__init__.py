@@ -265,6 +265,7 @@ def build(path: Path | None = None) -> Path:
             if not built:
                 raise KernelBuildError(f"numba.pycc wrote no module {name} into {tmp}")
             os.replace(built[0], path)
+            _sibling(path, ".failed").unlink(missing_ok=True)  # an earlier failure is over
     except KernelBuildError:
         raise
     except Exception as exc:  # compiler missing or failing: pycc raises many kinds
@@ -318,7 +319,6 @@ def _compiled() -> Kernel:
                 except KernelBuildError as exc:
                     failed.write_text(str(exc), encoding="utf-8")
                     raise
-                failed.unlink(missing_ok=True)
     mod = _import_module(path)
     return Kernel(*(_checked(e, getattr(mod, e)) for e in SOURCE_FUNCTIONS), "compiled",
                   str(path))
@@ -370,15 +370,28 @@ def status() -> dict:
 
 
 # ----------------------------------------------------------------------- banded algebra
-def upper_band(A) -> np.ndarray:
+def upper_band(A, order: np.ndarray | None = None, u: int | None = None) -> np.ndarray:
     """LAPACK's upper band storage ab[u + i − j, j] = A[i, j] of a symmetric sparse matrix
-    (its upper triangle is read), u its half bandwidth."""
+    (anything with ``tocoo()``: its upper triangle is read, duplicates summed).
+
+    ``order``: the rows and columns taken in this order (new index k is old index
+    order[k]); ``u``: the half bandwidth (default: the matrix's own; a matrix reaching
+    beyond it is refused)."""
     coo = A.tocoo()
+    row, col = np.asarray(coo.row, np.int64), np.asarray(coo.col, np.int64)
+    if order is not None:
+        inv = np.empty(len(order), dtype=np.int64)
+        inv[np.asarray(order)] = np.arange(len(order))
+        row, col = inv[row], inv[col]
     n = A.shape[0]
-    u = int(np.max(np.abs(coo.row - coo.col))) if coo.nnz else 0
+    reach = int(np.max(np.abs(row - col))) if row.size else 0
+    if u is None:
+        u = reach
+    elif reach > u:
+        raise ValueError(f"matrix reaches {reach} off the diagonal, beyond the band {u}")
     ab = np.zeros((u + 1, n))
-    m = coo.col >= coo.row
-    np.add.at(ab, (u + coo.row[m] - coo.col[m], coo.col[m]), coo.data[m])
+    m = col >= row
+    np.add.at(ab, (u + row[m] - col[m], col[m]), np.asarray(coo.data, float)[m])
     return ab
 
 

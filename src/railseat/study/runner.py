@@ -181,7 +181,7 @@ def _run_one(config_json: str, path: str, method: str) -> dict:
 
 
 def warm_worker() -> float:
-    """Load what a run needs (the simulation and LSR modules, numba's compiled kernels) in a
+    """Load what a run needs (the simulation and LSR modules, the compiled kernel) in a
     worker before its first run; returns the seconds it took. Submit one per worker when a
     pool is started ahead of its studies, so that start-up overlaps other work."""
     t0 = time.perf_counter()
