@@ -427,11 +427,12 @@ def test_an_array_dataset_is_written_as_xarray_writes_its_dataset(tmp_path):
     types, fill values and attributes (floats with NaN _FillValue, a bool as int8 with
     dtype = "bool", text as variable-length strings, each variable's `coordinates`, an
     unattached coordinate in the global one), and both read back identical — for a
-    synthetic dataset with every kind and for a simulation result."""
+    synthetic dataset with every kind and for a simulation result; read_arrays reads either
+    file back (without xarray) as the same Dataset."""
     import numpy as np
     import xarray as xr
 
-    from railseat.io import ArrayDataset, open_result, write_netcdf
+    from railseat.io import ArrayDataset, open_result, read_arrays, write_netcdf
     from railseat.simulation import RunConfig, simulate_arrays
 
     synthetic = ArrayDataset(
@@ -453,5 +454,12 @@ def test_an_array_dataset_is_written_as_xarray_writes_its_dataset(tmp_path):
         with xr.open_dataset(direct, engine="h5netcdf") as a, \
                 xr.open_dataset(via, engine="h5netcdf") as b:
             xr.testing.assert_identical(a.load(), b.load())
+            # and read back without xarray (read_arrays), the same Dataset
+            xr.testing.assert_identical(read_arrays(direct).to_xarray(), b)
     ds = open_result(tmp_path / "direct1.nc")
     xr.testing.assert_identical(ds, open_result(tmp_path / "via1.nc"))
+    part = read_arrays(tmp_path / "direct1.nc", ["fastening_force"])
+    assert list(part.data_vars) == ["fastening_force"]
+    assert set(part.coords) == {"time", "fastening", "fastening_x", "in_zone"}
+    np.testing.assert_array_equal(part.values("in_zone"), ds.in_zone.values)
+    assert part.values("in_zone").dtype == bool

@@ -23,7 +23,7 @@ from railseat.errors import InputError
 
 __all__ = ["RESULT_FORMAT_VERSION", "RESULT_TITLE", "RSL_TITLE", "ArrayDataset", "atomic_write",
            "atomic_write_text", "check_output", "check_output_dir", "open_result",
-           "write_netcdf"]
+           "read_arrays", "write_netcdf"]
 
 #: Version of the layout of railseat's netCDF results; a reader refuses other versions.
 RESULT_FORMAT_VERSION = 2
@@ -203,6 +203,80 @@ class ArrayDataset:
 
         return xr.Dataset(data_vars=variables(self.data_vars),
                           coords=variables(self.coords), attrs=dict(self.attrs))
+
+
+def read_arrays(path: str | Path, names: Iterable[str] | None = None) -> ArrayDataset:
+    """A netCDF file railseat wrote, read back as an :class:`ArrayDataset` through h5py
+    (about 10 ms where ``xarray.open_dataset`` takes about 90 ms here): the variables
+    ``names`` with the coordinates on their dimensions (default: everything), decoded as xarray
+    decodes what :func:`write_netcdf` encodes (``dtype = "bool"`` to booleans, text to
+    ``str``; the ``_FillValue`` and ``coordinates`` attributes dropped; tested against
+    :func:`open_result`). For a file this process trusts (a study's own results); a user's
+    file goes through :func:`open_result`."""
+    import h5py
+    import numpy as np
+
+    def decode(v):
+        data = v[...]
+        attrs = {}
+        for k, a in v.attrs.items():
+            if k in _H5_INTERNAL:
+                continue
+            attrs[k] = _attr(a)
+        if attrs.pop("dtype", None) == "bool":
+            data = data.astype(bool)
+        elif data.dtype.kind == "O":
+            data = np.array([x.decode() if isinstance(x, bytes) else str(x) for x in data])
+        attrs.pop("_FillValue", None)
+        attrs.pop("coordinates", None)
+        return data, attrs
+
+    with h5py.File(path, "r") as f:
+        variables = {n: v for n, v in f.items() if isinstance(v, h5py.Dataset)
+                     and not _attr(v.attrs.get("NAME", "")).startswith(_PHONY)}
+        coord_names = {n for n, v in variables.items()
+                       if v.attrs.get("CLASS") == b"DIMENSION_SCALE"}  # dimension coords
+        for v in (f, *variables.values()):
+            coord_names.update(str(_attr(v.attrs.get("coordinates", ""))).split())
+        wanted = ([n for n in variables if n not in coord_names] if names is None
+                  else list(names))
+        data_vars = {n: (_dim_names(variables[n]), *decode(variables[n])) for n in wanted}
+        used = {d for dims, _, _ in data_vars.values() for d in dims}
+        coords = {n: (_dim_names(variables[n]), *decode(variables[n]))
+                  for n in sorted(coord_names) if n in variables
+                  and (names is None or set(_dim_names(variables[n])) <= used)}
+        attrs = {k: _attr(a) for k, a in f.attrs.items()
+                 if k not in ("_NCProperties", "coordinates")}
+    return ArrayDataset(data_vars=data_vars, coords=coords, attrs=attrs)
+
+
+#: NAME of a dimension scale that is not a variable (netCDF-4's "phony" dimension).
+_PHONY = "This is a netCDF dimension but not a netCDF variable"
+_H5_INTERNAL = ("DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME", "_Netcdf4Dimid",
+                "_Netcdf4Coordinates", "_nc3_strict")
+
+
+def _dim_names(v) -> tuple[str, ...]:
+    """A variable's dimension names (h5netcdf's dimension scales; a dimension coordinate
+    is its own)."""
+    if v.attrs.get("CLASS") == b"DIMENSION_SCALE":
+        return (v.name.lstrip("/"),)
+    out = []
+    for dim in v.dims:
+        scales = list(dim.values())
+        out.append(scales[0].name.lstrip("/") if scales else dim.label)
+    return tuple(out)
+
+
+def _attr(a):
+    """An HDF5 attribute as xarray reads it: text as str, one-element arrays as scalars."""
+    import numpy as np
+
+    if isinstance(a, bytes):
+        return a.decode()
+    if isinstance(a, np.ndarray) and a.ndim == 1 and a.size == 1:
+        return a[0]
+    return a
 
 
 def _write_arrays(ds: ArrayDataset, path: Path) -> None:

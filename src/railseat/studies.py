@@ -246,8 +246,7 @@ def _prediction_errors(model, d, specs, res, outdir: Path) -> tuple[pd.DataFrame
     single-wheel curve for the car's wheels); ``bogie_static``: the same with static P₀.
     Also returns the data of Fig. 11(b, c) for run 6 (as the paper), or the last run.
     """
-    import xarray as xr
-
+    from railseat.io import read_arrays
     from railseat.lsr.fit import lsr_function
     from railseat.lsr.superpose import superpose_rsl
 
@@ -263,24 +262,27 @@ def _prediction_errors(model, d, specs, res, outdir: Path) -> tuple[pd.DataFrame
         g = np.asarray(r["curve_mean"], dtype=float)
         ok = np.isfinite(g) & (np.abs(x) <= 3)
         single = float(np.max(np.abs(lsr_function(x[ok], A, B) - g[ok])))
-        with xr.open_dataset(outdir / "runs" / f"{s.hash}.nc", engine="h5netcdf") as ds:
-            zone = ds.in_zone.values
-            F = ds.fastening_force.values[:, zone]
-            P0 = ds.static_wheel_load.values
-            Pd = ds.wheel_rail_force.values
-            a = float(ds.attrs["fastening_spacing"])
-            xw, xf = ds.wheel_position.values, ds.fastening_x.values[zone]
+        # the study's own result files, read through h5py (xarray's open is ≈ 20× slower)
+        ds = read_arrays(outdir / "runs" / f"{s.hash}.nc",
+                         ("fastening_force", "static_wheel_load", "wheel_rail_force",
+                          "wheel_position"))
+        zone = ds.values("in_zone")
+        F = ds.values("fastening_force")[:, zone]
+        P0 = ds.values("static_wheel_load")
+        Pd = ds.values("wheel_rail_force")
+        a = float(ds.attrs["fastening_spacing"])
+        xw, xf = ds.values("wheel_position"), ds.values("fastening_x")[zone]
 
-            def gam(xx, A=A, B=B):
-                return lsr_function(xx, A, B)
+        def gam(xx, A=A, B=B):
+            return lsr_function(xx, A, B)
 
-            Rd = superpose_rsl(gam, xw, xf, a, Pd)
-            Rs = superpose_rsl(gam, xw, xf, a, P0)
-            if i == pick:
-                j = F.shape[1] // 2
-                example = {"run": i + 1, "x": x[ok], "g": g[ok], "A": A, "B": B,
-                           "t": ds.time.values, "F": F[:, j], "Rd": Rd[:, j], "Rs": Rs[:, j],
-                           "fastening": int(ds.fastening.values[zone][j])}
+        Rd = superpose_rsl(gam, xw, xf, a, Pd)
+        Rs = superpose_rsl(gam, xw, xf, a, P0)
+        if i == pick:
+            j = F.shape[1] // 2
+            example = {"run": i + 1, "x": x[ok], "g": g[ok], "A": A, "B": B,
+                       "t": ds.values("time"), "F": F[:, j], "Rd": Rd[:, j], "Rs": Rs[:, j],
+                       "fastening": int(ds.values("fastening")[zone][j])}
         rows.append({"run": i + 1, "A_model": A, "B_model": B,
                      "single_wheel_max_abs_error": single,
                      "bogie_max_abs_error": float(np.max(np.abs(Rd - F)) / P0.max()),

@@ -157,11 +157,12 @@ class StudyRunsFailed(RuntimeFailure):
 def _run_one(config_json: str, path: str, method: str) -> dict:
     """Worker task: simulate, write the result, extract and fit the LSR curve."""
     from railseat.lsr.extract import extract_lsr
-    from railseat.simulation import RunConfig, simulate, write_netcdf
+    from railseat.simulation import RunConfig, simulate_arrays, write_netcdf
 
     t0 = time.perf_counter()
     cfg = RunConfig.model_validate_json(config_json)
-    ds = simulate(cfg)
+    arrays = simulate_arrays(cfg)
+    ds = arrays.to_xarray()
     curve = extract_lsr(ds, method=method)
     summary = curve.summary()
     summary["curve_x"] = curve.grid.tolist()
@@ -173,9 +174,9 @@ def _run_one(config_json: str, path: str, method: str) -> dict:
     summary["static_wheel_load_N"] = float(ds.static_wheel_load.values.max())
     summary["lost_contact_wheel_steps"] = int(ds.attrs.get("lost_contact_wheel_steps", 0))
     summary["warnings"] = curve.warnings
-    ds.attrs["lsr_summary"] = json.dumps({k: v for k, v in summary.items()
-                                          if not k.startswith("curve_")})
-    write_netcdf(ds, path)
+    arrays.attrs["lsr_summary"] = json.dumps({k: v for k, v in summary.items()
+                                              if not k.startswith("curve_")})
+    write_netcdf(arrays, path)  # the numpy arrays, written without xarray's encoder
     summary["result_sha256"] = file_sha256(Path(path))
     return summary
 
