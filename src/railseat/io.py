@@ -180,10 +180,12 @@ class ArrayDataset:
     attrs: dict
 
     def __post_init__(self):
-        for table in (self.data_vars, self.coords):
-            for name, (dims, data, *attrs) in list(table.items()):
-                table[name] = ((dims,) if isinstance(dims, str) else tuple(dims), data,
-                               dict(attrs[0]) if attrs else {})
+        # one form for every entry: (a tuple of dimension names, data, a dict of attributes)
+        for key in ("data_vars", "coords"):
+            table = {name: ((dims,) if isinstance(dims, str) else tuple(dims), data,
+                            dict(attrs[0]) if attrs else {})
+                     for name, (dims, data, *attrs) in getattr(self, key).items()}
+            object.__setattr__(self, key, table)
 
     def values(self, name: str):
         """The data of variable or coordinate ``name``."""
