@@ -129,6 +129,15 @@ MUTATIONS = {
         "src/railseat/kernel/source.py",
         "                    p_prev_dofs[j, q] = shift_dst[p_prev_dofs[j, q]]",
         "                    pass", "moving window: last step's contact DOFs not moved"),
+    "contact_block_near_wheels": (
+        "src/railseat/kernel/source.py",
+        "                    if dlo[j] - dhi[k] > W or dlo[k] - dhi[j] > W:",
+        "                    if dlo[j] - dhi[k] > W // 8 or dlo[k] - dhi[j] > W // 8:",
+        "contact flexibility: wheel pairs skipped within the influence window"),
+    "influence_update_short": (
+        "src/railseat/kernel/source.py", "                k1 = min(2 * W + 1, n - i0)",
+        "                k1 = min(2 * W, n - i0)",
+        "influence update: the window's last column left out"),
     "window_reach": (
         "src/railseat/simulation.py", "WINDOW_REACH_FACTOR = 2.0", "WINDOW_REACH_FACTOR = 1.0",
         "moving window half as long"),

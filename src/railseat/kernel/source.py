@@ -134,6 +134,13 @@ def _irr(x, s_travel, x0g, dxg, zg, ramp):
     return z
 
 
+@numba.njit(cache=True, fastmath=_FAST)
+def _axpy(f, x, y):
+    """y += f x (contiguous views: a loop the compiler vectorises)."""
+    for k in range(x.size):
+        y[k] += f * x[k]
+
+
 @numba.njit(cache=True)
 def _shift(x, src, tmp):
     """x[i] ← x[src[i]] (0 where src[i] < 0), through tmp."""
@@ -176,6 +183,8 @@ def _run_chunk(
     a0 = np.empty(n)
     dofs = np.empty((nw, 4), dtype=np.int64)
     rdofs = np.empty((nw, 4), dtype=np.int64)
+    dlo = np.empty(nw, dtype=np.int64)  # lowest and highest permuted rail DOF of each wheel
+    dhi = np.empty(nw, dtype=np.int64)
     Ns = np.empty((nw, 4))
     Phi = np.empty((nw, nw))
     dstar = np.empty(nw)
@@ -234,6 +243,8 @@ def _run_chunk(
                 dofs[j, q] = perm_inv[2 * e + q]
                 rdofs[j, q] = 2 * e + q
             eta[j] = _irr(xj, s_travel, x0g, dxg, zg, ramp)
+            dlo[j] = min(dofs[j, 0], dofs[j, 1], dofs[j, 2], dofs[j, 3])
+            dhi[j] = max(dofs[j, 0], dofs[j, 1], dofs[j, 2], dofs[j, 3])
         if not moving_loads:
             # vehicle predictor
             for i in range(nv):
@@ -265,6 +276,11 @@ def _run_chunk(
                 dstar[j] = zw - wr - eta[j]
                 for k in range(nw):
                     fr = 0.0
+                    if dlo[j] - dhi[k] > W or dlo[k] - dhi[j] > W:
+                        # no rail DOF of wheel k within the window of wheel j's: S⁻¹ there
+                        # is below the window tolerance, as in the sum below
+                        Phi[j, k] = c1 * (fr + Sv_inv[wd, wheel_dof[k]])
+                        continue
                     for q in range(4):
                         for r in range(4):
                             # S⁻¹ between rail DOFs rq and rdofs[k, r] from the
@@ -334,8 +350,9 @@ def _run_chunk(
                 xr = Xrow[rdofs[j, q]]
                 f = (1 + alpha) * p[j] * Ns[j, q]
                 i0 = dofs[j, q] - W
-                for k in range(max(0, -i0), min(2 * W + 1, n - i0)):
-                    a0[i0 + k] += f * Xw[xr, k]
+                k0 = max(0, -i0)
+                k1 = min(2 * W + 1, n - i0)
+                _axpy(f, Xw[xr, k0:k1], a0[i0 + k0:i0 + k1])
         for i in range(n):
             ai = a0[i]
             a[i] = ai
