@@ -134,10 +134,10 @@ MUTATIONS = {
         "                    if dlo[j] - dhi[k] > W or dlo[k] - dhi[j] > W:",
         "                    if dlo[j] - dhi[k] > W // 8 or dlo[k] - dhi[j] > W // 8:",
         "contact flexibility: wheel pairs skipped within the influence window"),
-    "influence_update_short": (
-        "src/railseat/kernel/source.py", "                k1 = min(2 * W + 1, n - i0)",
-        "                k1 = min(2 * W, n - i0)",
-        "influence update: the window's last column left out"),
+    "influence_update_part": (
+        "src/railseat/kernel/source.py", "                k0 = max(0, -i0)",
+        "                k0 = max(0, -i0) + W // 2",
+        "influence update: the first quarter of each window left out"),
     "window_reach": (
         "src/railseat/simulation.py", "WINDOW_REACH_FACTOR = 2.0", "WINDOW_REACH_FACTOR = 1.0",
         "moving window half as long"),

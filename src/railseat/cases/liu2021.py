@@ -18,7 +18,6 @@ doi:10.1155/2021/5530474, §4, Tables 3–5, eqs. (7)–(8), Fig. 11(a).
 
 from __future__ import annotations
 
-import os
 import tomllib
 from importlib.resources import files
 from pathlib import Path
@@ -253,7 +252,7 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     """
     from railseat.simulation import RunConfig
     from railseat.studies import design_study, sensitivity_study
-    from railseat.study.runner import executor, warm_worker
+    from railseat.study.runner import executor, warm_worker, worker_count
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -262,7 +261,7 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     # one pool for both studies, started (and its workers warmed) while the verification
     # runs here: the workers' start-up is paid once and overlaps other work
     with executor(kind, workers, scheduler) as ex:
-        for _ in range(workers or os.cpu_count() or 1):
+        for _ in range(worker_count(workers)):
             ex.submit(warm_worker)
         runner = {"progress": progress, "executor_override": ex}
         ver = verification(outdir / "verification")

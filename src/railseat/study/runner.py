@@ -207,6 +207,11 @@ def _worker_init(parent: int) -> None:
     threading.Thread(target=watch, daemon=True).start()
 
 
+def worker_count(workers: int | None) -> int:
+    """The number of worker processes a local pool starts: ``workers``, or one per core."""
+    return workers or os.cpu_count() or 1
+
+
 @contextmanager
 def executor(kind: str = "local", workers: int | None = None, scheduler: str | None = None):
     """An Executor: local spawn process pool, or dask.distributed (address or local N)."""
@@ -214,7 +219,7 @@ def executor(kind: str = "local", workers: int | None = None, scheduler: str | N
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
-        n = workers or os.cpu_count() or 1
+        n = worker_count(workers)
         ex = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"),
                                  initializer=_worker_init, initargs=(os.getpid(),))
         try:
