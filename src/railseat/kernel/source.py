@@ -134,9 +134,10 @@ def _irr(x, s_travel, x0g, dxg, zg, ramp):
     return z
 
 
-@numba.njit(cache=True, fastmath=_FAST)
+@numba.njit(cache=True)
 def _axpy(f, x, y):
-    """y += f x (contiguous views: a loop the compiler vectorises)."""
+    """y += f x (contiguous views: a loop the compiler vectorises). Without fast-math: no
+    fused multiply-add, so the sums are those of the plain loop it replaced, to the bit."""
     for k in range(x.size):
         y[k] += f * x[k]
 
