@@ -58,6 +58,16 @@ err_console = Console(stderr=True, markup=False, highlight=False,
                       width=None if sys.stderr.isatty() else 250)
 
 
+if sys.stderr.isatty():
+    # on a terminal, say why the first run on a machine pauses (the kernel's compilation)
+    import logging
+
+    _handler = logging.StreamHandler(sys.stderr)
+    _handler.setFormatter(logging.Formatter("%(message)s"))
+    logging.getLogger("railseat.kernel").addHandler(_handler)
+    logging.getLogger("railseat.kernel").setLevel(logging.INFO)
+
+
 def _error(message: str) -> None:
     """One plain-text error line on stderr."""
     typer.echo(f"error: {message}", err=True)

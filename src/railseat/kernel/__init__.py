@@ -313,7 +313,8 @@ def _compiled() -> Kernel:
         path.parent.mkdir(parents=True, exist_ok=True)
         with _Lock(_sibling(path, ".lock")):
             if not path.exists():  # another process may have built it meanwhile
-                log.info("building the compiled kernel %s (once for this source)", path)
+                log.info("compiling the time-stepping kernel for this machine (once, about "
+                         "10 s) into %s", path)
                 try:
                     build(path)
                 except KernelBuildError as exc:
