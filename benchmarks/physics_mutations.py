@@ -131,8 +131,8 @@ MUTATIONS = {
         "                    pass", "moving window: last step's contact DOFs not moved"),
     "contact_block_near_wheels": (
         "src/railseat/kernel/source.py",
-        "                    if dlo[j] - dhi[k] > W or dlo[k] - dhi[j] > W:",
-        "                    if dlo[j] - dhi[k] > W // 8 or dlo[k] - dhi[j] > W // 8:",
+        "                    if dlo[j] - dhi[k] <= W and dlo[k] - dhi[j] <= W:",
+        "                    if dlo[j] - dhi[k] <= W // 8 and dlo[k] - dhi[j] <= W // 8:",
         "contact flexibility: wheel pairs skipped within the influence window"),
     "influence_update_part": (
         "src/railseat/kernel/source.py", "                k0 = max(0, -i0)",

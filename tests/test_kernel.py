@@ -8,6 +8,7 @@ import inspect
 import json
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -201,5 +202,46 @@ def test_banded_cholesky_refuses_a_matrix_that_is_not_positive_definite(rng):
 
     A = _band_spd(10, 2, rng)
     A[4, 4] = -1.0
-    with pytest.raises(kernel.NotPositiveDefinite, match="leading minor of order 5"):
+    with pytest.raises(kernel.NotPositiveDefinite, match="leading minor of order 5 is not"):
         kernel.cholesky_banded(kernel.upper_band(sp.csr_matrix(A)))
+
+
+def test_a_damaged_compiled_module_is_built_again(tmp_path, fresh_kernel):
+    """A compiled module that cannot be loaded (a truncated copy, say) is built again once,
+    instead of ending in a traceback or in the JIT kernel for good; where the rebuilt one
+    cannot be loaded either, 'compiled' refuses with the file named and 'auto' runs the
+    JIT kernel."""
+    import shutil
+
+    fresh_kernel.setenv("RAILSEAT_KERNEL", "compiled")
+    good = Path(kernel.entry_points().origin)  # this machine's module, built if missing
+    fresh_kernel.setenv("RAILSEAT_CACHE_DIR", str(tmp_path))
+    kernel._LOADED.clear()
+    target = kernel.module_path()
+    target.write_bytes(b"\x7fELF truncated")
+    calls = []
+
+    def rebuild(path=None):
+        calls.append(path)
+        shutil.copyfile(good, path)
+        return path
+
+    fresh_kernel.setattr(kernel, "build", rebuild)
+    k = kernel.entry_points()
+    assert k.kind == "compiled" and k.origin == str(target) and calls == [target]
+
+    def broken(path=None):
+        Path(path).write_bytes(b"still not a module")
+        return path
+
+    fresh_kernel.setattr(kernel, "build", broken)
+    # another folder: the first one's path is loaded in this process now (and a loaded
+    # library must not be overwritten in place — build() renames a new file over it)
+    fresh_kernel.setenv("RAILSEAT_CACHE_DIR", str(tmp_path / "other"))
+    (tmp_path / "other").mkdir()
+    kernel.module_path().write_bytes(b"damaged too")
+    kernel._LOADED.clear()
+    with pytest.raises(kernel.KernelBuildError, match="cannot be loaded.*RAILSEAT_KERNEL=jit"):
+        kernel.entry_points()
+    fresh_kernel.setenv("RAILSEAT_KERNEL", "auto")
+    assert kernel.entry_points().kind == "jit"

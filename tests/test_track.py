@@ -257,3 +257,28 @@ def test_diagonal_storage_refuses_an_unsymmetric_matrix_or_one_beyond_its_band()
     r, c = np.nonzero(wide)
     with pytest.raises(ValueError, match="beyond the band 1"):
         upper_diagonals(CooMatrix.from_triplets(r, c, wide[r, c], (3, 3)), 1)
+
+
+def test_a_matrix_without_equilibrium_is_refused_naming_the_track():
+    """The banded Cholesky of the static stiffness and of the effective matrix refuses a
+    matrix that is not positive definite with the track named (no LAPACK-style code,
+    no traceback from inside the kernel)."""
+    import dataclasses
+
+    from railseat.errors import RuntimeFailure
+    from railseat.params import ParameterError
+    from railseat.solver import CoupledSystem
+    from railseat.track import CooMatrix
+    from railseat.vehicle import MovingLoads
+
+    m = build_track(load_track(), n_bays=10)
+    neg = lambda A: CooMatrix(A.row, A.col, -A.data, A.shape)  # noqa: E731
+    soft = dataclasses.replace(m, K=neg(m.K), _cache={})
+    with pytest.raises(ParameterError, match=r"track 'shijiazhuang-line1-monolithic': its "
+                       r"stiffness matrix is not positive definite"):
+        soft.solve_static(soft.load_vector([3.0], [1.0]))
+    light = dataclasses.replace(m, M=neg(m.M), K=neg(m.K), C=neg(m.C), _cache={})
+    with pytest.raises(RuntimeFailure, match=r"the effective matrix .* at dt = 0.0005 s is "
+                       r"not positive definite"):
+        CoupledSystem.prepare(light, MovingLoads((1.0,)), dt=5e-4, speed=10.0,
+                              x_wheel0=[3.0])

@@ -813,14 +813,15 @@ def bench_cmd(
 @command(app, "kernel")
 def kernel_cmd(
     build_now: Annotated[bool, typer.Option("--build", help="Build the compiled kernel now "
-                                            "if it is not there yet.")] = False,
+                                            "(again, if it is there: repairs a damaged "
+                                            "one).")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print the status as JSON.")] = False,
 ) -> None:
     """Which time-stepping kernel runs (compiled ahead of time, or numba's JIT) and where
     the compiled one is cached (set by RAILSEAT_KERNEL and RAILSEAT_CACHE_DIR)."""
     from railseat import kernel
 
-    if build_now and not kernel.module_path().exists():
+    if build_now:
         kernel.build()
     info = {**kernel.status(), "loaded": kernel.entry_points().origin}
     if as_json:

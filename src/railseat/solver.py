@@ -43,7 +43,7 @@ import numpy as np
 
 from railseat import kernel
 from railseat.errors import RuntimeFailure
-from railseat.track import POSITION_GRID, position_key, track_dof_order
+from railseat.track import POSITION_GRID, CooMatrix, position_key, track_dof_order
 
 __all__ = ["ContactNotConverged", "CoupledSystem", "MovingWindow", "SimulationDiverged",
            "hht_parameters", "integrate_reference", "shift_maps"]
@@ -83,33 +83,42 @@ def _fill_windows(*args) -> float:
     """The kernel's ``_fill_windows`` (:mod:`railseat.kernel.source`), as loaded."""
     return kernel.entry_points().fill_windows(*args)
 
-def upper_diagonals(A, u: int, order: np.ndarray | None = None) -> np.ndarray:
-    """Upper diagonal storage B[d, i] = A[i, i + d], d = 0 … u, of a symmetric matrix
-    (anything with ``tocoo()``; rows and columns in ``order``, see
-    :func:`railseat.kernel.upper_band`), refused if it is not symmetric or reaches beyond
-    u."""
-    upper = kernel.upper_band(A, order, u)
-    lower = kernel.upper_band(_transposed(A), order, u)  # Aᵀ's upper triangle: A's lower
+def symmetric_band(A, u: int, order: np.ndarray | None = None) -> np.ndarray:
+    """LAPACK upper band storage of a symmetric matrix (:func:`railseat.kernel.upper_band`,
+    rows and columns in ``order``), refused if A ≠ Aᵀ or A reaches beyond the band u."""
+    coo = A.tocoo()
+    upper = kernel.upper_band(coo, order, u)
+    # Aᵀ's upper triangle is A's lower one
+    lower = kernel.upper_band(CooMatrix(coo.col, coo.row, coo.data, A.shape[::-1]), order, u)
     asym = np.abs(upper[:-1] - lower[:-1]).max() if u else 0.0
     if asym > 1e-12 * max(np.abs(upper).max(), 1e-300):
         raise ValueError(f"matrix is not symmetric (|A − Aᵀ| up to {asym:.3g})")
-    # ab[u − d, j] = A[j − d, j] = B[d, j − d]
-    B = np.zeros_like(upper)
+    return upper
+
+
+def band_diagonals(ab: np.ndarray) -> np.ndarray:
+    """The kernel's diagonal storage B[d, i] = A[i, i + d] of an upper band storage
+    ab[u + i − j, j] = A[i, j]: B[d, j − d] = ab[u − d, j]."""
+    u = ab.shape[0] - 1
+    B = np.zeros_like(ab)
     for d in range(u + 1):
-        B[d, : upper.shape[1] - d] = upper[u - d, d:]
+        B[d, : ab.shape[1] - d] = ab[u - d, d:]
     return B
 
 
-class _transposed:
-    """Aᵀ as coordinates (for :func:`upper_diagonals`)."""
+def upper_diagonals(A, u: int, order: np.ndarray | None = None) -> np.ndarray:
+    """Upper diagonal storage B[d, i] = A[i, i + d], d = 0 … u, of a symmetric matrix
+    (anything with ``tocoo()``; rows and columns in ``order``), refused if it is not
+    symmetric or reaches beyond u."""
+    return band_diagonals(symmetric_band(A, u, order))
 
-    def __init__(self, A):
-        coo = A.tocoo()
-        self.row, self.col, self.data = coo.col, coo.row, coo.data
-        self.shape = A.shape[::-1]
 
-    def tocoo(self):
-        return self
+def _half_bandwidth(A, order: np.ndarray) -> int:
+    """The largest |i − j| of A's entries with rows and columns in ``order``."""
+    coo = A.tocoo()
+    inv = np.empty(len(order), dtype=np.int64)
+    inv[order] = np.arange(len(order))
+    return int(np.max(np.abs(inv[coo.row] - inv[coo.col]))) if coo.nnz else 0
 
 
 def envelope_arrays(ab: np.ndarray):
@@ -370,12 +379,20 @@ class CoupledSystem:
         perm = track_dof_order(track_model)
         perm_inv = np.empty_like(perm)
         perm_inv[perm] = np.arange(perm.size)
-        # S = M + (1+α)(γΔt C + βΔt² K) in band storage, DOFs in track order
-        bands = [kernel.upper_band(A, perm) for A in (K, C, M)]
-        u = max(b.shape[0] for b in bands) - 1
-        Kb, Cb, Mb = (np.pad(b, ((u + 1 - b.shape[0], 0), (0, 0))) for b in bands)
+        # K, C, M in band storage (DOFs in track order, one bandwidth), each checked
+        # symmetric; S = M + (1+α)(γΔt C + βΔt² K) factorised; K and C kept in the
+        # kernel's diagonal storage
+        u = max(_half_bandwidth(A, perm) for A in (K, C, M))
+        Kab, Cab, Mab = (symmetric_band(A, u, perm) for A in (K, C, M))
         n = K.shape[0]
-        ab = kernel.cholesky_banded(Mb + (1 + alpha) * (gamma * dt * Cb + beta * dt * dt * Kb))
+        try:
+            ab = kernel.cholesky_banded(Mab + (1 + alpha) * (gamma * dt * Cab
+                                                             + beta * dt * dt * Kab))
+        except kernel.NotPositiveDefinite as exc:
+            raise RuntimeFailure(
+                f"track {track_model.track.name!r}: the effective matrix M + (1+α)(γΔt C + "
+                f"βΔt² K) at dt = {dt:g} s is {exc.args[0]}: a mass, damping or stiffness "
+                "that is not positive; check the track's parameters") from None
         n_rail = 2 * track_model.rail_x.size
         env = envelope_arrays(ab)
         Xw, Xrow, W = _influence_windows(env, perm_inv[:n_rail], n,
@@ -419,7 +436,9 @@ class CoupledSystem:
             measured=np.asarray(measured, np.int64), fast_rail=fast_rail.astype(np.int64),
             fast_base=fast_base.astype(np.int64), window=window, shift_src=src, shift_dst=dst,
         )
-        system._env = env  # the envelope layouts, built once
+        # the kernel's layouts, built once: the factor's envelope, K and C by diagonals
+        system._env = env
+        system._Kb, system._Cb = band_diagonals(Kab), band_diagonals(Cab)
         return system
 
     # ------------------------------------------------------------------ state
@@ -441,12 +460,6 @@ class CoupledSystem:
         # fastening that is the model's fastening 0]
         w = self.window
         self.win = np.zeros(2) if w is None else np.array([w.start, float(w.start_bays)])
-        # kernel layouts: K and C in upper diagonal storage, the factor's envelope
-        u = self.ab.shape[0] - 1
-        if not hasattr(self, "_Kb"):
-            self._Kb, self._Cb = (upper_diagonals(A, u, self.perm) for A in (self.K, self.C))
-        if not hasattr(self, "_env"):
-            self._env = envelope_arrays(self.ab)
 
     def _window_args(self) -> tuple:
         w = self.window

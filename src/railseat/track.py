@@ -358,8 +358,14 @@ class TrackModel:
         a narrow band), cached: (permutation, factor in LAPACK upper band storage)."""
         if "chol" not in self._cache:
             perm = track_dof_order(self)
-            self._cache["chol"] = perm, kernel.cholesky_banded(
-                kernel.upper_band(self.K, order=perm))
+            try:
+                U = kernel.cholesky_banded(kernel.upper_band(self.K, order=perm))
+            except kernel.NotPositiveDefinite as exc:
+                raise ParameterError(
+                    f"track {self.track.name!r}: its stiffness matrix is {exc.args[0]}, so it "
+                    "has no static equilibrium: a layer without support or a stiffness "
+                    "that is not positive; check the track's stiffnesses") from None
+            self._cache["chol"] = perm, U
         return self._cache["chol"]
 
     def solve_static(self, F: np.ndarray) -> np.ndarray:

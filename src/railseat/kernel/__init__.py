@@ -36,7 +36,6 @@ import importlib.util
 import logging
 import os
 import sys
-import tempfile
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -241,6 +240,7 @@ def build(path: Path | None = None) -> Path:
     path = Path(path) if path is not None else module_path()
     name = path.name[: -len(_suffix())] if path.name.endswith(_suffix()) else path.stem
     path.parent.mkdir(parents=True, exist_ok=True)
+    import tempfile
     import warnings
 
     try:
@@ -305,22 +305,36 @@ class _Lock:
         self.fh.close()
 
 
-def _compiled() -> Kernel:
-    """The compiled module, built if missing; KernelBuildError where it cannot be."""
-    path = module_path()
+def _compiled(path: Path) -> Kernel:
+    """The compiled module at ``path``, built if missing — or rebuilt once if it cannot be
+    loaded (a truncated or damaged file); KernelBuildError where neither works."""
     failed = _sibling(path, ".failed")
-    if not path.exists():
+
+    def build_here(why: str) -> None:
         path.parent.mkdir(parents=True, exist_ok=True)
         with _Lock(_sibling(path, ".lock")):
-            if not path.exists():  # another process may have built it meanwhile
-                log.info("compiling the time-stepping kernel for this machine (once, about "
-                         "10 s) into %s", path)
-                try:
-                    build(path)
-                except KernelBuildError as exc:
-                    failed.write_text(str(exc), encoding="utf-8")
-                    raise
-    mod = _import_module(path)
+            if path.exists() and why == "missing":
+                return  # another process built it meanwhile
+            log.info("compiling the time-stepping kernel for this machine (once, about "
+                     "10 s) into %s", path)
+            try:
+                build(path)
+            except KernelBuildError as exc:
+                failed.write_text(str(exc), encoding="utf-8")
+                raise
+
+    if not path.exists():
+        build_here("missing")
+    try:
+        mod = _import_module(path)
+    except (ImportError, OSError) as exc:
+        log.info("the compiled kernel %s cannot be loaded (%s): building it again", path, exc)
+        build_here("damaged")
+        try:
+            mod = _import_module(path)
+        except (ImportError, OSError) as exc2:
+            raise KernelBuildError(f"the compiled kernel {path} cannot be loaded ({exc2}); "
+                                   "delete it, or set RAILSEAT_KERNEL=jit") from exc2
     return Kernel(*(_checked(e, getattr(mod, e)) for e in SOURCE_FUNCTIONS), "compiled",
                   str(path))
 
@@ -343,17 +357,16 @@ def entry_points() -> Kernel:
         return k
     if mode == "jit":
         k = _jit()
-    elif mode == "compiled":
-        k = _compiled()
     else:
         path = module_path()
-        failed = _sibling(path, ".failed")
-        if failed.exists() and not path.exists():
-            k = _jit()
+        if mode == "compiled":
+            k = _compiled(path)
+        elif _sibling(path, ".failed").exists() and not path.exists():
+            k = _jit()  # the build failed here before: not tried again
         else:
             try:
-                k = _compiled()
-            except (KernelBuildError, ImportError, OSError) as exc:
+                k = _compiled(path)
+            except (KernelBuildError, OSError) as exc:
                 log.info("using numba's JIT kernel: %s", exc)
                 k = _jit()
     _LOADED[mode] = k
@@ -404,8 +417,8 @@ def cholesky_banded(ab: np.ndarray) -> np.ndarray:
     U = np.array(ab, dtype=np.float64, order="C", copy=True)
     info = entry_points().band_cholesky(U)
     if info:
-        raise NotPositiveDefinite(f"the matrix is not positive definite (leading minor of "
-                                  f"order {info})")
+        raise NotPositiveDefinite(f"not positive definite (its leading minor of order {info} "
+                                  "is not)")
     return U
 
 

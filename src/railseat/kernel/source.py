@@ -277,18 +277,16 @@ def _run_chunk(
                 dstar[j] = zw - wr - eta[j]
                 for k in range(nw):
                     fr = 0.0
-                    if dlo[j] - dhi[k] > W or dlo[k] - dhi[j] > W:
-                        # no rail DOF of wheel k within the window of wheel j's: S⁻¹ there
-                        # is below the window tolerance, as in the sum below
-                        Phi[j, k] = c1 * (fr + Sv_inv[wd, wheel_dof[k]])
-                        continue
-                    for q in range(4):
-                        for r in range(4):
-                            # S⁻¹ between rail DOFs rq and rdofs[k, r] from the
-                            # windowed column of rdofs[k, r]
-                            off = dofs[j, q] - dofs[k, r] + W
-                            if 0 <= off <= 2 * W:
-                                fr += Ns[j, q] * Xw[Xrow[rdofs[k, r]], off] * Ns[k, r]
+                    # wheels whose rail DOFs are further apart than the window: S⁻¹ between
+                    # them is below the window tolerance, the sum below would add nothing
+                    if dlo[j] - dhi[k] <= W and dlo[k] - dhi[j] <= W:
+                        for q in range(4):
+                            for r in range(4):
+                                # S⁻¹ between rail DOFs rq and rdofs[k, r] from the
+                                # windowed column of rdofs[k, r]
+                                off = dofs[j, q] - dofs[k, r] + W
+                                if 0 <= off <= 2 * W:
+                                    fr += Ns[j, q] * Xw[Xrow[rdofs[k, r]], off] * Ns[k, r]
                     Phi[j, k] = c1 * (fr + Sv_inv[wd, wheel_dof[k]])
             # Newton on p − P(δ* − Φp) = 0
             converged = False
