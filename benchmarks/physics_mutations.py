@@ -25,13 +25,9 @@ ROOT = Path(__file__).resolve().parent.parent
 # name: (file, text, replacement, what it changes)
 MUTATIONS = {
     "fastening_damping": (
-        "src/railseat/track.py", "add(i, j, sgn * f.stiffness, sgn * f.damping)",
-        "add(i, j, sgn * f.stiffness, 0.0 * sgn * f.damping)",
-        "fastening damping removed (trackbed base)"),
-    "fastening_damping_rigid": (
-        "src/railseat/track.py", "add(fast_rail, fast_rail, f.stiffness, f.damping)",
-        "add(fast_rail, fast_rail, f.stiffness, 0.5 * f.damping)",
-        "fastening damping halved (rigid base)"),
+        "src/railseat/track.py", "_kelvin(add, fast_rail, fast_base, f.stiffness, f.damping)",
+        "_kelvin(add, fast_rail, fast_base, f.stiffness, 0.0 * f.damping)",
+        "fastening damping removed (every base)"),
     "trackbed_damping": (
         "src/railseat/track.py", "add(r, c, kv, al * mv + be * kv, mv)",
         "add(r, c, kv, 0.0 * (al * mv + be * kv), mv)", "trackbed Rayleigh damping removed"),
@@ -149,8 +145,8 @@ MUTATIONS = {
         "no absorbing layer at the window's ends"),
     "window_shift_map": (
         "src/railseat/solver.py",
-        "    step = int(round(bays * track_model.elements_per_bay * 1e6))",
-        "    step = int(round((bays * track_model.elements_per_bay + 1) * 1e6))",
+        "    step = bays * track_model.elements_per_bay * POSITION_GRID",
+        "    step = (bays * track_model.elements_per_bay + 1) * POSITION_GRID",
         "shift maps one element too far"),
 }
 
