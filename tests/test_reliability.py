@@ -432,6 +432,7 @@ def test_an_array_dataset_is_written_as_xarray_writes_its_dataset(tmp_path):
     import numpy as np
     import xarray as xr
 
+    from railseat.errors import InputError
     from railseat.io import ArrayDataset, open_result, read_arrays, write_netcdf
     from railseat.simulation import RunConfig, simulate_arrays
 
@@ -463,3 +464,5 @@ def test_an_array_dataset_is_written_as_xarray_writes_its_dataset(tmp_path):
     assert set(part.coords) == {"time", "fastening", "fastening_x", "in_zone"}
     np.testing.assert_array_equal(part.values("in_zone"), ds.in_zone.values)
     assert part.values("in_zone").dtype == bool
+    with pytest.raises(InputError, match=r"direct1.nc: no variable\(s\) \['rail_seat_load'\]"):
+        read_arrays(tmp_path / "direct1.nc", ["rail_seat_load"])

@@ -242,6 +242,9 @@ def read_arrays(path: str | Path, names: Iterable[str] | None = None) -> ArrayDa
             coord_names.update(str(_attr(v.attrs.get("coordinates", ""))).split())
         wanted = ([n for n in variables if n not in coord_names] if names is None
                   else list(names))
+        missing = [n for n in wanted if n not in variables]
+        if missing:
+            raise InputError(f"{path}: no variable(s) {missing} (it has {sorted(variables)})")
         data_vars = {n: (_dim_names(variables[n]), *decode(variables[n])) for n in wanted}
         used = {d for dims, _, _ in data_vars.values() for d in dims}
         coords = {n: (_dim_names(variables[n]), *decode(variables[n]))
