@@ -163,8 +163,10 @@ def run(name: str) -> str:
             return "stale"
         f.write_text(text.replace(old, new), encoding="utf-8")
         env = {**os.environ, "PYTHONPATH": str(dst / "src"), "NUMBA_CACHE_DIR": str(dst / ".nb")}
+        # without the test that the mutated lines exist (it fails on every mutation)
         r = subprocess.run([sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider",
-                            "-m", "not slow"], cwd=dst, env=env, capture_output=True, text=True)
+                            "-m", "not slow", "--ignore", "tests/test_benchmarks.py"],
+                           cwd=dst, env=env, capture_output=True, text=True)
         if r.returncode == 0:
             return "MISSED"
         failed = [ln for ln in r.stdout.splitlines() if ln.startswith("FAILED")]
