@@ -170,3 +170,29 @@ def test_fft_length_is_scipys_next_fast_len():
     rng = np.random.default_rng(3)
     for t in [1, 2, 7, 11, 97, 1000, 1021, 4097, *rng.integers(1, 10**7, 300)]:
         assert _next_5_smooth(int(t)) == next_fast_len(int(t), real=True), t
+
+
+def test_equal_components_share_one_band_integral():
+    """The band integral of a spectrum is computed once for equal components (every run of
+    a study draws from the same spectra); what it gives is what a fresh computation gives
+    (the trapezoid of S_f on the log grid), and no caller can change the cached arrays."""
+    a = _comp(spectrum="fra", track_class=6)
+    b = _comp(spectrum="fra", track_class=6)
+    assert a is not b and a.spectrum_object() is b.spectrum_object()
+    assert a.spectrum_object() is not _comp(spectrum="fra", track_class=5).spectrum_object()
+    spec = a.spectrum_object()
+    fg = np.geomspace(1 / spec.wavelength_max, 1 / spec.wavelength_min, 200001)
+    assert spec.variance() == float(np.trapezoid(spec.psd_f_fn(fg), fg))
+    f = np.arange(1, 400) / 2048.0
+    first = spec.bin_variances(f, 1 / 2048.0)
+    S = spec.psd_f_fn(fg)
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (S[1:] + S[:-1]) * np.diff(fg))])
+    expect = (np.interp(f + 1 / 4096.0, fg, cum, left=0.0, right=cum[-1])
+              - np.interp(f - 1 / 4096.0, fg, cum, left=0.0, right=cum[-1]))
+    np.testing.assert_array_equal(first, expect)
+    first[:] = 0.0  # the caller's copy, not the cache
+    np.testing.assert_array_equal(spec.bin_variances(f, 1 / 2048.0), expect)
+    from railseat.irregularity import _band_table
+
+    with pytest.raises(ValueError, match="read-only"):
+        _band_table(spec, 200001)[1][0] = 1.0

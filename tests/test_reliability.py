@@ -466,3 +466,25 @@ def test_an_array_dataset_is_written_as_xarray_writes_its_dataset(tmp_path):
     assert part.values("in_zone").dtype == bool
     with pytest.raises(InputError, match=r"direct1.nc: no variable\(s\) \['rail_seat_load'\]"):
         read_arrays(tmp_path / "direct1.nc", ["rail_seat_load"])
+
+
+def test_a_study_worker_starts_without_the_regression_modules():
+    """A study's pool worker unpickles its task from railseat.study.runner: that must not
+    import the package's regression (statsmodels, scipy.stats) and designs (about a second
+    of every worker's start-up); the package's names still resolve on use."""
+    code = (
+        "import sys\n"
+        "from railseat.study.runner import warm_worker\n"
+        "print(*[m in sys.modules for m in ('scipy.stats', 'statsmodels', "
+        "'railseat.study.regression', 'railseat.study.design')])\n"
+        "import railseat.study as st\n"
+        "print(st.fit_response_surface.__module__, st.Factor.__module__, "
+        "sorted(st.__all__) == st.__all__)\n")
+    r = _fresh_process(code)
+    first, second = r.stdout.splitlines()[-2:]
+    assert first.split() == ["False"] * 4, first
+    assert second.split() == ["railseat.study.regression", "railseat.study.design", "True"]
+    import railseat.study as st
+
+    with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
+        st.nonsense  # noqa: B018

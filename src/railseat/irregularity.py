@@ -26,6 +26,7 @@ ballastless). Y. Sato, RTRI Quarterly Reports 18(3):22–27, 1977. M. Shinozuka,
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -164,8 +165,9 @@ class IrregularityComponent(StrictModel):
         return (self.wavelength_min or default[0], self.wavelength_max or default[1])
 
     def spectrum_object(self) -> Spectrum:
-        """The component's PSD as a :class:`Spectrum` in S_f [m²/(cycle/m)]."""
-        return Spectrum.from_component(self)
+        """The component's PSD as a :class:`Spectrum` in S_f [m²/(cycle/m)]: one object
+        for equal components (a study's runs share its band integral)."""
+        return _spectrum_of(self)
 
 
 @dataclass(frozen=True)
@@ -187,8 +189,7 @@ class Spectrum:
 
     def variance(self, n: int = 200001) -> float:
         """∫ S_f df over the band [m²] (log-spaced trapezoid)."""
-        f = np.geomspace(1 / self.wavelength_max, 1 / self.wavelength_min, n)
-        return float(np.trapezoid(self.psd_f_fn(f), f))
+        return _band_table(self, n)[2]
 
     def bin_variances(self, f: np.ndarray, df: float, n: int = 200001) -> np.ndarray:
         """∫ S_f over [f_k − Δf/2, f_k + Δf/2] ∩ band for each line f_k [m²].
@@ -197,9 +198,7 @@ class Spectrum:
         sample is the band integral exactly, however coarse the frequency grid (the
         rectangle rule S(f_k)·Δf errs by ~Δf/f_low on the steep long-wave end).
         """
-        fg = np.geomspace(1 / self.wavelength_max, 1 / self.wavelength_min, n)
-        S = self.psd_f_fn(fg)
-        cum = np.concatenate([[0.0], np.cumsum(0.5 * (S[1:] + S[:-1]) * np.diff(fg))])
+        fg, cum, _ = _band_table(self, n)
         lo = np.interp(np.asarray(f) - df / 2, fg, cum, left=0.0, right=cum[-1])
         hi = np.interp(np.asarray(f) + df / 2, fg, cum, left=0.0, right=cum[-1])
         return hi - lo
@@ -221,6 +220,27 @@ class Spectrum:
         else:
             raise ValueError("a measured (csv) profile has no spectrum")
         return cls(c.spectrum, fn, lo, hi)
+
+
+@functools.lru_cache(maxsize=64)
+def _spectrum_of(c: IrregularityComponent) -> Spectrum:
+    return Spectrum.from_component(c)
+
+
+@functools.lru_cache(maxsize=64)
+def _band_table(spec: Spectrum, n: int) -> tuple[np.ndarray, np.ndarray, float]:
+    """The band of ``spec`` on ``n`` log-spaced frequencies f [cycle/m], the cumulative
+    trapezoid integral of S_f there [m²], and the whole integral (np.trapezoid) [m²].
+
+    Computed once per spectrum (a few hundredths of a second; every run of a study draws
+    from the same spectra); read-only arrays, so that no caller can change the cache."""
+    fg = np.geomspace(1 / spec.wavelength_max, 1 / spec.wavelength_min, n)
+    S = spec.psd_f_fn(fg)
+    cum = np.concatenate([[0.0], np.cumsum(0.5 * (S[1:] + S[:-1]) * np.diff(fg))])
+    total = float(np.trapezoid(S, fg))
+    fg.flags.writeable = False
+    cum.flags.writeable = False
+    return fg, cum, total
 
 
 @dataclass(frozen=True)

@@ -1,23 +1,32 @@
-"""Studies: one-at-a-time sensitivity, orthogonal designs, response surfaces."""
+"""Studies: one-at-a-time sensitivity, orthogonal designs, response surfaces.
 
-from railseat.study.design import Factor, OrthogonalDesign, asterisk_arm, orthogonal_design
-from railseat.study.regression import (
-    ActualPolynomial,
-    DomainWarning,
-    ResponseSurface,
-    fit_response_surface,
-    relative_errors,
-)
-from railseat.study.sensitivity import (
-    CoefficientSensitivity,
-    coefficient_sensitivity,
-    lsr_sensitivity,
-    one_at_a_time,
-)
+The names below are looked up on first use: importing a submodule (``railseat.study.runner``
+in every worker of a study's pool, ``railseat.study.parameters``) does not import the
+regression's statsmodels and scipy.stats nor the designs' pandas (about a second of each
+worker's start-up).
+"""
 
-__all__ = [
-    "ActualPolynomial", "CoefficientSensitivity", "DomainWarning", "Factor",
-    "OrthogonalDesign", "ResponseSurface", "asterisk_arm", "coefficient_sensitivity",
-    "fit_response_surface", "lsr_sensitivity", "one_at_a_time", "orthogonal_design",
-    "relative_errors",
-]
+import importlib
+
+#: public name → the submodule that defines it
+_WHERE = {
+    "Factor": "design", "OrthogonalDesign": "design", "asterisk_arm": "design",
+    "orthogonal_design": "design",
+    "ActualPolynomial": "regression", "DomainWarning": "regression",
+    "ResponseSurface": "regression", "fit_response_surface": "regression",
+    "relative_errors": "regression",
+    "CoefficientSensitivity": "sensitivity", "coefficient_sensitivity": "sensitivity",
+    "lsr_sensitivity": "sensitivity", "one_at_a_time": "sensitivity",
+}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        return getattr(importlib.import_module(f"{__name__}.{_WHERE[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_WHERE))
