@@ -488,3 +488,60 @@ def test_a_study_worker_starts_without_the_regression_modules():
 
     with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
         st.nonsense  # noqa: B018
+
+
+def _no_thread_variables() -> dict:
+    import os
+
+    from railseat.threads import THREAD_VARIABLES
+
+    return {k: v for k, v in os.environ.items() if k not in THREAD_VARIABLES}
+
+
+def test_the_command_line_runs_one_blas_thread_unless_the_user_says_otherwise():
+    """railseat's matrices are small: a threaded BLAS only spins (railseat.threads). The
+    command line sets one thread for the BLAS already loaded (numpy's) and, through the
+    environment, for those loaded later and for its worker processes; a user's own
+    setting is kept."""
+    code = (
+        "import os, sys\n"
+        "import numpy\n"
+        "from threadpoolctl import threadpool_info\n"
+        "from railseat.cli import main\n"
+        "sys.argv = ['railseat', 'kernel', '--json']\n"
+        "try:\n"
+        "    main()\n"
+        "except SystemExit as e:\n"
+        "    assert not e.code, e.code\n"
+        "blas = {i['num_threads'] for i in threadpool_info() if i['user_api'] == 'blas'}\n"
+        "print(os.environ.get('OPENBLAS_NUM_THREADS'), os.environ.get('OMP_NUM_THREADS'),\n"
+        "      *sorted(blas))\n")
+    env = _no_thread_variables()
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=True, env=env)
+    assert r.stdout.split()[-3:] == ["1", "1", "1"], r.stdout[-300:]
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       check=True, env={**env, "OPENBLAS_NUM_THREADS": "2"})
+    assert r.stdout.split()[-3:-1] == ["2", "None"], r.stdout[-300:]
+
+
+def test_a_study_worker_runs_one_blas_thread(monkeypatch):
+    """The workers of a local pool set one BLAS thread before numpy loads there, also when
+    the process that starts them is not the command line (a library user's script)."""
+    import os
+
+    from threadpoolctl import threadpool_info
+
+    from railseat.study.runner import executor, warm_worker
+    from railseat.threads import THREAD_VARIABLES
+
+    for v in THREAD_VARIABLES:
+        monkeypatch.delenv(v, raising=False)
+    with executor("local", 1) as ex:
+        ex.submit(warm_worker).result()  # numpy, scipy loaded there
+        env = ex.submit(os.getenv, "OPENBLAS_NUM_THREADS").result()
+        info = ex.submit(threadpool_info).result()
+    assert env == "1"
+    blas = [i["num_threads"] for i in info if i["user_api"] == "blas"]
+    assert blas and set(blas) == {1}, info
+    assert "OPENBLAS_NUM_THREADS" not in os.environ  # this process is left as it was

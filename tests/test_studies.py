@@ -51,6 +51,30 @@ def test_resume_after_interruption_recomputes_nothing_finished(tmp_path):
     assert not list(tmp_path.rglob("*.tmp"))
 
 
+def test_background_studies_queue_every_run_and_leave_them_to_be_read(tmp_path):
+    """BackgroundStudies: the runs of two studies computed by one pool from background
+    threads while the caller works; the progress counts them together; a run_study of the
+    same specs afterwards computes none of them; a thread's exception (a study directory
+    in use by another process) is raised by wait()."""
+    from railseat.study.runner import BackgroundStudies, StudyLocked, executor, study_lock
+
+    seen = []
+    a, b = _specs()[:2], _specs()[2:]
+    with executor("local", 2) as ex:
+        bg = BackgroundStudies([(a, tmp_path / "a"), (b, tmp_path / "b")], ex,
+                               progress=lambda d, f, t: seen.append((d, f, t)))
+        first = bg.wait(0)
+        both = bg.wait()
+    assert first.computed == 2 and both[0] is first and both[1].computed == 1
+    assert seen[-1] == (3, 0, 3) and max(t for _, _, t in seen) == 3
+    again = run_study(a, tmp_path / "a", workers=1)
+    assert again.computed == 0 and again.reused == 2
+    with study_lock(tmp_path / "b"), executor("local", 1) as ex:
+        bg = BackgroundStudies([(b, tmp_path / "b")], ex)
+        with pytest.raises(StudyLocked, match="in use by another railseat process"):
+            bg.wait(0)
+
+
 def test_failing_run_is_recorded_and_study_completes(tmp_path):
     bad = TINY.model_copy(update={"irregularity": (
         IrregularityComponent(spectrum="csv", file=str(tmp_path / "missing.csv"),
@@ -174,6 +198,10 @@ def test_reproduce_quick(tmp_path, monkeypatch):
     monkeypatch.setattr(runner, "executor", counted)
     res = liu2021.reproduce(tmp_path, quick=True, workers=2)
     assert len(pools) == 1  # one pool (started once) served both studies
+    # every run was computed once, queued before the verification; the studies read them
+    for name, n in (("sensitivity", 8), ("design", 10)):
+        study = res[name]["study"]
+        assert (study.computed, study.reused) == (0, n), name
     assert not (tmp_path / "report.md").exists()  # computation writes no report text
     text = write_report(res).read_text()
     assert "Table 5" in text and "eq" in text

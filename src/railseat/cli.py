@@ -1280,6 +1280,9 @@ def info_cmd(
 
 
 def main() -> None:  # console-script entry point
+    from railseat.threads import limit_blas_threads
+
+    limit_blas_threads()  # small matrices only: threads spin, they do not help
     app()
 
 

@@ -27,7 +27,6 @@ import pandas as pd
 
 from railseat.io import atomic_write_text
 from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
-from railseat.study.regression import ResponseSurface, fit_response_surface, relative_errors
 
 __all__ = [
     "CITATION", "FACTORS", "citation", "design", "published_eq7", "published_eq8",
@@ -84,6 +83,7 @@ def published_eq8() -> pd.DataFrame:
 def table5_prediction_model():
     """The paper's prediction model: eqs. (7a)/(7b) rebuilt from Table 5 (railseat fit)."""
     from railseat.prediction import PredictionModel
+    from railseat.study.regression import fit_response_surface
 
     d = design()
     t5 = table5()
@@ -119,13 +119,15 @@ def reproduce_from_table(outdir: str | Path | None = None) -> dict:
         ResponseSurface), ``errors`` (DataFrame), ``published`` (eq. 7/8 DataFrames),
         ``files`` (paths written).
     """
+    from railseat.study.regression import fit_response_surface, relative_errors
+
     d = design()
     t5 = table5()
     printed = t5[["z1", "z2"]].to_numpy()
     # the printed design must be ours up to the authors' rounding of γ to 1.078
     if not np.allclose(printed, d.coded, atol=5e-4):
         raise RuntimeError("Table 5's coded levels do not match the rebuilt design")
-    surfaces: dict[str, ResponseSurface] = {
+    surfaces: dict = {  # "A", "B" → railseat.study.regression.ResponseSurface
         name: fit_response_surface(d, t5[name].to_numpy(), response=name) for name in ("A", "B")
     }
     errors = pd.concat(
@@ -251,25 +253,36 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     seconds) is recomputed each time.
     """
     from railseat.simulation import RunConfig
-    from railseat.studies import design_study, sensitivity_study
-    from railseat.study.runner import executor, warm_worker, worker_count
+    from railseat.study.runner import BackgroundStudies, executor, warm_worker, worker_count
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     base = RunConfig(n_measured=4) if quick else RunConfig(n_measured=40)
     stage = getattr(progress, "stage", None)
-    # one pool for both studies, started (and its workers warmed) while the verification
-    # runs here: the workers' start-up is paid once and overlaps other work
+    # one pool for both studies, started (and its workers warmed) first; every run of both
+    # studies is queued before the verification runs here, so the workers compute while
+    # this process verifies, imports and draws; the studies' tables and figures are then
+    # made from their finished runs
     with executor(kind, workers, scheduler) as ex:
         for _ in range(worker_count(workers)):
             ex.submit(warm_worker)
-        runner = {"progress": progress, "executor_override": ex}
+        from railseat.studies import (
+            design_specs,
+            design_study,
+            sensitivity_specs,
+            sensitivity_study,
+        )
+
+        if stage:
+            stage("study runs (Tables 3 and 5)")
+        sens_dir, des_dir = outdir / "sensitivity", outdir / "design"
+        runs = BackgroundStudies([(sensitivity_specs(base), sens_dir),
+                                  (design_specs(base)[1], des_dir)], ex, progress=progress)
         ver = verification(outdir / "verification")
-        if stage:
-            stage("sensitivity runs (Table 3)")
-        sens = sensitivity_study(base, outdir / "sensitivity", **runner)
-        if stage:
-            stage("orthogonal-test runs (Table 5)")
-        des = design_study(base, outdir / "design", **runner)
+        runner = {"executor_override": ex}  # every run is done then: read, not computed
+        runs.wait(0)
+        sens = sensitivity_study(base, sens_dir, **runner)
+        runs.wait(1)
+        des = design_study(base, des_dir, **runner)
     return {"verification": ver, "sensitivity": sens, "design": des, "base": base,
             "quick": quick, "outdir": outdir}

@@ -20,7 +20,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
-from scipy import stats
 
 from railseat.study.design import Factor, OrthogonalDesign
 
@@ -330,6 +329,8 @@ def fit_response_surface(design: OrthogonalDesign, y, response: str = "y") -> Re
         ss_lof = float(res.ssr) - ss_pe
         if ss_pe > 0:
             F = (ss_lof / df_lof) / (ss_pe / df_pe)
+            from scipy import stats  # here: the module's importers need not pay for it
+
             pval = float(stats.f.sf(F, df_lof, df_pe))
         else:
             F, pval = float("inf"), 0.0

@@ -194,9 +194,14 @@ def warm_worker() -> float:
 
 
 def _worker_init(parent: int) -> None:
-    """Worker processes end when the runner is gone (killed with SIGKILL, say): a daemon
-    thread polls the parent's process id."""
+    """Worker processes run one BLAS thread (:mod:`railseat.threads`) and end when the
+    runner is gone (killed with SIGKILL, say): a daemon thread polls the parent's process
+    id."""
     import threading
+
+    from railseat.threads import limit_blas_threads
+
+    limit_blas_threads()
 
     def watch():
         while True:
@@ -282,6 +287,60 @@ def _result_ok(rec: dict, path: Path) -> str | None:
     if file_sha256(path) != want:
         return "result file damaged (checksum mismatch)"
     return None
+
+
+class BackgroundStudies:
+    """The runs of several studies, computed by one executor from background threads while
+    the caller does other work (a case study's verification, say): every run is queued at
+    once, so the pool never waits for the caller. Each study is an ordinary
+    :func:`run_study` into its own directory (manifest, checksums, resume), so a
+    :func:`run_study` of the same specs afterwards finds them done and only reads them.
+
+    ``progress(done, failed, total)`` counts the runs of all the studies together.
+    :meth:`wait` returns a study's :class:`StudyResult` once its runs are done and raises
+    what its thread raised (a locked directory, say); an exception of the caller leaves
+    the threads to end with the executor (which stops its workers then)."""
+
+    def __init__(self, jobs: Sequence[tuple[Sequence[RunSpec], str | Path]], executor: Executor,
+                 *, method: str = "bogie-half",
+                 progress: Callable[[int, int, int], None] | None = None):
+        import threading
+
+        self._lock = threading.Lock()
+        self._counts = [(0, 0, 0)] * len(jobs)
+        self._progress = progress
+        self._results: list = [None] * len(jobs)
+        self._threads = []
+        for i, (specs, directory) in enumerate(jobs):
+            t = threading.Thread(target=self._run, args=(i, specs, directory, method, executor),
+                                 name=f"railseat-study-{i}", daemon=True)
+            self._threads.append(t)
+        for t in self._threads:
+            t.start()
+
+    def _report(self, i: int, done: int, failed: int, total: int) -> None:
+        with self._lock:
+            self._counts[i] = (done, failed, total)
+            if self._progress:
+                self._progress(*(sum(c[k] for c in self._counts) for k in range(3)))
+
+    def _run(self, i, specs, directory, method, executor) -> None:
+        try:
+            self._results[i] = run_study(
+                specs, directory, method=method, executor_override=executor,
+                progress=lambda d, f, t: self._report(i, d, f, t))
+        except BaseException as exc:  # handed to the caller by wait()
+            self._results[i] = exc
+
+    def wait(self, index: int | None = None):
+        """The :class:`StudyResult` of study ``index`` once its runs are done (or of every
+        study, a list, when ``index`` is None); what its thread raised is raised here."""
+        which = range(len(self._threads)) if index is None else [index]
+        for i in which:
+            self._threads[i].join()
+            if isinstance(self._results[i], BaseException):
+                raise self._results[i]
+        return list(self._results) if index is None else self._results[index]
 
 
 def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = "bogie-half",
