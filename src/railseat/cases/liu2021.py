@@ -282,6 +282,9 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
         runner = {"executor_override": ex}  # every run is done then: read, not computed
         runs.wait(0)
         sens = sensitivity_study(base, sens_dir, **runner)
+        # the design's regression imports statsmodels (≈ 0.6 s): here, while its runs end
+        import statsmodels.api  # noqa: F401
+
         runs.wait(1)
         des = design_study(base, des_dir, **runner)
     return {"verification": ver, "sensitivity": sens, "design": des, "base": base,
