@@ -2,6 +2,7 @@
 
 import json
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -66,6 +67,27 @@ def test_background_studies_queue_every_run_and_leave_them_to_be_read(tmp_path):
         first = bg.wait(0)
         both = bg.wait()
     assert first.computed == 2 and both[0] is first and both[1].computed == 1
+    # the studies' runs enter the queue in the order given, even when the first takes
+    # longer to get ready (more runs to hash and record)
+    from concurrent.futures import Executor
+
+    from railseat.study import runner as runner_module
+
+    class Recording(Executor):
+        def __init__(self, inner):
+            self.inner, self.queued = inner, []
+
+        def submit(self, fn, *args, **kwargs):
+            if fn is runner_module._run_one:
+                self.queued.append(Path(args[1]).parent.parent.name)
+            return self.inner.submit(fn, *args, **kwargs)
+
+    many = [RunSpec(f"m{k}", TINY.model_copy(update={"speed": 10.0 + k})) for k in range(6)]
+    with executor("local", 2) as ex:
+        rec = Recording(ex)
+        BackgroundStudies([(many, tmp_path / "c"), (_specs()[:1], tmp_path / "d")],
+                          rec).wait()
+    assert rec.queued == ["c"] * 6 + ["d"], rec.queued
     assert seen[-1] == (3, 0, 3) and max(t for _, _, t in seen) == 3
     again = run_study(a, tmp_path / "a", workers=1)
     assert again.computed == 0 and again.reused == 2

@@ -274,18 +274,20 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
         )
 
         if stage:
-            stage("study runs (Tables 3 and 5)")
+            stage("study runs (Tables 5 and 3)")
         sens_dir, des_dir = outdir / "sensitivity", outdir / "design"
-        runs = BackgroundStudies([(sensitivity_specs(base), sens_dir),
-                                  (design_specs(base)[1], des_dir)], ex, progress=progress)
+        # the design's runs first: its analysis (regressions, errors, four figures) is the
+        # longer one, and runs while the sensitivity's runs end
+        runs = BackgroundStudies([(design_specs(base)[1], des_dir),
+                                  (sensitivity_specs(base), sens_dir)], ex, progress=progress)
         ver = verification(outdir / "verification")
         runner = {"executor_override": ex}  # every run is done then: read, not computed
-        runs.wait(0)
-        sens = sensitivity_study(base, sens_dir, **runner)
         # the design's regression imports statsmodels (≈ 0.6 s): here, while its runs end
         import statsmodels.api  # noqa: F401
 
-        runs.wait(1)
+        runs.wait(0)
         des = design_study(base, des_dir, **runner)
+        runs.wait(1)
+        sens = sensitivity_study(base, sens_dir, **runner)
     return {"verification": ver, "sensitivity": sens, "design": des, "base": base,
             "quick": quick, "outdir": outdir}

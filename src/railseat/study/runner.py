@@ -292,9 +292,10 @@ def _result_ok(rec: dict, path: Path) -> str | None:
 class BackgroundStudies:
     """The runs of several studies, computed by one executor from background threads while
     the caller does other work (a case study's verification, say): every run is queued at
-    once, so the pool never waits for the caller. Each study is an ordinary
-    :func:`run_study` into its own directory (manifest, checksums, resume), so a
-    :func:`run_study` of the same specs afterwards finds them done and only reads them.
+    once, study after study in the order given, so the pool never waits for the caller.
+    Each study is an ordinary :func:`run_study` into its own directory (manifest,
+    checksums, resume), so a :func:`run_study` of the same specs afterwards finds them done
+    and only reads them.
 
     ``progress(done, failed, total)`` counts the runs of all the studies together.
     :meth:`wait` returns a study's :class:`StudyResult` once its runs are done and raises
@@ -310,11 +311,13 @@ class BackgroundStudies:
         self._counts = [(0, 0, 0)] * len(jobs)
         self._progress = progress
         self._results: list = [None] * len(jobs)
-        self._threads = []
-        for i, (specs, directory) in enumerate(jobs):
-            t = threading.Thread(target=self._run, args=(i, specs, directory, method, executor),
-                                 name=f"railseat-study-{i}", daemon=True)
-            self._threads.append(t)
+        # the studies' runs enter the queue in the order given: each thread starts once the
+        # one before it has queued its runs (or ended)
+        self._queued = [threading.Event() for _ in jobs]
+        self._threads = [
+            threading.Thread(target=self._run, args=(i, specs, directory, method, executor),
+                             name=f"railseat-study-{i}", daemon=True)
+            for i, (specs, directory) in enumerate(jobs)]
         for t in self._threads:
             t.start()
 
@@ -326,11 +329,16 @@ class BackgroundStudies:
 
     def _run(self, i, specs, directory, method, executor) -> None:
         try:
+            if i:
+                self._queued[i - 1].wait()
             self._results[i] = run_study(
                 specs, directory, method=method, executor_override=executor,
-                progress=lambda d, f, t: self._report(i, d, f, t))
+                progress=lambda d, f, t: self._report(i, d, f, t),
+                on_submitted=self._queued[i].set)
         except BaseException as exc:  # handed to the caller by wait()
             self._results[i] = exc
+        finally:
+            self._queued[i].set()
 
     def wait(self, index: int | None = None):
         """The :class:`StudyResult` of study ``index`` once its runs are done (or of every
@@ -346,7 +354,8 @@ class BackgroundStudies:
 def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = "bogie-half",
               kind: str = "local", workers: int | None = None, scheduler: str | None = None,
               progress: Callable[[int, int, int], None] | None = None,
-              executor_override: Executor | None = None) -> StudyResult:
+              executor_override: Executor | None = None,
+              on_submitted: Callable[[], None] | None = None) -> StudyResult:
     """Run every spec not already done; return the manifest records of all of them.
 
     Parameters
@@ -362,6 +371,8 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
         (``scheduler`` address, or a LocalCluster of ``workers``).
     progress
         Called as progress(done, failed, total) after each finished run.
+    on_submitted
+        Called once every run to compute is in the executor's queue (or none is needed).
     """
 
     directory = Path(directory)
@@ -371,11 +382,11 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
         raise ValueError("run_study: run labels must be unique")
     with study_lock(directory):
         return _run_study_locked(specs, directory, method, kind, workers, scheduler, progress,
-                                 executor_override)
+                                 executor_override, on_submitted)
 
 
 def _run_study_locked(specs, directory, method, kind, workers, scheduler, progress,
-                      executor_override) -> StudyResult:
+                      executor_override, on_submitted) -> StudyResult:
     from railseat._version import __version__
 
     mpath = directory / "manifest.json"
@@ -418,6 +429,8 @@ def _run_study_locked(specs, directory, method, kind, workers, scheduler, progre
     total, done, failed, failed_hashes = len(unique), 0, [], set()
     if progress:
         progress(0, 0, total)
+    if not unique and on_submitted:
+        on_submitted()
     if unique:
         ctx = executor(kind, workers, scheduler) if executor_override is None else None
         ex = executor_override if ctx is None else ctx.__enter__()
@@ -426,6 +439,8 @@ def _run_study_locked(specs, directory, method, kind, workers, scheduler, progre
             futures = {ex.submit(_run_one, s.config.model_dump_json(),
                                  str(directory / "runs" / f"{h}.nc"), method): h
                        for h, s in unique.items()}
+            if on_submitted:
+                on_submitted()
             pending = set(futures)
             while pending:
                 finished, pending = wait(pending, return_when=FIRST_COMPLETED)
