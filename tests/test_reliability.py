@@ -289,16 +289,18 @@ def test_netcdf_writer_skips_xarray_dask_probe_and_still_writes_dask_arrays(tmp_
         np.testing.assert_array_equal(back.b.values, np.arange(6.0))
 
 
-def test_a_simulation_result_is_built_without_importing_dask_array():
+def test_a_simulation_result_is_built_without_importing_dask():
     """simulate() builds its Dataset from numpy arrays on xarray's fast path: xarray's own
     conversion would ask of every array whether it is a dask array and import dask.array
-    to find out (a cost of the first run of every process, e.g. each study worker). The
-    result is the same Dataset as one built the ordinary way."""
+    to find out, and of every dimension coordinate whether it is a dask collection,
+    importing dask (a cost of the first run of every process, e.g. each study worker). The
+    result is the same Dataset as one built the ordinary way, indexes included."""
+    pytest.importorskip("dask")  # without dask there is nothing to avoid
     code = (
         "import sys\n"
         "from railseat.simulation import RunConfig, simulate\n"
         "ds = simulate(RunConfig(n_measured=1, irregularity=()))\n"
-        "print('dask.array' in sys.modules, ds.sizes['dof'], str(ds.dof.values[0]))\n")
+        "print('dask' in sys.modules, ds.sizes['dof'], str(ds.dof.values[0]))\n")
     r = _fresh_process(code)
     dask_imported, n_dof, first = r.stdout.split()
     assert dask_imported == "False" and n_dof == "10" and first
@@ -313,6 +315,17 @@ def test_a_simulation_result_is_built_without_importing_dask_array():
                        coords={k: (v.dims, np.asarray(v.values), v.attrs)
                                for k, v in ds.coords.items()}, attrs=ds.attrs)
     assert ds.identical(plain)
+    for name, index in plain.xindexes.items():
+        assert ds.xindexes[name].equals(index), name
+        assert ds.indexes[name].dtype == plain.indexes[name].dtype, name
+    # a dimension coordinate of another kind (dates) takes xarray's own way
+    from railseat.io import ArrayDataset
+
+    days = np.array(["2026-12-14", "2026-12-15"], dtype="datetime64[ns]")
+    other = ArrayDataset(data_vars={"f": ("t", np.array([1.0, 2.0]), {})},
+                         coords={"t": ("t", days, {})}, attrs={}).to_xarray()
+    assert other.identical(xr.Dataset({"f": ("t", [1.0, 2.0])}, coords={"t": days}))
+    assert other.indexes["t"].dtype == days.dtype
 
 
 def test_netcdf_writer_answers_xarrays_dask_array_probe_only_while_no_dask_array_can_exist(

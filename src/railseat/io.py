@@ -193,18 +193,31 @@ class ArrayDataset:
         return table[name][1]
 
     def to_xarray(self):
-        """The ``xarray.Dataset`` (built on xarray's fast path: the data are numpy arrays
+        """The ``xarray.Dataset``, built on xarray's fast paths: the data are numpy arrays
         already, and xarray's own conversion would ask of each one whether it is a dask
-        array, importing dask.array to find out — 0.45 s of a one-car run here)."""
+        array (importing dask.array to find out: 0.45 s of a one-car run here), and of each
+        dimension coordinate, as it makes its index, whether it is a dask collection
+        (importing dask: 0.17 s) — so the indexes are made here, from pandas indexes, as
+        xarray makes them (tested identical to the Dataset built the ordinary way)."""
         import numpy as np
+        import pandas as pd
         import xarray as xr
+        from xarray.indexes import PandasIndex
 
         def variables(table):
             return {name: xr.Variable(dims, np.asarray(data), dict(attrs), fastpath=True)
                     for name, (dims, data, attrs) in table.items()}
 
-        return xr.Dataset(data_vars=variables(self.data_vars),
-                          coords=variables(self.coords), attrs=dict(self.attrs))
+        dim_coords = {name: np.asarray(data) for name, (dims, data, _) in self.coords.items()
+                      if dims == (name,)}
+        if all(d.dtype.kind in "biufU" for d in dim_coords.values()):
+            indexes = {name: PandasIndex(pd.Index(d), name, coord_dtype=d.dtype)
+                       for name, d in dim_coords.items()}
+            coords = xr.Coordinates(variables(self.coords), indexes=indexes)
+        else:  # another kind (dates, objects): xarray's default indexes
+            coords = xr.Coordinates(variables(self.coords))
+        return xr.Dataset(data_vars=variables(self.data_vars), coords=coords,
+                          attrs=dict(self.attrs))
 
 
 def read_arrays(path: str | Path, names: Iterable[str] | None = None) -> ArrayDataset:
