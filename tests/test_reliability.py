@@ -434,6 +434,55 @@ def _h5_layout(path) -> dict:
     return out
 
 
+def _h5_scales(path) -> dict:
+    """netCDF-4's dimension bookkeeping in HDF5, object references resolved to names: each
+    dataset's dimension id and coordinate ids, its scale class and name, the scales
+    attached to each of its dimensions and the (dataset, dimension) pairs a scale is
+    attached to; the file's creation-order tracking and order of datasets."""
+    import h5py
+    import numpy as np
+
+    out = {}
+    with h5py.File(path, "r") as f:
+        out["/"] = (f.id.get_create_plist().get_link_creation_order(), list(f))
+        for name, v in f.items():
+            a = v.attrs
+            dims = [[f[r].name for r in a["DIMENSION_LIST"][k]]
+                    for k in range(v.ndim)] if "DIMENSION_LIST" in a else None
+            refs = sorted((f[r].name, int(k)) for r, k in a["REFERENCE_LIST"]) \
+                if "REFERENCE_LIST" in a else None
+            out[name] = {
+                "dimid": int(a["_Netcdf4Dimid"]) if "_Netcdf4Dimid" in a else None,
+                "coordinates": np.asarray(a["_Netcdf4Coordinates"]).tolist()
+                if "_Netcdf4Coordinates" in a else None,
+                "class": a.get("CLASS"), "name": a.get("NAME"), "dims": dims, "refs": refs,
+                "attribute order": [k for k in a if k not in (
+                    "DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME", "_Netcdf4Dimid",
+                    "_Netcdf4Coordinates")],
+                "creation order": v.id.get_create_plist().get_attr_creation_order()}
+    return out
+
+
+def _netcdf_c_view(path) -> dict:
+    """The file as the netCDF-C library reads it (netCDF4-python): dimensions, variables
+    (in order, with dimensions, type, attributes in order and data) and global attributes
+    — what a user's Fortran, C or MATLAB tool sees."""
+    import netCDF4
+    import numpy as np
+
+    with netCDF4.Dataset(path) as f:
+        f.set_auto_mask(False)
+        return {
+            "format": f.data_model,
+            "dimensions": [(d, len(v)) for d, v in f.dimensions.items()],
+            "variables": [(n, v.dimensions, str(v.dtype),
+                           [(k, repr(v.getncattr(k))) for k in v.ncattrs()],
+                           repr(np.asarray(v[...]).tolist()))
+                          for n, v in f.variables.items()],
+            "attributes": [(k, repr(f.getncattr(k))) for k in f.ncattrs()],
+        }
+
+
 def test_an_array_dataset_is_written_as_xarray_writes_its_dataset(tmp_path):
     """railseat.io.write_netcdf of an ArrayDataset (no xarray: what `railseat simulate`
     writes) gives the file that xarray writes of the same Dataset: the same variables,
@@ -460,11 +509,18 @@ def test_an_array_dataset_is_written_as_xarray_writes_its_dataset(tmp_path):
                 "lonely": ("z", np.array([7, 8, 9]), {})},
         attrs={"title": "test", "n": 3, "x": 0.5, "text": "é ü"})
     result = simulate_arrays(RunConfig(n_measured=3, irregularity=()))
+    try:
+        import netCDF4
+    except ImportError:  # pragma: no cover - in the dev install
+        netCDF4 = None
     for k, arrays in enumerate((synthetic, result)):
         direct, via = tmp_path / f"direct{k}.nc", tmp_path / f"via{k}.nc"
         write_netcdf(arrays, direct)
         write_netcdf(arrays.to_xarray(), via)
         assert _h5_layout(direct) == _h5_layout(via)
+        assert _h5_scales(direct) == _h5_scales(via)
+        if netCDF4 is not None:  # and as netCDF-C reads them
+            assert _netcdf_c_view(direct) == _netcdf_c_view(via)
         with xr.open_dataset(direct, engine="h5netcdf") as a, \
                 xr.open_dataset(via, engine="h5netcdf") as b:
             xr.testing.assert_identical(a.load(), b.load())
@@ -558,3 +614,17 @@ def test_a_study_worker_runs_one_blas_thread(monkeypatch):
     blas = [i["num_threads"] for i in info if i["user_api"] == "blas"]
     assert blas and set(blas) == {1}, info
     assert "OPENBLAS_NUM_THREADS" not in os.environ  # this process is left as it was
+
+
+def test_an_attribute_netcdf_has_no_type_for_is_refused_by_name(tmp_path):
+    """netCDF has no boolean (nor object) attribute: the writer names the attribute rather
+    than writing something netCDF-C cannot read."""
+    import numpy as np
+
+    from railseat.io import ArrayDataset, write_netcdf
+
+    bad = ArrayDataset(data_vars={"f": ("t", np.zeros(2), {"checked": True})}, coords={},
+                       attrs={})
+    with pytest.raises(ValueError, match="attribute 'checked': bool is not a netCDF type"):
+        write_netcdf(bad, tmp_path / "bad.nc")
+    assert not list(tmp_path.iterdir())  # nothing half-written left behind

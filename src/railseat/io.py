@@ -297,28 +297,61 @@ def _attr(a):
     return a
 
 
+#: The NAME of a dimension scale that is not a variable (netCDF-C's convention).
+_NOT_A_VARIABLE = b"This is a netCDF dimension but not a netCDF variable."
+
+
+def _attr_value(name: str, value):
+    """An attribute value as netCDF-C (and h5netcdf) writes it: a non-string scalar as a
+    one-element array; text, numbers and arrays of them only."""
+    import numpy as np
+
+    kind = np.asarray(value).dtype.kind
+    if kind not in "iufSU" and not (kind == "O" and all(isinstance(v, str) for v in value)):
+        raise ValueError(f"attribute {name!r}: {type(value).__name__} is not a netCDF type")
+    return np.atleast_1d(value) if np.isscalar(value) and kind not in "SU" else value
+
+
 def _write_arrays(ds: ArrayDataset, path: Path) -> None:
-    """Write an :class:`ArrayDataset` as netCDF-4 through h5netcdf, encoded as xarray's
-    h5netcdf backend encodes the same Dataset (CF conventions): floating-point variables
-    with a NaN ``_FillValue``; booleans as int8 with ``dtype = "bool"``; text as
-    variable-length strings; each data variable's ``coordinates`` attribute naming the
-    non-dimension coordinates on its dimensions, the others in a global one; dimension
-    coordinates as the dimensions' scales. Written by hand because xarray, whose encoder
-    this follows, costs the import this function exists to avoid."""
-    import h5netcdf
+    """Write an :class:`ArrayDataset` as netCDF-4 with h5py, the file that xarray writes of
+    the same Dataset through h5netcdf (CF conventions; tested: the same variables, types,
+    fill values, attributes and dimension scales at the HDF5 level, and the same file as
+    the netCDF-C library reads it): floating-point variables with a NaN ``_FillValue``;
+    booleans as int8 with ``dtype = "bool"``; text as variable-length strings; each data
+    variable's ``coordinates`` attribute naming the non-dimension coordinates on its
+    dimensions, the others in a global one.
+
+    netCDF-4's layout in HDF5 (netCDF-C's and h5netcdf's): creation order tracked; each
+    dimension a dimension scale with its id (``_Netcdf4Dimid``, in order of first use, data
+    variables first) — its coordinate variable, or a placeholder dataset named as netCDF-C
+    names one; every other variable attached to its dimensions' scales, with the ids of
+    its dimensions (``_Netcdf4Coordinates``) and of its first (``_Netcdf4Dimid``).
+    Written by hand because xarray costs the import this function exists to avoid, and
+    h5netcdf (0.5's way) spent ≈ 60 ms of Python on a result's fourteen variables."""
     import h5py
     import numpy as np
+
+    from railseat._version import __version__
 
     sizes: dict[str, int] = {}
     for dims, data, _ in (*ds.data_vars.values(), *ds.coords.values()):
         for d, n in zip(dims, np.shape(data), strict=True):
             if sizes.setdefault(d, n) != n:
                 raise ValueError(f"dimension {d!r} has sizes {sizes[d]} and {n}")
+    dimid = {d: np.array(i, dtype=np.int32) for i, d in enumerate(sizes)}
     non_dim = [c for c, (dims, _, _) in ds.coords.items() if tuple(dims) != (c,)]
     used: set[str] = set()
-    with h5netcdf.File(path, "w") as f:
-        f.dimensions = sizes
-        for name, (dims, data, attrs) in (*ds.coords.items(), *ds.data_vars.items()):
+    with h5py.File(path, "w", track_order=True) as f:
+        # every dimension's scale first, a placeholder dataset as netCDF-C makes one; a
+        # dimension coordinate takes its place when it is written (as h5netcdf does, so that
+        # the variables keep xarray's order: data variables, then coordinates)
+        scales = {}
+        for d, n in sizes.items():
+            v = f.create_dataset(d, shape=(n,), dtype=">f4", track_order=True)
+            v.attrs["_Netcdf4Dimid"] = dimid[d]
+            v.make_scale(_NOT_A_VARIABLE + b"%10d" % n)
+            scales[d] = v
+        for name, (dims, data, attrs) in (*ds.data_vars.items(), *ds.coords.items()):
             data = np.asarray(data)
             attrs = dict(attrs)
             kw: dict = {}
@@ -335,15 +368,39 @@ def _write_arrays(ds: ArrayDataset, path: Path) -> None:
                 if on:
                     attrs["coordinates"] = " ".join(on)
                     used.update(on)
-            v = f.create_variable(name, dims, dtype=kw.pop("dtype", data.dtype), **kw)
-            v[...] = data
+            if dims == (name,):  # a dimension coordinate replaces its placeholder scale
+                old = scales.pop(name)
+                refs = [(f[r], int(k)) for r, k in old.attrs.get("REFERENCE_LIST", ())]
+                for var, k in refs:
+                    var.dims[k].detach_scale(old)
+                del f[name]
+            v = f.create_dataset(name, data=data, track_order=True, **kw)
+            if dims == (name,):
+                v.attrs["_Netcdf4Dimid"] = dimid[name]
+                v.make_scale(name)
+                scales[name] = v
+                for var, k in refs:
+                    var.dims[k].attach_scale(v)
+            else:
+                for k, d in enumerate(dims):
+                    v.dims[k].attach_scale(scales[d])
+            if dims:
+                v.attrs["_Netcdf4Coordinates"] = np.array([dimid[d] for d in dims], np.int32)
+                if dims != (name,):
+                    v.attrs["_Netcdf4Dimid"] = dimid[dims[0]]
+            if "fillvalue" in kw:
+                v.attrs["_FillValue"] = np.atleast_1d(data.dtype.type(np.nan))
             for k, val in attrs.items():
-                v.attrs[k] = val
+                v.attrs[k] = _attr_value(k, val)
         for k, val in ds.attrs.items():
-            f.attrs[k] = val
+            f.attrs[k] = _attr_value(k, val)
         rest = sorted(c for c in non_dim if c not in used)
         if rest:
             f.attrs["coordinates"] = " ".join(rest)
+        props = (f"version=2,railseat={__version__},hdf5={h5py.version.hdf5_version},"
+                 f"h5py={h5py.__version__}")
+        f.attrs["_NCProperties"] = np.array(
+            props, dtype=h5py.string_dtype(encoding="ascii", length=len(props)))
 
 
 def _dask_array_probe() -> dict | None:
@@ -366,10 +423,11 @@ def _dask_array_probe() -> dict | None:
 
 
 def write_netcdf(ds, path: str | Path) -> Path:
-    """Write an xarray Dataset or an :class:`ArrayDataset` as netCDF-4 (h5netcdf) atomically
+    """Write an xarray Dataset or an :class:`ArrayDataset` as netCDF-4 atomically
     (:func:`atomic_write`).
 
-    An :class:`ArrayDataset` is written without xarray (:func:`_write_arrays`).
+    An :class:`ArrayDataset` is written without xarray, with h5py (:func:`_write_arrays`);
+    an xarray Dataset by xarray's h5netcdf engine.
 
     Written by hand around ``Dataset.to_netcdf`` for one reason: on every call xarray probes
     for a dask.distributed scheduler (``import distributed``, ``dask.distributed``), an
