@@ -91,6 +91,20 @@ def test_background_studies_queue_every_run_and_leave_them_to_be_read(tmp_path):
     assert seen[-1] == (3, 0, 3) and max(t for _, _, t in seen) == 3
     again = run_study(a, tmp_path / "a", workers=1)
     assert again.computed == 0 and again.reused == 2
+    # a run that failed in the background is reported by the study that reads them, not
+    # computed a second time; an ordinary rerun computes it again
+    bad = TINY.model_copy(update={"irregularity": (
+        IrregularityComponent(spectrum="csv", file=str(tmp_path / "missing.csv"),
+                              sign="dip"),)})
+    with_bad = _specs()[:1] + [RunSpec("bad", bad)]
+    with executor("local", 2) as ex:
+        first = BackgroundStudies([(with_bad, tmp_path / "e")], ex).wait(0)
+        read = run_study(with_bad, tmp_path / "e", executor_override=ex, retry_failed=False)
+    assert first.failed == ["bad"] and (read.computed, read.reused) == (0, 1)
+    assert read.failed == []  # nothing ran (and failed) in this call
+    assert set(read.failures()) == {"bad"} and "missing.csv" in read.failures()["bad"]
+    again = run_study(with_bad, tmp_path / "e", workers=1)
+    assert again.computed == 0 and again.failed == ["bad"]  # computed again, failed again
     with study_lock(tmp_path / "b"), executor("local", 1) as ex:
         bg = BackgroundStudies([(b, tmp_path / "b")], ex)
         with pytest.raises(StudyLocked, match="in use by another railseat process"):

@@ -281,7 +281,8 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
         runs = BackgroundStudies([(design_specs(base)[1], des_dir),
                                   (sensitivity_specs(base), sens_dir)], ex, progress=progress)
         ver = verification(outdir / "verification")
-        runner = {"executor_override": ex}  # every run is done then: read, not computed
+        # every run is done then: read, not computed (a failed one is reported, not retried)
+        runner = {"executor_override": ex, "retry_failed": False}
         # the design's regression imports statsmodels (≈ 0.6 s): here, while its runs end
         import statsmodels.api  # noqa: F401
 

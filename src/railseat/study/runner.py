@@ -355,7 +355,8 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
               kind: str = "local", workers: int | None = None, scheduler: str | None = None,
               progress: Callable[[int, int, int], None] | None = None,
               executor_override: Executor | None = None,
-              on_submitted: Callable[[], None] | None = None) -> StudyResult:
+              on_submitted: Callable[[], None] | None = None,
+              retry_failed: bool = True) -> StudyResult:
     """Run every spec not already done; return the manifest records of all of them.
 
     Parameters
@@ -373,6 +374,10 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
         Called as progress(done, failed, total) after each finished run.
     on_submitted
         Called once every run to compute is in the executor's queue (or none is needed).
+    retry_failed
+        Compute again the runs the manifest records as failed (default); False reports
+        them as they are (a study whose runs were just computed, by
+        :class:`BackgroundStudies` say).
     """
 
     directory = Path(directory)
@@ -382,11 +387,11 @@ def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = 
         raise ValueError("run_study: run labels must be unique")
     with study_lock(directory):
         return _run_study_locked(specs, directory, method, kind, workers, scheduler, progress,
-                                 executor_override, on_submitted)
+                                 executor_override, on_submitted, retry_failed)
 
 
 def _run_study_locked(specs, directory, method, kind, workers, scheduler, progress,
-                      executor_override, on_submitted) -> StudyResult:
+                      executor_override, on_submitted, retry_failed) -> StudyResult:
     from railseat._version import __version__
 
     mpath = directory / "manifest.json"
@@ -415,6 +420,9 @@ def _run_study_locked(specs, directory, method, kind, workers, scheduler, progre
                 continue
             messages.append(f"run {s.label} ({h}): {why}; recomputed")
             recomputed.append(s.label)
+        elif (rec and rec.get("status") == "failed" and rec.get("method") == method
+              and not retry_failed):
+            continue  # reported as it failed, not computed again
         runs[h] = {"labels": [s.label], "config": json.loads(s.config.model_dump_json()),
                    "status": "pending", "method": method}
         todo.append(s)
