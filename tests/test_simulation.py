@@ -305,3 +305,26 @@ def test_influence_windows_from_periodicity_equal_exact_solves(track):
     # and the shortcut was taken: far fewer solves than one per rail DOF
     assert every == {"solved_columns": rail.size, "translated": False}
     assert per["translated"] and per["solved_columns"] < rail.size / 2
+
+
+def test_runs_that_share_a_seed_share_their_drawn_profile():
+    """run_profile draws a spectral profile once per (spectra, period, grid, seed) in a
+    process (a study's runs share their seed): the profile is the one generate_profile
+    draws, shared read-only, with each run's own record; another seed draws anew."""
+    import numpy as np
+
+    from railseat.irregularity import generate_profile, sample_period
+    from railseat.simulation import DEFAULT_IRREGULARITY, run_profile
+
+    a = run_profile(DEFAULT_IRREGULARITY, 60.0, seed=3)
+    b = run_profile(DEFAULT_IRREGULARITY, 30.0, seed=3)  # a shorter model, same period
+    period = sample_period(DEFAULT_IRREGULARITY, 60.0)
+    assert period == sample_period(DEFAULT_IRREGULARITY, 30.0)
+    fresh = generate_profile(list(DEFAULT_IRREGULARITY), period, dx=a.dx,
+                             seed=np.random.SeedSequence(3))
+    np.testing.assert_array_equal(a.z, fresh.z)
+    assert b.z is a.z and not a.z.flags.writeable
+    assert a.info is not b.info and a.info["model_rms_m"] != b.info["model_rms_m"]
+    assert a.info["root_entropy"] == fresh.info["root_entropy"] == "3"
+    other = run_profile(DEFAULT_IRREGULARITY, 60.0, seed=4)
+    assert other.z is not a.z and not np.array_equal(other.z, a.z)

@@ -26,6 +26,8 @@ wheel load in the contact force at 80 km/h on the paper's track and 1.3e-3 at 12
 
 from __future__ import annotations
 
+import copy
+import functools
 import json
 import math
 from collections.abc import Callable
@@ -38,7 +40,12 @@ from pydantic import BeforeValidator, Field, model_validator
 
 from railseat import solver as S
 from railseat.io import RESULT_FORMAT_VERSION, RESULT_TITLE, ArrayDataset, write_netcdf
-from railseat.irregularity import IrregularityComponent, generate_profile, sample_period
+from railseat.irregularity import (
+    IrregularityComponent,
+    Profile,
+    generate_profile,
+    sample_period,
+)
 from railseat.params import (
     ParameterError,
     StrictModel,
@@ -331,6 +338,16 @@ def _vehicle(cfg: RunConfig):
     return build_vehicle(consist)
 
 
+@functools.lru_cache(maxsize=8)
+def _drawn_profile(components: tuple, period: float, dx: float, seed: int):
+    """:func:`railseat.irregularity.generate_profile` once per (spectra, period, grid,
+    seed) in a process: the runs of a study that share a seed share its profile (common
+    random numbers; ≈ 20 ms a run). Its z is read-only, so that no run changes another's."""
+    p = generate_profile(list(components), period, dx=dx, seed=np.random.SeedSequence(seed))
+    p.z.flags.writeable = False
+    return p
+
+
 def run_profile(components, length: float, seed: int):
     """The irregularity profile of a run over a model of ``length`` [m].
 
@@ -343,8 +360,12 @@ def run_profile(components, length: float, seed: int):
     dx = min(lam_min / 10, 0.02)
     has_csv = any(c.spectrum == "csv" for c in components)
     period = length if has_csv else sample_period(components, length)
-    profile = generate_profile(list(components), period, dx=dx,
-                               seed=np.random.SeedSequence(seed))
+    if has_csv:  # a measured profile is read each time (its file may change)
+        profile = generate_profile(list(components), period, dx=dx,
+                                   seed=np.random.SeedSequence(seed))
+    else:
+        drawn = _drawn_profile(tuple(components), period, dx, int(seed))
+        profile = Profile(drawn.x0, drawn.dx, drawn.z, copy.deepcopy(drawn.info))
     band_var = sum(c.spectrum_object().variance() for c in spectral)
     x = profile.x
     inside = x <= length

@@ -423,7 +423,8 @@ class CoupledSystem:
         if window is not None:
             src, dst = shift_maps(track_model, perm_inv, window.bays)
         f = track_model.track.fastening
-        prof_z = np.zeros(0) if profile is None else np.asarray(profile.z, float)
+        # a copy: the kernel takes writable arrays (a run's profile may be shared, read-only)
+        prof_z = np.zeros(0) if profile is None else np.array(profile.z, dtype=float)
         system = cls(
             dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=K, C=C, M=M, ab=ab, perm=perm,
             perm_inv=perm_inv, Xw=Xw, Xrow=Xrow, W=W, rail_x0=float(track_model.rail_x[0]),
