@@ -559,6 +559,35 @@ def test_a_study_worker_starts_without_the_regression_modules():
         st.nonsense  # noqa: B018
 
 
+def test_a_study_worker_runs_without_xarray_and_pandas(tmp_path):
+    """A worker's warm-up and runs (simulate, extract and fit the LSR curve, write the
+    result) work on the run's numpy arrays: no xarray, pandas or dask is imported there
+    (≈ 0.4 s of every worker's start-up); the summary is the one of the xarray result."""
+    from railseat.simulation import RunConfig
+
+    cfg = RunConfig(n_measured=2, margin=4.0, irregularity=(), dt=5e-4)
+    out = tmp_path / "run.nc"
+    code = (
+        "import sys, json\n"
+        "from railseat.study.runner import _run_one, warm_worker\n"
+        "warm_worker()\n"
+        f"r = _run_one({cfg.model_dump_json()!r}, {str(out)!r}, 'bogie-half')\n"
+        "print(*[m in sys.modules for m in ('xarray', 'pandas', 'dask')])\n"
+        "print(json.dumps({k: r[k] for k in ('fit_A', 'fit_B', 'peak_fastening_force_N')}))\n")
+    r = _fresh_process(code)
+    flags, summary = r.stdout.splitlines()[-2:]
+    assert flags.split() == ["False"] * 3, flags
+    from railseat.io import open_result
+    from railseat.lsr.extract import extract_lsr
+
+    ds = open_result(out)
+    curve = extract_lsr(ds, method="bogie-half")
+    got = json.loads(summary)
+    assert got["fit_A"] == curve.fit.A and got["fit_B"] == curve.fit.B
+    assert got["peak_fastening_force_N"] == float(
+        ds.fastening_force.values[:, ds.in_zone.values].max())
+
+
 def _no_thread_variables() -> dict:
     import os
 

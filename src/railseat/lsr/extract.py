@@ -28,7 +28,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-import pandas as pd
 import scipy.sparse as sp
 from scipy.sparse.linalg import lsqr
 
@@ -112,8 +111,10 @@ class LSRCurve:
             out.update({f"fit_{k}": v for k, v in self.fit.as_dict().items()})
         return out
 
-    def to_dataframe(self) -> pd.DataFrame:
-        """Mean curve and bands on the grid (for CSV output)."""
+    def to_dataframe(self):
+        """Mean curve and bands on the grid (for CSV output), a pandas DataFrame."""
+        import pandas as pd
+
         df = pd.DataFrame({"x": self.grid, "D_m": self.grid * self.spacing, "lsr_mean": self.mean,
                            "lsr_p05": self.p05, "lsr_p95": self.p95})
         if self.fit is not None:
@@ -131,15 +132,23 @@ class LSRCurve:
 
 
 def _arrays(result):
-    F = np.asarray(result["fastening_force"].values, float)  # (T, nf)
-    xf = np.asarray(result["fastening_x"].values, float)
-    xw = np.asarray(result["wheel_position"].values, float)  # (T, nw)
-    Pd = np.asarray(result["wheel_rail_force"].values, float)
-    P0 = np.asarray(result["static_wheel_load"].values, float)
+    """The arrays of a result: an xarray Dataset, or the :class:`~railseat.io.ArrayDataset`
+    a run computes (a study's worker then needs no xarray)."""
+    from railseat.io import ArrayDataset
+
+    if isinstance(result, ArrayDataset):
+        get, names = result.values, {*result.data_vars, *result.coords}
+    else:
+        get, names = (lambda name: result[name].values), set(result.variables)
+    F = np.asarray(get("fastening_force"), float)  # (T, nf)
+    xf = np.asarray(get("fastening_x"), float)
+    xw = np.asarray(get("wheel_position"), float)  # (T, nw)
+    Pd = np.asarray(get("wheel_rail_force"), float)
+    P0 = np.asarray(get("static_wheel_load"), float)
     a = float(result.attrs["fastening_spacing"])
-    fid = np.asarray(result["fastening"].values)
-    if "in_zone" in result:
-        zone = np.asarray(result["in_zone"].values, bool)
+    fid = np.asarray(get("fastening"))
+    if "in_zone" in names:
+        zone = np.asarray(get("in_zone"), bool)
         F, xf, fid = F[:, zone], xf[zone], fid[zone]
     return F, xf, xw, Pd, P0, a, fid
 
@@ -211,8 +220,9 @@ def extract_lsr(result, method: str = "bogie-half", normalise: str = "static",
 
     Parameters
     ----------
-    result : xarray.Dataset
-        From :func:`railseat.simulation.simulate` (or read from its netCDF file).
+    result : xarray.Dataset or railseat.io.ArrayDataset
+        From :func:`railseat.simulation.simulate` (or read from its netCDF file), or the
+        arrays of :func:`railseat.simulation.simulate_arrays`.
     method : {"single", "bogie-half", "deconvolve"}
     normalise : {"static", "dynamic"}
         Divide by the static wheel load P₀ or by the simulated wheel–rail force.

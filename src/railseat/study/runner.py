@@ -161,18 +161,16 @@ def _run_one(config_json: str, path: str, method: str) -> dict:
 
     t0 = time.perf_counter()
     cfg = RunConfig.model_validate_json(config_json)
-    arrays = simulate_arrays(cfg)
-    ds = arrays.to_xarray()
-    curve = extract_lsr(ds, method=method)
+    arrays = simulate_arrays(cfg)  # numpy arrays: the worker needs no xarray, nor pandas
+    curve = extract_lsr(arrays, method=method)
     summary = curve.summary()
     summary["curve_x"] = curve.grid.tolist()
     summary["curve_mean"] = [None if v != v else float(v) for v in curve.mean]
     summary["wall_time_s"] = time.perf_counter() - t0
-    # numpy selections (xarray's where() would import dask.array in every worker to ask)
-    zone = ds.in_zone.values
-    summary["peak_fastening_force_N"] = float(ds.fastening_force.values[:, zone].max())
-    summary["static_wheel_load_N"] = float(ds.static_wheel_load.values.max())
-    summary["lost_contact_wheel_steps"] = int(ds.attrs.get("lost_contact_wheel_steps", 0))
+    zone = arrays.values("in_zone")
+    summary["peak_fastening_force_N"] = float(arrays.values("fastening_force")[:, zone].max())
+    summary["static_wheel_load_N"] = float(arrays.values("static_wheel_load").max())
+    summary["lost_contact_wheel_steps"] = int(arrays.attrs.get("lost_contact_wheel_steps", 0))
     summary["warnings"] = curve.warnings
     arrays.attrs["lsr_summary"] = json.dumps({k: v for k, v in summary.items()
                                               if not k.startswith("curve_")})
@@ -187,9 +185,10 @@ def warm_worker() -> float:
     pool is started ahead of its studies, so that start-up overlaps other work."""
     t0 = time.perf_counter()
     from railseat.lsr.extract import extract_lsr  # noqa: F401  (imported for its cost)
-    from railseat.simulation import warm_up
+    from railseat.simulation import RunConfig, simulate_arrays
 
-    warm_up()
+    # a tiny run (the arrays only: a worker's run needs no xarray)
+    simulate_arrays(RunConfig(n_measured=1, margin=3.0, irregularity=(), moving_window=False))
     return time.perf_counter() - t0
 
 
