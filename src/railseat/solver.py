@@ -121,6 +121,15 @@ def _half_bandwidth(A, order: np.ndarray) -> int:
     return int(np.max(np.abs(inv[coo.row] - inv[coo.col]))) if coo.nnz else 0
 
 
+def nonzero_rows(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(ptr, col): the columns of each row's True entries, ascending, row i's in
+    col[ptr[i]:ptr[i + 1]] (the kernel's sums over a dense matrix's non-zero terms only)."""
+    mask = np.asarray(mask, bool)
+    ptr = np.zeros(mask.shape[0] + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum(mask.sum(axis=1))
+    return ptr, np.nonzero(mask)[1].astype(np.int64)
+
+
 def envelope_arrays(ab: np.ndarray):
     """Envelope layouts (column- and row-wise) of an upper banded Cholesky factor.
 
@@ -437,9 +446,14 @@ class CoupledSystem:
             measured=np.asarray(measured, np.int64), fast_rail=fast_rail.astype(np.int64),
             fast_base=fast_base.astype(np.int64), window=window, shift_src=src, shift_dst=dst,
         )
-        # the kernel's layouts, built once: the factor's envelope, K and C by diagonals
+        # the kernel's layouts, built once: the factor's envelope, K and C by diagonals, the
+        # vehicle matrices' non-zero columns
         system._env = env
         system._Kb, system._Cb = band_diagonals(Kab), band_diagonals(Cab)
+        system._vehicle_rows = (*nonzero_rows((Kv != 0) | (Cv != 0)),
+                                *nonzero_rows(Sv_inv != 0),
+                                *nonzero_rows(Sv_inv[:, wheel_dof] != 0 if Sv_inv.size
+                                              else np.zeros((0, 0), bool)))
         return system
 
     # ------------------------------------------------------------------ state
@@ -494,7 +508,7 @@ class CoupledSystem:
             self.rail_x0, self.L, self.phi,
             self.u, self.v, self.a,
             self.Kv, self.Cv, self.Sv_inv, self.gv, self.wheel_dof,
-            self.u_v, self.v_v, self.a_v,
+            self.u_v, self.v_v, self.a_v, *self._vehicle_rows,
             self.x_wheel0, self.speed, self.G, self.moving_loads, self.p, self.p_dofs, self.p_N,
             self.profile_x0, self.profile_dx, self.profile_z, self.ramp,
             self.win, *self._window_args(),

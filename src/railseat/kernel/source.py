@@ -162,6 +162,10 @@ def _run_chunk(
     u, v, a,
     # vehicle
     Kv, Cv, Sv_inv, gv, wheel_dof, u_v, v_v, a_v,
+    # the vehicle matrices' non-zero columns, row by row (the sums skip exact zeros only:
+    # the same terms in the same order, the same result to the bit): of K_v or C_v, of
+    # S_v⁻¹, and the wheels j with S_v⁻¹[i, wheel_dof[j]] ≠ 0
+    vk_ptr, vk_col, vs_ptr, vs_col, vw_ptr, vw_j,
     # contact
     x_wheel0, speed, Gc, moving_loads, p, p_prev_dofs, p_prev_N,
     # irregularity
@@ -256,14 +260,16 @@ def _run_chunk(
                 wv[k] = (1 + alpha) * vvt[k] - alpha * v_v[k]
             for i in range(nv):
                 s = gv[i]
-                for k in range(nv):
+                for t in range(vk_ptr[i], vk_ptr[i + 1]):
+                    k = vk_col[t]
                     s -= Kv[i, k] * wu[k] + Cv[i, k] * wv[k]
                 rv[i] = s
             for j in range(nw):
                 rv[wheel_dof[j]] += alpha * p[j]  # −α F_n with F_n = −p on wheels
             for i in range(nv):
                 s = 0.0
-                for k in range(nv):
+                for t in range(vs_ptr[i], vs_ptr[i + 1]):
+                    k = vs_col[t]
                     s += Sv_inv[i, k] * rv[k]
                 av0[i] = s
             # predicted compressions and contact flexibility
@@ -337,7 +343,8 @@ def _run_chunk(
             # vehicle update: a_v = av0 − (1+α) Σ_j S_v⁻¹[:, w_j] p_j
             for i in range(nv):
                 s = av0[i]
-                for j in range(nw):
+                for t in range(vw_ptr[i], vw_ptr[i + 1]):
+                    j = vw_j[t]
                     s -= (1 + alpha) * Sv_inv[i, wheel_dof[j]] * p[j]
                 a_v[i] = s
                 u_v[i] = uvt[i] + beta * dt * dt * s
