@@ -656,4 +656,8 @@ def test_an_attribute_netcdf_has_no_type_for_is_refused_by_name(tmp_path):
                        attrs={})
     with pytest.raises(ValueError, match="attribute 'checked': bool is not a netCDF type"):
         write_netcdf(bad, tmp_path / "bad.nc")
+    empty = ArrayDataset(data_vars={"f": ("t", np.zeros(2), {})}, coords={},
+                         attrs={"period_m": None})
+    with pytest.raises(ValueError, match="attribute 'period_m': NoneType is not a netCDF"):
+        write_netcdf(empty, tmp_path / "bad.nc")
     assert not list(tmp_path.iterdir())  # nothing half-written left behind

@@ -234,10 +234,14 @@ def test_coo_matrix_is_the_sparse_matrix_of_its_triplets(rng):
 
 
 def test_diagonal_storage_refuses_an_unsymmetric_matrix_or_one_beyond_its_band():
-    """solver.upper_diagonals, the kernel's layout of K and C: B[d, i] = A[i, i + d] from
-    the coordinates (in a DOF order), refused where A ≠ Aᵀ or A reaches beyond the band."""
-    from railseat.solver import upper_diagonals
+    """The kernel's layout of K and C, B[d, i] = A[i, i + d], from the coordinates (in a
+    DOF order) through solver.symmetric_band and band_diagonals, refused where A ≠ Aᵀ or A
+    reaches beyond the band."""
+    from railseat.solver import band_diagonals, symmetric_band
     from railseat.track import CooMatrix
+
+    def upper_diagonals(A, u, order=None):
+        return band_diagonals(symmetric_band(A, u, order))
 
     dense = np.array([[4.0, 1.0, 0.0], [1.0, 5.0, 2.0], [0.0, 2.0, 6.0]])
     r, c = np.nonzero(dense)

@@ -268,8 +268,10 @@ def read_arrays(path: str | Path, names: Iterable[str] | None = None) -> ArrayDa
     return ArrayDataset(data_vars=data_vars, coords=coords, attrs=attrs)
 
 
-#: NAME of a dimension scale that is not a variable (netCDF-4's "phony" dimension).
-_PHONY = "This is a netCDF dimension but not a netCDF variable"
+#: The NAME of a dimension scale that is not a variable (netCDF-C's convention: followed
+#: by the dimension's length), as written and as read back (text).
+_NOT_A_VARIABLE = b"This is a netCDF dimension but not a netCDF variable."
+_PHONY = _NOT_A_VARIABLE.decode()
 _H5_INTERNAL = ("DIMENSION_LIST", "REFERENCE_LIST", "CLASS", "NAME", "_Netcdf4Dimid",
                 "_Netcdf4Coordinates", "_nc3_strict")
 
@@ -297,17 +299,15 @@ def _attr(a):
     return a
 
 
-#: The NAME of a dimension scale that is not a variable (netCDF-C's convention).
-_NOT_A_VARIABLE = b"This is a netCDF dimension but not a netCDF variable."
-
-
 def _attr_value(name: str, value):
     """An attribute value as netCDF-C (and h5netcdf) writes it: a non-string scalar as a
     one-element array; text, numbers and arrays of them only."""
     import numpy as np
 
     kind = np.asarray(value).dtype.kind
-    if kind not in "iufSU" and not (kind == "O" and all(isinstance(v, str) for v in value)):
+    text_list = kind == "O" and isinstance(value, list | tuple | np.ndarray) and all(
+        isinstance(v, str) for v in value)
+    if kind not in "iufSU" and not text_list:
         raise ValueError(f"attribute {name!r}: {type(value).__name__} is not a netCDF type")
     return np.atleast_1d(value) if np.isscalar(value) and kind not in "SU" else value
 

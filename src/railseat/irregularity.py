@@ -227,13 +227,14 @@ def _spectrum_of(c: IrregularityComponent) -> Spectrum:
     return Spectrum.from_component(c)
 
 
-@functools.lru_cache(maxsize=64)
+@functools.lru_cache(maxsize=16)
 def _band_table(spec: Spectrum, n: int) -> tuple[np.ndarray, np.ndarray, float]:
     """The band of ``spec`` on ``n`` log-spaced frequencies f [cycle/m], the cumulative
     trapezoid integral of S_f there [m²], and the whole integral (np.trapezoid) [m²].
 
     Computed once per spectrum (a few hundredths of a second; every run of a study draws
-    from the same spectra); read-only arrays, so that no caller can change the cache."""
+    from the same spectra); read-only arrays, so that no caller can change the cache. An
+    entry holds ≈ 3 MB (two arrays of 200 001 values): 16 of them at most."""
     fg = np.geomspace(1 / spec.wavelength_max, 1 / spec.wavelength_min, n)
     S = spec.psd_f_fn(fg)
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (S[1:] + S[:-1]) * np.diff(fg))])

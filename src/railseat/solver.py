@@ -106,19 +106,10 @@ def band_diagonals(ab: np.ndarray) -> np.ndarray:
     return B
 
 
-def upper_diagonals(A, u: int, order: np.ndarray | None = None) -> np.ndarray:
-    """Upper diagonal storage B[d, i] = A[i, i + d], d = 0 … u, of a symmetric matrix
-    (anything with ``tocoo()``; rows and columns in ``order``), refused if it is not
-    symmetric or reaches beyond u."""
-    return band_diagonals(symmetric_band(A, u, order))
-
-
-def _half_bandwidth(A, order: np.ndarray) -> int:
-    """The largest |i − j| of A's entries with rows and columns in ``order``."""
+def _half_bandwidth(A, order_inv: np.ndarray) -> int:
+    """The largest |i − j| of A's entries, old index k at new position order_inv[k]."""
     coo = A.tocoo()
-    inv = np.empty(len(order), dtype=np.int64)
-    inv[order] = np.arange(len(order))
-    return int(np.max(np.abs(inv[coo.row] - inv[coo.col]))) if coo.nnz else 0
+    return int(np.max(np.abs(order_inv[coo.row] - order_inv[coo.col]))) if coo.nnz else 0
 
 
 def nonzero_rows(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -391,7 +382,7 @@ class CoupledSystem:
         # K, C, M in band storage (DOFs in track order, one bandwidth), each checked
         # symmetric; S = M + (1+α)(γΔt C + βΔt² K) factorised; K and C kept in the
         # kernel's diagonal storage
-        u = max(_half_bandwidth(A, perm) for A in (K, C, M))
+        u = max(_half_bandwidth(A, perm_inv) for A in (K, C, M))
         Kab, Cab, Mab = (symmetric_band(A, u, perm) for A in (K, C, M))
         n = K.shape[0]
         try:
