@@ -642,11 +642,15 @@ def _window_attrs(system, model) -> dict:
             "absorbing_layer_m": w.absorbing_layer}
 
 
-def warm_up() -> None:
+def warm_up(xarray: bool = True) -> None:
     """Load what a run needs into this process (the compiled kernel, built the first time
     on this machine; or numba's JIT kernel from its cache) with a tiny run, so that a timed
-    or parallel run after it does not pay for that."""
-    simulate(RunConfig(n_measured=1, margin=3.0, irregularity=(), moving_window=False))
+    or parallel run after it does not pay for that; ``xarray=False``: the run's arrays only
+    (a study worker's runs need no xarray)."""
+    arrays = simulate_arrays(RunConfig(n_measured=1, margin=3.0, irregularity=(),
+                                       moving_window=False))
+    if xarray:
+        arrays.to_xarray()
 
 
 def _check_contact_newton(system, x_wheel0, cfg: RunConfig) -> None:

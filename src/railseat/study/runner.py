@@ -185,10 +185,9 @@ def warm_worker() -> float:
     pool is started ahead of its studies, so that start-up overlaps other work."""
     t0 = time.perf_counter()
     from railseat.lsr.extract import extract_lsr  # noqa: F401  (imported for its cost)
-    from railseat.simulation import RunConfig, simulate_arrays
+    from railseat.simulation import warm_up
 
-    # a tiny run (the arrays only: a worker's run needs no xarray)
-    simulate_arrays(RunConfig(n_measured=1, margin=3.0, irregularity=(), moving_window=False))
+    warm_up(xarray=False)
     return time.perf_counter() - t0
 
 
