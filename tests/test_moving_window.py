@@ -173,6 +173,13 @@ def test_absorbing_layer_damps_only_the_ends_and_leaves_statics_alone():
     # at the very end: η = rate, and D M D has the mass matrix times η on the end node
     end = int(np.argmax(m.dof_x))
     assert dC[end, end] == pytest.approx(1500.0 * m.M[end, end], rel=1e-12)
+    # every entry is D M D with D diagonal: dC_ij² M_ii M_jj = dC_ii dC_jj M_ij² (η itself
+    # drops out, so this checks the form of the product, not a copy of its formula)
+    Md = m.M.toarray()
+    diag_c, diag_m = np.diag(dC), np.diag(Md)
+    np.testing.assert_allclose(dC**2 * np.outer(diag_m, diag_m),
+                               np.outer(diag_c, diag_c) * Md**2,
+                               rtol=0, atol=1e-9 * np.abs(np.outer(diag_c, diag_c) * Md**2).max())
     # symmetric, positive semi-definite (a damping), K and M untouched
     np.testing.assert_allclose(dC, dC.T, atol=1e-9 * np.abs(dC).max())
     assert np.linalg.eigvalsh(dC).min() > -1e-9 * np.abs(dC).max()
