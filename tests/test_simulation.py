@@ -328,3 +328,83 @@ def test_runs_that_share_a_seed_share_their_drawn_profile():
     assert a.info["root_entropy"] == fresh.info["root_entropy"] == "3"
     other = run_profile(DEFAULT_IRREGULARITY, 60.0, seed=4)
     assert other.z is not a.z and not np.array_equal(other.z, a.z)
+
+
+def _effective_matrix(system):
+    """S = M + (1+α)(γΔt C + βΔt² K) of a prepared system, dense, in the kernel's order."""
+    s = system
+    S = np.zeros(s.K.shape)
+    for A, w in ((s.M, 1.0), (s.C, (1 + s.alpha) * s.gamma * s.dt),
+                 (s.K, (1 + s.alpha) * s.beta * s.dt ** 2)):
+        c = A.tocoo()
+        np.add.at(S, (c.row, c.col), w * c.data)
+    return S[np.ix_(s.perm, s.perm)]
+
+
+@pytest.mark.parametrize("track", ["shijiazhuang-line1-monolithic", "zhai-ballasted-main-line",
+                                   "metro-floating-slab"])
+def test_block_factor_solves_the_effective_matrix(track, rng):
+    """The kernel's block-tridiagonal factor (P, D⁻¹, Q) of S, applied by its recurrences
+    (z_i = b_i − P_i z_{i−1}, x_i = D_i⁻¹ z_i − Q_i x_{i+1}) in the layout the kernel reads
+    (row 12 i + k: column k of block i), solves S x = b as a dense solve does, to 1e-12."""
+    from railseat.solver import BLOCK, block_tridiagonal_factor
+
+    system = prepare_run(RunConfig(track=track, irregularity=())).system
+    S = _effective_matrix(system)
+    n = S.shape[0]
+    P, D, Q = system._blocks
+    assert P.shape[0] == BLOCK * -(-n // BLOCK)  # used here (half bandwidth ≤ 12)
+    b = np.zeros(P.shape[0])
+    b[:n] = rng.standard_normal(n)
+    x = np.zeros_like(b)
+    blocks = P.shape[0] // BLOCK
+
+    def blk(X, i):  # block i of a factor array, rows and columns as in S
+        return X[BLOCK * i: BLOCK * (i + 1)].T
+
+    z = np.zeros(BLOCK)
+    for i in range(blocks):
+        z = b[BLOCK * i: BLOCK * (i + 1)] - blk(P, i) @ z
+        x[BLOCK * i: BLOCK * (i + 1)] = z
+    y = np.zeros(BLOCK)
+    for i in range(blocks - 1, -1, -1):
+        y = blk(D, i) @ x[BLOCK * i: BLOCK * (i + 1)] - blk(Q, i) @ y
+        x[BLOCK * i: BLOCK * (i + 1)] = y
+    exact = np.linalg.solve(S, b[:n])
+    assert np.abs(x[:n] - exact).max() < 1e-12 * np.abs(exact).max()
+    assert np.all(x[n:] == 0)  # the padding stays zero
+    # a band wider than a block is not cut into blocks: the envelope solve takes it
+    wide = np.zeros((BLOCK + 2, 30))
+    wide[-1] = 1.0
+    assert all(a.shape[0] == 0 for a in block_tridiagonal_factor(wide))
+
+
+@pytest.mark.parametrize("cfg", [
+    RunConfig(vehicle="a-type-6car"),
+    RunConfig(track="metro-floating-slab", vehicle="b-type-metro"),
+], ids=["6-car-train", "floating-slab"])
+def test_block_and_envelope_solves_give_the_same_run(cfg):
+    """The kernel's two solves of S a = r (by blocks of 12, where the bandwidth allows, and
+    by the envelope factor): the same contact forces, rail seat loads and vehicle motion,
+    to 1e-10 of the wheel load, over 400 steps with irregularities."""
+    import copy
+
+    run = prepare_run(cfg)
+    a = run.system
+    b = copy.copy(a)
+    assert a._blocks[0].shape[0] > 0
+    b._blocks = tuple(np.zeros((0, 12)) for _ in range(3))
+    n = 400
+    outs = []
+    for s in (a, b):
+        s.set_state(*run.state0)
+        out = {"F": np.zeros((n, s.measured.size)), "P": np.zeros((n, s.x_wheel0.size)),
+               "wr": np.zeros((n, s.measured.size)), "zv": np.zeros((n, s.u_v.size)),
+               "eta": np.zeros((n, s.x_wheel0.size))}
+        s.run(n, 1, out, 0)
+        outs.append(out)
+    scale = run.p0.max()
+    for key in ("F", "P"):
+        assert np.abs(outs[0][key] - outs[1][key]).max() < 1e-10 * scale
+    assert np.abs(outs[0]["zv"] - outs[1]["zv"]).max() < 1e-12
+    assert np.ptp(outs[0]["P"]) > 1e-3 * scale  # the contact was excited

@@ -121,6 +121,59 @@ def nonzero_rows(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return ptr, np.nonzero(mask)[1].astype(np.int64)
 
 
+#: Block size of the kernel's block-tridiagonal solve (:func:`block_tridiagonal_factor`;
+#: the kernel's ``_block_solve`` is written out for it).
+BLOCK = 12
+
+
+def block_tridiagonal_factor(ab: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The kernel's block factor of a symmetric positive definite S given by its upper band
+    storage ``ab`` (ab[u + i − j, j] = S[i, j]), or three empty arrays where the half
+    bandwidth u exceeds :data:`BLOCK`.
+
+    With u ≤ BLOCK, S cut into blocks of BLOCK DOFs (the last padded with identity rows) is
+    block tridiagonal: diagonal blocks A_i, sub-diagonal blocks B_i = S[block i, block i−1].
+    Its block LDLᵀ factorisation (Golub & Van Loan, *Matrix Computations*, 4th ed., §4.5.3)
+    is D_0 = A_0, D_i = A_i − B_i D_{i−1}⁻¹ B_iᵀ, L_{i,i−1} = P_i = B_i D_{i−1}⁻¹, so that
+    S x = b is solved by z_i = b_i − P_i z_{i−1}, x_i = D_i⁻¹ z_i − Q_i x_{i+1} with
+    Q_i = P_{i+1}ᵀ = D_i⁻¹ B_{i+1}ᵀ. Returns (P, D⁻¹, Q), each of shape (BLOCK · blocks,
+    BLOCK) with row BLOCK · i + k holding column k of the block (P_0 = Q_last = 0): the
+    layout the kernel reads. Each D_i is inverted through its Cholesky factor.
+    """
+    u, n = ab.shape[0] - 1, ab.shape[1]
+    b = BLOCK
+    if u > b:
+        empty = np.zeros((0, b))
+        return empty, empty, empty
+    nb = -(-n // b)
+    A = np.zeros((nb, b, b))
+    B = np.zeros((nb, b, b))
+    for d in range(u + 1):
+        j = np.arange(d, n)
+        i = j - d
+        val = ab[u - d, d:]
+        same = i // b == j // b  # else j is in the next block (d ≤ u ≤ b)
+        A[i[same] // b, i[same] % b, j[same] % b] = val[same]
+        A[i[same] // b, j[same] % b, i[same] % b] = val[same]
+        B[j[~same] // b, j[~same] % b, i[~same] % b] = val[~same]
+    pad = np.arange(n, nb * b)
+    A[pad // b, pad % b, pad % b] = 1.0
+    P = np.zeros((nb, b, b))
+    Dinv = np.zeros((nb, b, b))
+    eye = np.eye(b)
+    for k in range(nb):
+        D = A[k]
+        if k:
+            P[k] = B[k] @ Dinv[k - 1]
+            D = D - P[k] @ B[k].T
+        Linv = np.linalg.solve(np.linalg.cholesky(0.5 * (D + D.T)), eye)
+        Dinv[k] = Linv.T @ Linv
+    Q = np.zeros((nb, b, b))
+    Q[:-1] = P[1:].transpose(0, 2, 1)
+    return tuple(np.ascontiguousarray(X.transpose(0, 2, 1)).reshape(nb * b, b)
+                 for X in (P, Dinv, Q))
+
+
 def envelope_arrays(ab: np.ndarray):
     """Envelope layouts (column- and row-wise) of an upper banded Cholesky factor.
 
@@ -159,7 +212,7 @@ def envelope_arrays(ab: np.ndarray):
 # --------------------------------------------------------------------------- system
 #: Influence columns of S⁻¹ are kept where |S⁻¹| exceeds this fraction of the column's
 #: largest entry (S⁻¹ of the effective matrix decays exponentially along the track).
-WINDOW_TOL = 1e-13
+WINDOW_TOL = 1e-8
 
 def _influence_windows(env, rail_perm, n, period: int | None = None,
                        stats: dict | None = None):
@@ -176,7 +229,7 @@ def _influence_windows(env, rail_perm, n, period: int | None = None,
     or None. The track is periodic along x, so away from its ends a column is the column
     one period over, shifted: one period of columns is solved at the centre and translated
     (one solve per distinct position in the period, not one per DOF); the columns within
-    W + 2 periods of an end are solved exactly. The translation is checked against exact
+    2 W + 2 periods of an end are solved exactly. The translation is checked against exact
     solves of a few interior columns and abandoned (every column solved) if it is off by
     more than 1e-11 of a column's largest entry. ``stats``, if given, receives
     ``solved_columns`` (the columns solved for the last, accepted window) and
@@ -218,7 +271,10 @@ def _fill_periodic(env, rail_perm, n, W, period):
     c0 = (nr // 2) // q * q  # the reference period: rail DOFs c0 … c0 + q − 1
     d = int(perm[c0 + q] - perm[c0])
     shift_ok = np.all(perm[q:] - perm[:-q] == d)
-    margin = W + 2 * d
+    # a column is its translate only where the ends' influence on it has decayed far below
+    # the window tolerance (checked below to 1e-11): 2 W from an end, where S⁻¹ has fallen
+    # to about WINDOW_TOL²
+    margin = 2 * W + 2 * d
     interior = (perm >= margin) & (perm <= n - 1 - margin)
     if not shift_ok or not interior[c0:c0 + q].all():
         return solve_all()
@@ -385,9 +441,9 @@ class CoupledSystem:
         u = max(_half_bandwidth(A, perm_inv) for A in (K, C, M))
         Kab, Cab, Mab = (symmetric_band(A, u, perm) for A in (K, C, M))
         n = K.shape[0]
+        Sab = Mab + (1 + alpha) * (gamma * dt * Cab + beta * dt * dt * Kab)
         try:
-            ab = kernel.cholesky_banded(Mab + (1 + alpha) * (gamma * dt * Cab
-                                                             + beta * dt * dt * Kab))
+            ab = kernel.cholesky_banded(Sab)
         except kernel.NotPositiveDefinite as exc:
             raise RuntimeFailure(
                 f"track {track_model.track.name!r}: the effective matrix M + (1+α)(γΔt C + "
@@ -440,7 +496,12 @@ class CoupledSystem:
         # the kernel's layouts, built once: the factor's envelope, K and C by diagonals, the
         # vehicle matrices' non-zero columns
         system._env = env
-        system._Kb, system._Cb = band_diagonals(Kab), band_diagonals(Cab)
+        system._blocks = block_tridiagonal_factor(Sab)
+        Kb, Cb = band_diagonals(Kab), band_diagonals(Cab)
+        system._doff = np.r_[0, 1 + np.flatnonzero(np.any(Kb[1:] != 0, axis=1)
+                                                   | np.any(Cb[1:] != 0, axis=1))
+                             ].astype(np.int64)
+        system._Kb, system._Cb = Kb[system._doff], Cb[system._doff]
         system._vehicle_rows = (*nonzero_rows((Kv != 0) | (Cv != 0)),
                                 *nonzero_rows(Sv_inv != 0),
                                 *nonzero_rows(Sv_inv[:, wheel_dof] != 0 if Sv_inv.size
@@ -495,7 +556,8 @@ class CoupledSystem:
         """Advance n_steps; write every out_every-th step into ``outputs`` from row i0."""
         k = kernel.entry_points().run_chunk(
             int(n_steps), self.t, self.dt, self.alpha, self.beta, self.gamma,
-            self._Kb, self._Cb, *self._env, self.perm_inv, self.Xw, self.Xrow, self.W,
+            self._Kb, self._Cb, self._doff, *self._env, *self._blocks, self.perm_inv,
+            self.Xw, self.Xrow, self.W,
             self.rail_x0, self.L, self.phi,
             self.u, self.v, self.a,
             self.Kv, self.Cv, self.Sv_inv, self.gv, self.wheel_dof,

@@ -19,21 +19,29 @@ _FAST = {"reassoc", "contract"}
 
 
 @numba.njit(cache=True, fastmath=_FAST)
-def _band_matvec2(Kb, Cb, x, y, out):
-    """out = K x + C y for two symmetric matrices in upper diagonal storage,
-    Kb[d, i] = K[i, i + d].
+def _band_matvec2(Kb, Cb, doff, x, y, out):
+    """out = K x + C y for two symmetric matrices in upper diagonal storage of their
+    diagonals doff (0 first; the others are zero in both), Kb[t, i] = K[i, i + doff[t]].
 
     Diagonal by diagonal, so that every inner loop is a contiguous, branch-free sweep the
     compiler vectorises (about twice as fast as a CSR loop on these matrices, whose band is
-    about a quarter full: the zeros cost less than the indirect indexing)."""
-    u1, n = Kb.shape
+    about a quarter full: the zeros cost less than the indirect indexing); diagonals that
+    are zero in both matrices (a slab track's 6–8 of 11) are not stored."""
+    n = Kb.shape[1]
     for i in range(n):
         out[i] = Kb[0, i] * x[i] + Cb[0, i] * y[i]
-    for d in range(1, u1):
-        for i in range(n - d):
-            out[i] += Kb[d, i] * x[i + d] + Cb[d, i] * y[i + d]
-        for i in range(n - d):
-            out[i + d] += Kb[d, i] * x[i] + Cb[d, i] * y[i]
+    for t in range(1, doff.size):
+        # views shifted by d, indexed by the loop counter alone: an index i + d with d read
+        # from an array could be negative for all the compiler knows, and the wrap-around
+        # check of a negative index would keep these loops from being vectorised (2–3×)
+        d = doff[t]
+        m = n - d
+        kd, cd = Kb[t, :m], Cb[t, :m]
+        xd, yd, od = x[d:], y[d:], out[d:]
+        for i in range(m):
+            out[i] += kd[i] * xd[i] + cd[i] * yd[i]
+        for i in range(m):
+            od[i] += kd[i] * x[i] + cd[i] * y[i]
 
 
 
@@ -76,30 +84,232 @@ def _env_solve(cval, cptr, cfirst, rval, rptr, rlast, b, x):
 
 
 
+@numba.njit(cache=True, fastmath=_FAST)
+def _block_solve(P, D, Q, b, x):
+    """Solve S x = b for S block tridiagonal in blocks of 12 (:func:`railseat.solver.
+    block_tridiagonal_factor`): row 12 i + k of P, D, Q holds column k of block i's P_i =
+    B_i D_{i−1}⁻¹, D_i⁻¹ and Q_i = D_i⁻¹ B_{i+1}ᵀ, with S's diagonal blocks A_i, its
+    sub-diagonal blocks B_i and D_i = A_i − P_i B_iᵀ (block LDLᵀ; P_0 = Q_{nb−1} = 0):
+
+        forward   x_i ← b_i − P_i x_{i−1},   backward   x_i ← D_i⁻¹ x_i − Q_i x_{i+1}.
+
+    Written out for the 12 rows of a block, so that the block's values (s, and the previous
+    block's y) stay in registers: the chain from block to block is one 12 × 12 mat-vec
+    whose 12 sums run side by side, where the envelope solve's chain runs DOF by DOF
+    (measured: about half the envelope solve's time on the tracks here; the loop form of
+    the same arithmetic is no faster than the envelope solve). b and x: 12 × (number of
+    blocks) entries, the padding beyond the system's DOFs zero in b."""
+    nb = P.shape[0] // 12
+    y0 = 0.0; y1 = 0.0; y2 = 0.0; y3 = 0.0
+    y4 = 0.0; y5 = 0.0; y6 = 0.0; y7 = 0.0
+    y8 = 0.0; y9 = 0.0; y10 = 0.0; y11 = 0.0
+    for i in range(nb):
+        o = 12 * i
+        s0 = b[o + 0]; s1 = b[o + 1]; s2 = b[o + 2]; s3 = b[o + 3]
+        s4 = b[o + 4]; s5 = b[o + 5]; s6 = b[o + 6]; s7 = b[o + 7]
+        s8 = b[o + 8]; s9 = b[o + 9]; s10 = b[o + 10]; s11 = b[o + 11]
+        m = o + 0
+        s0 -= P[m, 0] * y0; s1 -= P[m, 1] * y0; s2 -= P[m, 2] * y0; s3 -= P[m, 3] * y0
+        s4 -= P[m, 4] * y0; s5 -= P[m, 5] * y0; s6 -= P[m, 6] * y0; s7 -= P[m, 7] * y0
+        s8 -= P[m, 8] * y0; s9 -= P[m, 9] * y0; s10 -= P[m, 10] * y0; s11 -= P[m, 11] * y0
+        m = o + 1
+        s0 -= P[m, 0] * y1; s1 -= P[m, 1] * y1; s2 -= P[m, 2] * y1; s3 -= P[m, 3] * y1
+        s4 -= P[m, 4] * y1; s5 -= P[m, 5] * y1; s6 -= P[m, 6] * y1; s7 -= P[m, 7] * y1
+        s8 -= P[m, 8] * y1; s9 -= P[m, 9] * y1; s10 -= P[m, 10] * y1; s11 -= P[m, 11] * y1
+        m = o + 2
+        s0 -= P[m, 0] * y2; s1 -= P[m, 1] * y2; s2 -= P[m, 2] * y2; s3 -= P[m, 3] * y2
+        s4 -= P[m, 4] * y2; s5 -= P[m, 5] * y2; s6 -= P[m, 6] * y2; s7 -= P[m, 7] * y2
+        s8 -= P[m, 8] * y2; s9 -= P[m, 9] * y2; s10 -= P[m, 10] * y2; s11 -= P[m, 11] * y2
+        m = o + 3
+        s0 -= P[m, 0] * y3; s1 -= P[m, 1] * y3; s2 -= P[m, 2] * y3; s3 -= P[m, 3] * y3
+        s4 -= P[m, 4] * y3; s5 -= P[m, 5] * y3; s6 -= P[m, 6] * y3; s7 -= P[m, 7] * y3
+        s8 -= P[m, 8] * y3; s9 -= P[m, 9] * y3; s10 -= P[m, 10] * y3; s11 -= P[m, 11] * y3
+        m = o + 4
+        s0 -= P[m, 0] * y4; s1 -= P[m, 1] * y4; s2 -= P[m, 2] * y4; s3 -= P[m, 3] * y4
+        s4 -= P[m, 4] * y4; s5 -= P[m, 5] * y4; s6 -= P[m, 6] * y4; s7 -= P[m, 7] * y4
+        s8 -= P[m, 8] * y4; s9 -= P[m, 9] * y4; s10 -= P[m, 10] * y4; s11 -= P[m, 11] * y4
+        m = o + 5
+        s0 -= P[m, 0] * y5; s1 -= P[m, 1] * y5; s2 -= P[m, 2] * y5; s3 -= P[m, 3] * y5
+        s4 -= P[m, 4] * y5; s5 -= P[m, 5] * y5; s6 -= P[m, 6] * y5; s7 -= P[m, 7] * y5
+        s8 -= P[m, 8] * y5; s9 -= P[m, 9] * y5; s10 -= P[m, 10] * y5; s11 -= P[m, 11] * y5
+        m = o + 6
+        s0 -= P[m, 0] * y6; s1 -= P[m, 1] * y6; s2 -= P[m, 2] * y6; s3 -= P[m, 3] * y6
+        s4 -= P[m, 4] * y6; s5 -= P[m, 5] * y6; s6 -= P[m, 6] * y6; s7 -= P[m, 7] * y6
+        s8 -= P[m, 8] * y6; s9 -= P[m, 9] * y6; s10 -= P[m, 10] * y6; s11 -= P[m, 11] * y6
+        m = o + 7
+        s0 -= P[m, 0] * y7; s1 -= P[m, 1] * y7; s2 -= P[m, 2] * y7; s3 -= P[m, 3] * y7
+        s4 -= P[m, 4] * y7; s5 -= P[m, 5] * y7; s6 -= P[m, 6] * y7; s7 -= P[m, 7] * y7
+        s8 -= P[m, 8] * y7; s9 -= P[m, 9] * y7; s10 -= P[m, 10] * y7; s11 -= P[m, 11] * y7
+        m = o + 8
+        s0 -= P[m, 0] * y8; s1 -= P[m, 1] * y8; s2 -= P[m, 2] * y8; s3 -= P[m, 3] * y8
+        s4 -= P[m, 4] * y8; s5 -= P[m, 5] * y8; s6 -= P[m, 6] * y8; s7 -= P[m, 7] * y8
+        s8 -= P[m, 8] * y8; s9 -= P[m, 9] * y8; s10 -= P[m, 10] * y8; s11 -= P[m, 11] * y8
+        m = o + 9
+        s0 -= P[m, 0] * y9; s1 -= P[m, 1] * y9; s2 -= P[m, 2] * y9; s3 -= P[m, 3] * y9
+        s4 -= P[m, 4] * y9; s5 -= P[m, 5] * y9; s6 -= P[m, 6] * y9; s7 -= P[m, 7] * y9
+        s8 -= P[m, 8] * y9; s9 -= P[m, 9] * y9; s10 -= P[m, 10] * y9; s11 -= P[m, 11] * y9
+        m = o + 10
+        s0 -= P[m, 0] * y10; s1 -= P[m, 1] * y10; s2 -= P[m, 2] * y10; s3 -= P[m, 3] * y10
+        s4 -= P[m, 4] * y10; s5 -= P[m, 5] * y10; s6 -= P[m, 6] * y10; s7 -= P[m, 7] * y10
+        s8 -= P[m, 8] * y10; s9 -= P[m, 9] * y10; s10 -= P[m, 10] * y10; s11 -= P[m, 11] * y10
+        m = o + 11
+        s0 -= P[m, 0] * y11; s1 -= P[m, 1] * y11; s2 -= P[m, 2] * y11; s3 -= P[m, 3] * y11
+        s4 -= P[m, 4] * y11; s5 -= P[m, 5] * y11; s6 -= P[m, 6] * y11; s7 -= P[m, 7] * y11
+        s8 -= P[m, 8] * y11; s9 -= P[m, 9] * y11; s10 -= P[m, 10] * y11; s11 -= P[m, 11] * y11
+        y0 = s0; y1 = s1; y2 = s2; y3 = s3
+        y4 = s4; y5 = s5; y6 = s6; y7 = s7
+        y8 = s8; y9 = s9; y10 = s10; y11 = s11
+        x[o + 0] = s0; x[o + 1] = s1; x[o + 2] = s2; x[o + 3] = s3
+        x[o + 4] = s4; x[o + 5] = s5; x[o + 6] = s6; x[o + 7] = s7
+        x[o + 8] = s8; x[o + 9] = s9; x[o + 10] = s10; x[o + 11] = s11
+    y0 = 0.0; y1 = 0.0; y2 = 0.0; y3 = 0.0
+    y4 = 0.0; y5 = 0.0; y6 = 0.0; y7 = 0.0
+    y8 = 0.0; y9 = 0.0; y10 = 0.0; y11 = 0.0
+    for i in range(nb - 1, -1, -1):
+        o = 12 * i
+        s0 = 0.0; s1 = 0.0; s2 = 0.0; s3 = 0.0
+        s4 = 0.0; s5 = 0.0; s6 = 0.0; s7 = 0.0
+        s8 = 0.0; s9 = 0.0; s10 = 0.0; s11 = 0.0
+        m = o + 0
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 1
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 2
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 3
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 4
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 5
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 6
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 7
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 8
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 9
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 10
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 11
+        c = x[m]
+        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
+        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
+        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        m = o + 0
+        s0 -= Q[m, 0] * y0; s1 -= Q[m, 1] * y0; s2 -= Q[m, 2] * y0; s3 -= Q[m, 3] * y0
+        s4 -= Q[m, 4] * y0; s5 -= Q[m, 5] * y0; s6 -= Q[m, 6] * y0; s7 -= Q[m, 7] * y0
+        s8 -= Q[m, 8] * y0; s9 -= Q[m, 9] * y0; s10 -= Q[m, 10] * y0; s11 -= Q[m, 11] * y0
+        m = o + 1
+        s0 -= Q[m, 0] * y1; s1 -= Q[m, 1] * y1; s2 -= Q[m, 2] * y1; s3 -= Q[m, 3] * y1
+        s4 -= Q[m, 4] * y1; s5 -= Q[m, 5] * y1; s6 -= Q[m, 6] * y1; s7 -= Q[m, 7] * y1
+        s8 -= Q[m, 8] * y1; s9 -= Q[m, 9] * y1; s10 -= Q[m, 10] * y1; s11 -= Q[m, 11] * y1
+        m = o + 2
+        s0 -= Q[m, 0] * y2; s1 -= Q[m, 1] * y2; s2 -= Q[m, 2] * y2; s3 -= Q[m, 3] * y2
+        s4 -= Q[m, 4] * y2; s5 -= Q[m, 5] * y2; s6 -= Q[m, 6] * y2; s7 -= Q[m, 7] * y2
+        s8 -= Q[m, 8] * y2; s9 -= Q[m, 9] * y2; s10 -= Q[m, 10] * y2; s11 -= Q[m, 11] * y2
+        m = o + 3
+        s0 -= Q[m, 0] * y3; s1 -= Q[m, 1] * y3; s2 -= Q[m, 2] * y3; s3 -= Q[m, 3] * y3
+        s4 -= Q[m, 4] * y3; s5 -= Q[m, 5] * y3; s6 -= Q[m, 6] * y3; s7 -= Q[m, 7] * y3
+        s8 -= Q[m, 8] * y3; s9 -= Q[m, 9] * y3; s10 -= Q[m, 10] * y3; s11 -= Q[m, 11] * y3
+        m = o + 4
+        s0 -= Q[m, 0] * y4; s1 -= Q[m, 1] * y4; s2 -= Q[m, 2] * y4; s3 -= Q[m, 3] * y4
+        s4 -= Q[m, 4] * y4; s5 -= Q[m, 5] * y4; s6 -= Q[m, 6] * y4; s7 -= Q[m, 7] * y4
+        s8 -= Q[m, 8] * y4; s9 -= Q[m, 9] * y4; s10 -= Q[m, 10] * y4; s11 -= Q[m, 11] * y4
+        m = o + 5
+        s0 -= Q[m, 0] * y5; s1 -= Q[m, 1] * y5; s2 -= Q[m, 2] * y5; s3 -= Q[m, 3] * y5
+        s4 -= Q[m, 4] * y5; s5 -= Q[m, 5] * y5; s6 -= Q[m, 6] * y5; s7 -= Q[m, 7] * y5
+        s8 -= Q[m, 8] * y5; s9 -= Q[m, 9] * y5; s10 -= Q[m, 10] * y5; s11 -= Q[m, 11] * y5
+        m = o + 6
+        s0 -= Q[m, 0] * y6; s1 -= Q[m, 1] * y6; s2 -= Q[m, 2] * y6; s3 -= Q[m, 3] * y6
+        s4 -= Q[m, 4] * y6; s5 -= Q[m, 5] * y6; s6 -= Q[m, 6] * y6; s7 -= Q[m, 7] * y6
+        s8 -= Q[m, 8] * y6; s9 -= Q[m, 9] * y6; s10 -= Q[m, 10] * y6; s11 -= Q[m, 11] * y6
+        m = o + 7
+        s0 -= Q[m, 0] * y7; s1 -= Q[m, 1] * y7; s2 -= Q[m, 2] * y7; s3 -= Q[m, 3] * y7
+        s4 -= Q[m, 4] * y7; s5 -= Q[m, 5] * y7; s6 -= Q[m, 6] * y7; s7 -= Q[m, 7] * y7
+        s8 -= Q[m, 8] * y7; s9 -= Q[m, 9] * y7; s10 -= Q[m, 10] * y7; s11 -= Q[m, 11] * y7
+        m = o + 8
+        s0 -= Q[m, 0] * y8; s1 -= Q[m, 1] * y8; s2 -= Q[m, 2] * y8; s3 -= Q[m, 3] * y8
+        s4 -= Q[m, 4] * y8; s5 -= Q[m, 5] * y8; s6 -= Q[m, 6] * y8; s7 -= Q[m, 7] * y8
+        s8 -= Q[m, 8] * y8; s9 -= Q[m, 9] * y8; s10 -= Q[m, 10] * y8; s11 -= Q[m, 11] * y8
+        m = o + 9
+        s0 -= Q[m, 0] * y9; s1 -= Q[m, 1] * y9; s2 -= Q[m, 2] * y9; s3 -= Q[m, 3] * y9
+        s4 -= Q[m, 4] * y9; s5 -= Q[m, 5] * y9; s6 -= Q[m, 6] * y9; s7 -= Q[m, 7] * y9
+        s8 -= Q[m, 8] * y9; s9 -= Q[m, 9] * y9; s10 -= Q[m, 10] * y9; s11 -= Q[m, 11] * y9
+        m = o + 10
+        s0 -= Q[m, 0] * y10; s1 -= Q[m, 1] * y10; s2 -= Q[m, 2] * y10; s3 -= Q[m, 3] * y10
+        s4 -= Q[m, 4] * y10; s5 -= Q[m, 5] * y10; s6 -= Q[m, 6] * y10; s7 -= Q[m, 7] * y10
+        s8 -= Q[m, 8] * y10; s9 -= Q[m, 9] * y10; s10 -= Q[m, 10] * y10; s11 -= Q[m, 11] * y10
+        m = o + 11
+        s0 -= Q[m, 0] * y11; s1 -= Q[m, 1] * y11; s2 -= Q[m, 2] * y11; s3 -= Q[m, 3] * y11
+        s4 -= Q[m, 4] * y11; s5 -= Q[m, 5] * y11; s6 -= Q[m, 6] * y11; s7 -= Q[m, 7] * y11
+        s8 -= Q[m, 8] * y11; s9 -= Q[m, 9] * y11; s10 -= Q[m, 10] * y11; s11 -= Q[m, 11] * y11
+        y0 = s0; y1 = s1; y2 = s2; y3 = s3
+        y4 = s4; y5 = s5; y6 = s6; y7 = s7
+        y8 = s8; y9 = s9; y10 = s10; y11 = s11
+        x[o + 0] = s0; x[o + 1] = s1; x[o + 2] = s2; x[o + 3] = s3
+        x[o + 4] = s4; x[o + 5] = s5; x[o + 6] = s6; x[o + 7] = s7
+        x[o + 8] = s8; x[o + 9] = s9; x[o + 10] = s10; x[o + 11] = s11
+
+
 @numba.njit(cache=True)
-def _small_solve(A, b, x):
-    """Solve A x = b in place (Gaussian elimination, partial pivoting; A, b overwritten)."""
+def _band_lu_solve(A, b, x, bw):
+    """Solve A x = b in place (A, b overwritten) for A with no entry further than bw from
+    its diagonal: Gaussian elimination without pivoting, which keeps L and U in the band.
+
+    For the contact Jacobian J = I + diag(P′) Φ (P′ ≥ 0, Φ the contact flexibility, symmetric
+    positive semi-definite) no pivoting is needed: J is similar to I + P′^½ Φ P′^½ where
+    P′ > 0, and its pivots are those of a matrix I + (positive semi-definite), each ≥ 1.
+    Wheels in order along the train couple only with their neighbours (through the rail
+    within the influence window, through their own car), so bw is a few wheels however
+    long the train: O(n bw²) instead of the O(n³) of a dense elimination."""
     n = b.size
     for c in range(n):
-        piv = c
-        big = abs(A[c, c])
-        for r in range(c + 1, n):
-            if abs(A[r, c]) > big:
-                big = abs(A[r, c])
-                piv = r
-        if piv != c:
-            for k in range(n):
-                A[c, k], A[piv, k] = A[piv, k], A[c, k]
-            b[c], b[piv] = b[piv], b[c]
-        for r in range(c + 1, n):
-            f = A[r, c] / A[c, c]
+        inv = 1.0 / A[c, c]
+        last = min(n - 1, c + bw)
+        for r in range(c + 1, last + 1):
+            f = A[r, c] * inv
             if f != 0.0:
-                for k in range(c, n):
+                for k in range(c + 1, last + 1):
                     A[r, k] -= f * A[c, k]
                 b[r] -= f * b[c]
     for r in range(n - 1, -1, -1):
         s = b[r]
-        for k in range(r + 1, n):
+        for k in range(r + 1, min(n, r + bw + 1)):
             s -= A[r, k] * x[k]
         x[r] = s / A[r, r]
 
@@ -157,7 +367,7 @@ def _shift(x, src, tmp):
 def _run_chunk(
     n_steps, t0, dt, alpha, beta, gamma,
     # track (permuted ordering)
-    Kb, Cb, cval, cptr, cfirst, rval, rptr, rlast, perm_inv, Xw, Xrow, W,
+    Kb, Cb, doff, cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ, perm_inv, Xw, Xrow, W,
     rail_x0, L, phi,
     u, v, a,
     # vehicle
@@ -180,12 +390,16 @@ def _run_chunk(
     n = u.size
     nw = x_wheel0.size
     nv = u_v.size
+    # S⁻¹ by blocks of 12 (bP, bD, bQ: _block_solve) where the track's bandwidth allows,
+    # else (no rows in bP) by the envelope factor; the block solve's vectors are padded to
+    # whole blocks, the padding zero
+    n_pad = max(n, bP.shape[0])
     ut = np.empty(n)
     vt = np.empty(n)
-    rhs = np.empty(n)
+    rhs = np.zeros(n_pad)
     tmp = np.empty(n)
     tmp2 = np.empty(n)
-    a0 = np.empty(n)
+    a0 = np.zeros(n_pad)
     dofs = np.empty((nw, 4), dtype=np.int64)
     rdofs = np.empty((nw, 4), dtype=np.int64)
     dlo = np.empty(nw, dtype=np.int64)  # lowest and highest permuted rail DOF of each wheel
@@ -232,14 +446,17 @@ def _run_chunk(
             vt[i] = v[i] + dt * (1 - gamma) * a[i]
             tmp[i] = (1 + alpha) * ut[i] - alpha * u[i]
             tmp2[i] = (1 + alpha) * vt[i] - alpha * v[i]
-        _band_matvec2(Kb, Cb, tmp, tmp2, rhs)
+        _band_matvec2(Kb, Cb, doff, tmp, tmp2, rhs)
         for i in range(n):
             rhs[i] = -rhs[i]
         # −α F_n (previous contact forces on the rail)
         for j in range(nw):
             for q in range(4):
                 rhs[p_prev_dofs[j, q]] -= alpha * p[j] * p_prev_N[j, q]
-        _env_solve(cval, cptr, cfirst, rval, rptr, rlast, rhs, a0)
+        if bP.shape[0] > 0:
+            _block_solve(bP, bD, bQ, rhs, a0)
+        else:
+            _env_solve(cval, cptr, cfirst, rval, rptr, rlast, rhs, a0)
         # ---- contact geometry at n+1
         for j in range(nw):
             xj = x_wheel0[j] + s_travel
@@ -272,7 +489,9 @@ def _run_chunk(
                     k = vs_col[t]
                     s += Sv_inv[i, k] * rv[k]
                 av0[i] = s
-            # predicted compressions and contact flexibility
+            # predicted compressions and contact flexibility (bw: the furthest wheel pair
+            # off Φ's diagonal that is coupled)
+            bw = 0
             for j in range(nw):
                 wr = 0.0
                 for q in range(4):
@@ -294,16 +513,19 @@ def _run_chunk(
                                 if 0 <= off <= 2 * W:
                                     fr += Ns[j, q] * Xw[Xrow[rdofs[k, r]], off] * Ns[k, r]
                     Phi[j, k] = c1 * (fr + Sv_inv[wd, wheel_dof[k]])
-            # Newton on p − P(δ* − Φp) = 0
+                    if Phi[j, k] != 0.0 and abs(j - k) > bw:
+                        bw = abs(j - k)
+            # Newton on p − P(δ* − Φp) = 0; Φ (and J) are zero beyond bw of the diagonal
             converged = False
             worst = 0
             for _it in range(newton_max_iter):
                 for j in range(nw):
-                    for k in range(nw):
+                    k0 = max(0, j - bw)
+                    k1 = min(nw, j + bw + 1)
+                    for k in range(k0, k1):
                         J[j, k] = 1.0 if j == k else 0.0
-                for j in range(nw):
                     dj = dstar[j]
-                    for k in range(nw):
+                    for k in range(k0, k1):
                         dj -= Phi[j, k] * p[k]
                     if dj > 0:
                         Pj = (dj / Gc[j]) ** 1.5
@@ -312,9 +534,9 @@ def _run_chunk(
                         Pj = 0.0
                         dP = 0.0
                     res[j] = p[j] - Pj
-                    for k in range(nw):
+                    for k in range(k0, k1):
                         J[j, k] += dP * Phi[j, k]
-                _small_solve(J, res, dp)
+                _band_lu_solve(J, res, dp, bw)
                 err = 0.0
                 scale = 1.0
                 for j in range(nw):
