@@ -135,6 +135,25 @@ def test_the_module_name_follows_the_source():
     assert kernel._module_key(src + b"\n# edited\n") != kernel._module_key(src)
 
 
+def test_the_kernels_compiler_options_apply_while_it_compiles_only(monkeypatch):
+    """The SLP vectoriser is on while the kernel compiles and numba's own setting is back
+    after (other numba code of a process keeps numba's defaults); another option set gives
+    another compiled module."""
+    from numba.core import config
+
+    seen = []
+    monkeypatch.setattr(config, "SLP_VECTORIZE", 0)
+    with kernel._compiler_options():
+        seen.append(config.SLP_VECTORIZE)
+    assert seen == [1] and config.SLP_VECTORIZE == 0
+    with pytest.raises(RuntimeError), kernel._compiler_options():
+        raise RuntimeError("a failed compilation")
+    assert config.SLP_VECTORIZE == 0
+    key = kernel._module_key()
+    monkeypatch.setattr(kernel, "COMPILER_OPTIONS", {"SLP_VECTORIZE": 0})
+    assert kernel._module_key() != key
+
+
 def test_an_unknown_kernel_mode_is_refused_through_the_cli():
     r = subprocess.run([sys.executable, "-m", "railseat.cli", "kernel"], capture_output=True,
                        text=True, env={**_env(), "RAILSEAT_KERNEL": "fast"})
