@@ -93,12 +93,15 @@ def _block_solve(P, D, Q, b, x):
 
         forward   x_i ← b_i − P_i x_{i−1},   backward   x_i ← D_i⁻¹ x_i − Q_i x_{i+1}.
 
-    Written out for the 12 rows of a block, so that the block's values (s, and the previous
-    block's y) stay in registers: the chain from block to block is one 12 × 12 mat-vec
-    whose 12 sums run side by side, where the envelope solve's chain runs DOF by DOF
-    (measured: about half the envelope solve's time on the tracks here; the loop form of
-    the same arithmetic is no faster than the envelope solve). b and x: 12 × (number of
-    blocks) entries, the padding beyond the system's DOFs zero in b."""
+    Written out for the 12 rows of a block, so that the block's values (its sums s and t,
+    and the previous block's y) stay in registers and the compiler's straight-line
+    vectoriser turns each line of four sums into one vector operation: the chain from block
+    to block is one 12 × 12 mat-vec whose 12 sums run side by side (each in two partial
+    sums, over even and odd k, which halves the chain's length), where the envelope
+    solve's chain runs DOF by DOF. Measured on the tracks here: about a third of the
+    envelope solve's time (without the vectoriser a half; the loop form of the same
+    arithmetic is no faster than the envelope solve). b and x: 12 × (number of blocks)
+    entries, the padding beyond the system's DOFs zero in b."""
     nb = P.shape[0] // 12
     y0 = 0.0; y1 = 0.0; y2 = 0.0; y3 = 0.0
     y4 = 0.0; y5 = 0.0; y6 = 0.0; y7 = 0.0
@@ -108,60 +111,63 @@ def _block_solve(P, D, Q, b, x):
         s0 = b[o + 0]; s1 = b[o + 1]; s2 = b[o + 2]; s3 = b[o + 3]
         s4 = b[o + 4]; s5 = b[o + 5]; s6 = b[o + 6]; s7 = b[o + 7]
         s8 = b[o + 8]; s9 = b[o + 9]; s10 = b[o + 10]; s11 = b[o + 11]
+        t0 = 0.0; t1 = 0.0; t2 = 0.0; t3 = 0.0
+        t4 = 0.0; t5 = 0.0; t6 = 0.0; t7 = 0.0
+        t8 = 0.0; t9 = 0.0; t10 = 0.0; t11 = 0.0
         m = o + 0
         s0 -= P[m, 0] * y0; s1 -= P[m, 1] * y0; s2 -= P[m, 2] * y0; s3 -= P[m, 3] * y0
         s4 -= P[m, 4] * y0; s5 -= P[m, 5] * y0; s6 -= P[m, 6] * y0; s7 -= P[m, 7] * y0
         s8 -= P[m, 8] * y0; s9 -= P[m, 9] * y0; s10 -= P[m, 10] * y0; s11 -= P[m, 11] * y0
         m = o + 1
-        s0 -= P[m, 0] * y1; s1 -= P[m, 1] * y1; s2 -= P[m, 2] * y1; s3 -= P[m, 3] * y1
-        s4 -= P[m, 4] * y1; s5 -= P[m, 5] * y1; s6 -= P[m, 6] * y1; s7 -= P[m, 7] * y1
-        s8 -= P[m, 8] * y1; s9 -= P[m, 9] * y1; s10 -= P[m, 10] * y1; s11 -= P[m, 11] * y1
+        t0 -= P[m, 0] * y1; t1 -= P[m, 1] * y1; t2 -= P[m, 2] * y1; t3 -= P[m, 3] * y1
+        t4 -= P[m, 4] * y1; t5 -= P[m, 5] * y1; t6 -= P[m, 6] * y1; t7 -= P[m, 7] * y1
+        t8 -= P[m, 8] * y1; t9 -= P[m, 9] * y1; t10 -= P[m, 10] * y1; t11 -= P[m, 11] * y1
         m = o + 2
         s0 -= P[m, 0] * y2; s1 -= P[m, 1] * y2; s2 -= P[m, 2] * y2; s3 -= P[m, 3] * y2
         s4 -= P[m, 4] * y2; s5 -= P[m, 5] * y2; s6 -= P[m, 6] * y2; s7 -= P[m, 7] * y2
         s8 -= P[m, 8] * y2; s9 -= P[m, 9] * y2; s10 -= P[m, 10] * y2; s11 -= P[m, 11] * y2
         m = o + 3
-        s0 -= P[m, 0] * y3; s1 -= P[m, 1] * y3; s2 -= P[m, 2] * y3; s3 -= P[m, 3] * y3
-        s4 -= P[m, 4] * y3; s5 -= P[m, 5] * y3; s6 -= P[m, 6] * y3; s7 -= P[m, 7] * y3
-        s8 -= P[m, 8] * y3; s9 -= P[m, 9] * y3; s10 -= P[m, 10] * y3; s11 -= P[m, 11] * y3
+        t0 -= P[m, 0] * y3; t1 -= P[m, 1] * y3; t2 -= P[m, 2] * y3; t3 -= P[m, 3] * y3
+        t4 -= P[m, 4] * y3; t5 -= P[m, 5] * y3; t6 -= P[m, 6] * y3; t7 -= P[m, 7] * y3
+        t8 -= P[m, 8] * y3; t9 -= P[m, 9] * y3; t10 -= P[m, 10] * y3; t11 -= P[m, 11] * y3
         m = o + 4
         s0 -= P[m, 0] * y4; s1 -= P[m, 1] * y4; s2 -= P[m, 2] * y4; s3 -= P[m, 3] * y4
         s4 -= P[m, 4] * y4; s5 -= P[m, 5] * y4; s6 -= P[m, 6] * y4; s7 -= P[m, 7] * y4
         s8 -= P[m, 8] * y4; s9 -= P[m, 9] * y4; s10 -= P[m, 10] * y4; s11 -= P[m, 11] * y4
         m = o + 5
-        s0 -= P[m, 0] * y5; s1 -= P[m, 1] * y5; s2 -= P[m, 2] * y5; s3 -= P[m, 3] * y5
-        s4 -= P[m, 4] * y5; s5 -= P[m, 5] * y5; s6 -= P[m, 6] * y5; s7 -= P[m, 7] * y5
-        s8 -= P[m, 8] * y5; s9 -= P[m, 9] * y5; s10 -= P[m, 10] * y5; s11 -= P[m, 11] * y5
+        t0 -= P[m, 0] * y5; t1 -= P[m, 1] * y5; t2 -= P[m, 2] * y5; t3 -= P[m, 3] * y5
+        t4 -= P[m, 4] * y5; t5 -= P[m, 5] * y5; t6 -= P[m, 6] * y5; t7 -= P[m, 7] * y5
+        t8 -= P[m, 8] * y5; t9 -= P[m, 9] * y5; t10 -= P[m, 10] * y5; t11 -= P[m, 11] * y5
         m = o + 6
         s0 -= P[m, 0] * y6; s1 -= P[m, 1] * y6; s2 -= P[m, 2] * y6; s3 -= P[m, 3] * y6
         s4 -= P[m, 4] * y6; s5 -= P[m, 5] * y6; s6 -= P[m, 6] * y6; s7 -= P[m, 7] * y6
         s8 -= P[m, 8] * y6; s9 -= P[m, 9] * y6; s10 -= P[m, 10] * y6; s11 -= P[m, 11] * y6
         m = o + 7
-        s0 -= P[m, 0] * y7; s1 -= P[m, 1] * y7; s2 -= P[m, 2] * y7; s3 -= P[m, 3] * y7
-        s4 -= P[m, 4] * y7; s5 -= P[m, 5] * y7; s6 -= P[m, 6] * y7; s7 -= P[m, 7] * y7
-        s8 -= P[m, 8] * y7; s9 -= P[m, 9] * y7; s10 -= P[m, 10] * y7; s11 -= P[m, 11] * y7
+        t0 -= P[m, 0] * y7; t1 -= P[m, 1] * y7; t2 -= P[m, 2] * y7; t3 -= P[m, 3] * y7
+        t4 -= P[m, 4] * y7; t5 -= P[m, 5] * y7; t6 -= P[m, 6] * y7; t7 -= P[m, 7] * y7
+        t8 -= P[m, 8] * y7; t9 -= P[m, 9] * y7; t10 -= P[m, 10] * y7; t11 -= P[m, 11] * y7
         m = o + 8
         s0 -= P[m, 0] * y8; s1 -= P[m, 1] * y8; s2 -= P[m, 2] * y8; s3 -= P[m, 3] * y8
         s4 -= P[m, 4] * y8; s5 -= P[m, 5] * y8; s6 -= P[m, 6] * y8; s7 -= P[m, 7] * y8
         s8 -= P[m, 8] * y8; s9 -= P[m, 9] * y8; s10 -= P[m, 10] * y8; s11 -= P[m, 11] * y8
         m = o + 9
-        s0 -= P[m, 0] * y9; s1 -= P[m, 1] * y9; s2 -= P[m, 2] * y9; s3 -= P[m, 3] * y9
-        s4 -= P[m, 4] * y9; s5 -= P[m, 5] * y9; s6 -= P[m, 6] * y9; s7 -= P[m, 7] * y9
-        s8 -= P[m, 8] * y9; s9 -= P[m, 9] * y9; s10 -= P[m, 10] * y9; s11 -= P[m, 11] * y9
+        t0 -= P[m, 0] * y9; t1 -= P[m, 1] * y9; t2 -= P[m, 2] * y9; t3 -= P[m, 3] * y9
+        t4 -= P[m, 4] * y9; t5 -= P[m, 5] * y9; t6 -= P[m, 6] * y9; t7 -= P[m, 7] * y9
+        t8 -= P[m, 8] * y9; t9 -= P[m, 9] * y9; t10 -= P[m, 10] * y9; t11 -= P[m, 11] * y9
         m = o + 10
         s0 -= P[m, 0] * y10; s1 -= P[m, 1] * y10; s2 -= P[m, 2] * y10; s3 -= P[m, 3] * y10
         s4 -= P[m, 4] * y10; s5 -= P[m, 5] * y10; s6 -= P[m, 6] * y10; s7 -= P[m, 7] * y10
         s8 -= P[m, 8] * y10; s9 -= P[m, 9] * y10; s10 -= P[m, 10] * y10; s11 -= P[m, 11] * y10
         m = o + 11
-        s0 -= P[m, 0] * y11; s1 -= P[m, 1] * y11; s2 -= P[m, 2] * y11; s3 -= P[m, 3] * y11
-        s4 -= P[m, 4] * y11; s5 -= P[m, 5] * y11; s6 -= P[m, 6] * y11; s7 -= P[m, 7] * y11
-        s8 -= P[m, 8] * y11; s9 -= P[m, 9] * y11; s10 -= P[m, 10] * y11; s11 -= P[m, 11] * y11
-        y0 = s0; y1 = s1; y2 = s2; y3 = s3
-        y4 = s4; y5 = s5; y6 = s6; y7 = s7
-        y8 = s8; y9 = s9; y10 = s10; y11 = s11
-        x[o + 0] = s0; x[o + 1] = s1; x[o + 2] = s2; x[o + 3] = s3
-        x[o + 4] = s4; x[o + 5] = s5; x[o + 6] = s6; x[o + 7] = s7
-        x[o + 8] = s8; x[o + 9] = s9; x[o + 10] = s10; x[o + 11] = s11
+        t0 -= P[m, 0] * y11; t1 -= P[m, 1] * y11; t2 -= P[m, 2] * y11; t3 -= P[m, 3] * y11
+        t4 -= P[m, 4] * y11; t5 -= P[m, 5] * y11; t6 -= P[m, 6] * y11; t7 -= P[m, 7] * y11
+        t8 -= P[m, 8] * y11; t9 -= P[m, 9] * y11; t10 -= P[m, 10] * y11; t11 -= P[m, 11] * y11
+        y0 = s0 + t0; y1 = s1 + t1; y2 = s2 + t2; y3 = s3 + t3
+        y4 = s4 + t4; y5 = s5 + t5; y6 = s6 + t6; y7 = s7 + t7
+        y8 = s8 + t8; y9 = s9 + t9; y10 = s10 + t10; y11 = s11 + t11
+        x[o + 0] = y0; x[o + 1] = y1; x[o + 2] = y2; x[o + 3] = y3
+        x[o + 4] = y4; x[o + 5] = y5; x[o + 6] = y6; x[o + 7] = y7
+        x[o + 8] = y8; x[o + 9] = y9; x[o + 10] = y10; x[o + 11] = y11
     y0 = 0.0; y1 = 0.0; y2 = 0.0; y3 = 0.0
     y4 = 0.0; y5 = 0.0; y6 = 0.0; y7 = 0.0
     y8 = 0.0; y9 = 0.0; y10 = 0.0; y11 = 0.0
@@ -170,6 +176,9 @@ def _block_solve(P, D, Q, b, x):
         s0 = 0.0; s1 = 0.0; s2 = 0.0; s3 = 0.0
         s4 = 0.0; s5 = 0.0; s6 = 0.0; s7 = 0.0
         s8 = 0.0; s9 = 0.0; s10 = 0.0; s11 = 0.0
+        t0 = 0.0; t1 = 0.0; t2 = 0.0; t3 = 0.0
+        t4 = 0.0; t5 = 0.0; t6 = 0.0; t7 = 0.0
+        t8 = 0.0; t9 = 0.0; t10 = 0.0; t11 = 0.0
         m = o + 0
         c = x[m]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
@@ -235,55 +244,55 @@ def _block_solve(P, D, Q, b, x):
         s4 -= Q[m, 4] * y0; s5 -= Q[m, 5] * y0; s6 -= Q[m, 6] * y0; s7 -= Q[m, 7] * y0
         s8 -= Q[m, 8] * y0; s9 -= Q[m, 9] * y0; s10 -= Q[m, 10] * y0; s11 -= Q[m, 11] * y0
         m = o + 1
-        s0 -= Q[m, 0] * y1; s1 -= Q[m, 1] * y1; s2 -= Q[m, 2] * y1; s3 -= Q[m, 3] * y1
-        s4 -= Q[m, 4] * y1; s5 -= Q[m, 5] * y1; s6 -= Q[m, 6] * y1; s7 -= Q[m, 7] * y1
-        s8 -= Q[m, 8] * y1; s9 -= Q[m, 9] * y1; s10 -= Q[m, 10] * y1; s11 -= Q[m, 11] * y1
+        t0 -= Q[m, 0] * y1; t1 -= Q[m, 1] * y1; t2 -= Q[m, 2] * y1; t3 -= Q[m, 3] * y1
+        t4 -= Q[m, 4] * y1; t5 -= Q[m, 5] * y1; t6 -= Q[m, 6] * y1; t7 -= Q[m, 7] * y1
+        t8 -= Q[m, 8] * y1; t9 -= Q[m, 9] * y1; t10 -= Q[m, 10] * y1; t11 -= Q[m, 11] * y1
         m = o + 2
         s0 -= Q[m, 0] * y2; s1 -= Q[m, 1] * y2; s2 -= Q[m, 2] * y2; s3 -= Q[m, 3] * y2
         s4 -= Q[m, 4] * y2; s5 -= Q[m, 5] * y2; s6 -= Q[m, 6] * y2; s7 -= Q[m, 7] * y2
         s8 -= Q[m, 8] * y2; s9 -= Q[m, 9] * y2; s10 -= Q[m, 10] * y2; s11 -= Q[m, 11] * y2
         m = o + 3
-        s0 -= Q[m, 0] * y3; s1 -= Q[m, 1] * y3; s2 -= Q[m, 2] * y3; s3 -= Q[m, 3] * y3
-        s4 -= Q[m, 4] * y3; s5 -= Q[m, 5] * y3; s6 -= Q[m, 6] * y3; s7 -= Q[m, 7] * y3
-        s8 -= Q[m, 8] * y3; s9 -= Q[m, 9] * y3; s10 -= Q[m, 10] * y3; s11 -= Q[m, 11] * y3
+        t0 -= Q[m, 0] * y3; t1 -= Q[m, 1] * y3; t2 -= Q[m, 2] * y3; t3 -= Q[m, 3] * y3
+        t4 -= Q[m, 4] * y3; t5 -= Q[m, 5] * y3; t6 -= Q[m, 6] * y3; t7 -= Q[m, 7] * y3
+        t8 -= Q[m, 8] * y3; t9 -= Q[m, 9] * y3; t10 -= Q[m, 10] * y3; t11 -= Q[m, 11] * y3
         m = o + 4
         s0 -= Q[m, 0] * y4; s1 -= Q[m, 1] * y4; s2 -= Q[m, 2] * y4; s3 -= Q[m, 3] * y4
         s4 -= Q[m, 4] * y4; s5 -= Q[m, 5] * y4; s6 -= Q[m, 6] * y4; s7 -= Q[m, 7] * y4
         s8 -= Q[m, 8] * y4; s9 -= Q[m, 9] * y4; s10 -= Q[m, 10] * y4; s11 -= Q[m, 11] * y4
         m = o + 5
-        s0 -= Q[m, 0] * y5; s1 -= Q[m, 1] * y5; s2 -= Q[m, 2] * y5; s3 -= Q[m, 3] * y5
-        s4 -= Q[m, 4] * y5; s5 -= Q[m, 5] * y5; s6 -= Q[m, 6] * y5; s7 -= Q[m, 7] * y5
-        s8 -= Q[m, 8] * y5; s9 -= Q[m, 9] * y5; s10 -= Q[m, 10] * y5; s11 -= Q[m, 11] * y5
+        t0 -= Q[m, 0] * y5; t1 -= Q[m, 1] * y5; t2 -= Q[m, 2] * y5; t3 -= Q[m, 3] * y5
+        t4 -= Q[m, 4] * y5; t5 -= Q[m, 5] * y5; t6 -= Q[m, 6] * y5; t7 -= Q[m, 7] * y5
+        t8 -= Q[m, 8] * y5; t9 -= Q[m, 9] * y5; t10 -= Q[m, 10] * y5; t11 -= Q[m, 11] * y5
         m = o + 6
         s0 -= Q[m, 0] * y6; s1 -= Q[m, 1] * y6; s2 -= Q[m, 2] * y6; s3 -= Q[m, 3] * y6
         s4 -= Q[m, 4] * y6; s5 -= Q[m, 5] * y6; s6 -= Q[m, 6] * y6; s7 -= Q[m, 7] * y6
         s8 -= Q[m, 8] * y6; s9 -= Q[m, 9] * y6; s10 -= Q[m, 10] * y6; s11 -= Q[m, 11] * y6
         m = o + 7
-        s0 -= Q[m, 0] * y7; s1 -= Q[m, 1] * y7; s2 -= Q[m, 2] * y7; s3 -= Q[m, 3] * y7
-        s4 -= Q[m, 4] * y7; s5 -= Q[m, 5] * y7; s6 -= Q[m, 6] * y7; s7 -= Q[m, 7] * y7
-        s8 -= Q[m, 8] * y7; s9 -= Q[m, 9] * y7; s10 -= Q[m, 10] * y7; s11 -= Q[m, 11] * y7
+        t0 -= Q[m, 0] * y7; t1 -= Q[m, 1] * y7; t2 -= Q[m, 2] * y7; t3 -= Q[m, 3] * y7
+        t4 -= Q[m, 4] * y7; t5 -= Q[m, 5] * y7; t6 -= Q[m, 6] * y7; t7 -= Q[m, 7] * y7
+        t8 -= Q[m, 8] * y7; t9 -= Q[m, 9] * y7; t10 -= Q[m, 10] * y7; t11 -= Q[m, 11] * y7
         m = o + 8
         s0 -= Q[m, 0] * y8; s1 -= Q[m, 1] * y8; s2 -= Q[m, 2] * y8; s3 -= Q[m, 3] * y8
         s4 -= Q[m, 4] * y8; s5 -= Q[m, 5] * y8; s6 -= Q[m, 6] * y8; s7 -= Q[m, 7] * y8
         s8 -= Q[m, 8] * y8; s9 -= Q[m, 9] * y8; s10 -= Q[m, 10] * y8; s11 -= Q[m, 11] * y8
         m = o + 9
-        s0 -= Q[m, 0] * y9; s1 -= Q[m, 1] * y9; s2 -= Q[m, 2] * y9; s3 -= Q[m, 3] * y9
-        s4 -= Q[m, 4] * y9; s5 -= Q[m, 5] * y9; s6 -= Q[m, 6] * y9; s7 -= Q[m, 7] * y9
-        s8 -= Q[m, 8] * y9; s9 -= Q[m, 9] * y9; s10 -= Q[m, 10] * y9; s11 -= Q[m, 11] * y9
+        t0 -= Q[m, 0] * y9; t1 -= Q[m, 1] * y9; t2 -= Q[m, 2] * y9; t3 -= Q[m, 3] * y9
+        t4 -= Q[m, 4] * y9; t5 -= Q[m, 5] * y9; t6 -= Q[m, 6] * y9; t7 -= Q[m, 7] * y9
+        t8 -= Q[m, 8] * y9; t9 -= Q[m, 9] * y9; t10 -= Q[m, 10] * y9; t11 -= Q[m, 11] * y9
         m = o + 10
         s0 -= Q[m, 0] * y10; s1 -= Q[m, 1] * y10; s2 -= Q[m, 2] * y10; s3 -= Q[m, 3] * y10
         s4 -= Q[m, 4] * y10; s5 -= Q[m, 5] * y10; s6 -= Q[m, 6] * y10; s7 -= Q[m, 7] * y10
         s8 -= Q[m, 8] * y10; s9 -= Q[m, 9] * y10; s10 -= Q[m, 10] * y10; s11 -= Q[m, 11] * y10
         m = o + 11
-        s0 -= Q[m, 0] * y11; s1 -= Q[m, 1] * y11; s2 -= Q[m, 2] * y11; s3 -= Q[m, 3] * y11
-        s4 -= Q[m, 4] * y11; s5 -= Q[m, 5] * y11; s6 -= Q[m, 6] * y11; s7 -= Q[m, 7] * y11
-        s8 -= Q[m, 8] * y11; s9 -= Q[m, 9] * y11; s10 -= Q[m, 10] * y11; s11 -= Q[m, 11] * y11
-        y0 = s0; y1 = s1; y2 = s2; y3 = s3
-        y4 = s4; y5 = s5; y6 = s6; y7 = s7
-        y8 = s8; y9 = s9; y10 = s10; y11 = s11
-        x[o + 0] = s0; x[o + 1] = s1; x[o + 2] = s2; x[o + 3] = s3
-        x[o + 4] = s4; x[o + 5] = s5; x[o + 6] = s6; x[o + 7] = s7
-        x[o + 8] = s8; x[o + 9] = s9; x[o + 10] = s10; x[o + 11] = s11
+        t0 -= Q[m, 0] * y11; t1 -= Q[m, 1] * y11; t2 -= Q[m, 2] * y11; t3 -= Q[m, 3] * y11
+        t4 -= Q[m, 4] * y11; t5 -= Q[m, 5] * y11; t6 -= Q[m, 6] * y11; t7 -= Q[m, 7] * y11
+        t8 -= Q[m, 8] * y11; t9 -= Q[m, 9] * y11; t10 -= Q[m, 10] * y11; t11 -= Q[m, 11] * y11
+        y0 = s0 + t0; y1 = s1 + t1; y2 = s2 + t2; y3 = s3 + t3
+        y4 = s4 + t4; y5 = s5 + t5; y6 = s6 + t6; y7 = s7 + t7
+        y8 = s8 + t8; y9 = s9 + t9; y10 = s10 + t10; y11 = s11 + t11
+        x[o + 0] = y0; x[o + 1] = y1; x[o + 2] = y2; x[o + 3] = y3
+        x[o + 4] = y4; x[o + 5] = y5; x[o + 6] = y6; x[o + 7] = y7
+        x[o + 8] = y8; x[o + 9] = y9; x[o + 10] = y10; x[o + 11] = y11
 
 
 @numba.njit(cache=True)
