@@ -292,7 +292,7 @@ def test_influence_windows_from_periodicity_equal_exact_solves(track):
 
     pr = prepare_run(RunConfig(track=track, vehicle="a-type-6car", irregularity=()))
     sysm = pr.system
-    env = S.envelope_arrays(sysm.ab)
+    env = (*S.envelope_arrays(sysm.ab), *sysm._blocks)
     n, rail = sysm.ab.shape[1], sysm.perm_inv[:sysm.n_rail_dof]
     every, per = {}, {}
     exact, row0, W0 = S._influence_windows(env, rail, n, period=None, stats=every)
@@ -373,6 +373,14 @@ def test_block_factor_solves_the_effective_matrix(track, rng):
     exact = np.linalg.solve(S, b[:n])
     assert np.abs(x[:n] - exact).max() < 1e-12 * np.abs(exact).max()
     assert np.all(x[n:] == 0)  # the padding stays zero
+    # a matrix that is not positive definite is refused by name, not factorised
+    from railseat.kernel import NotPositiveDefinite
+
+    bad = np.zeros((3, 30))
+    bad[-1] = 1.0
+    bad[-1, 17] = -1.0
+    with pytest.raises(NotPositiveDefinite, match="block 1"):
+        block_tridiagonal_factor(bad)
     # a band wider than a block is not cut into blocks: the envelope solve takes it
     wide = np.zeros((BLOCK + 2, 30))
     wide[-1] = 1.0

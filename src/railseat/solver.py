@@ -138,7 +138,9 @@ def block_tridiagonal_factor(ab: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
     S x = b is solved by z_i = b_i − P_i z_{i−1}, x_i = D_i⁻¹ z_i − Q_i x_{i+1} with
     Q_i = P_{i+1}ᵀ = D_i⁻¹ B_{i+1}ᵀ. Returns (P, D⁻¹, Q), each of shape (BLOCK · blocks,
     BLOCK) with row BLOCK · i + k holding column k of the block (P_0 = Q_last = 0): the
-    layout the kernel reads. Each D_i is inverted through its Cholesky factor.
+    layout the kernel reads. Each D_i is inverted through its Cholesky factor (the kernel's
+    ``block_factor``; raises :class:`railseat.kernel.NotPositiveDefinite` where a D_i is not
+    positive definite, which S positive definite rules out).
     """
     u, n = ab.shape[0] - 1, ab.shape[1]
     b = BLOCK
@@ -158,20 +160,12 @@ def block_tridiagonal_factor(ab: np.ndarray) -> tuple[np.ndarray, np.ndarray, np
         B[j[~same] // b, j[~same] % b, i[~same] % b] = val[~same]
     pad = np.arange(n, nb * b)
     A[pad // b, pad % b, pad % b] = 1.0
-    P = np.zeros((nb, b, b))
-    Dinv = np.zeros((nb, b, b))
-    eye = np.eye(b)
-    for k in range(nb):
-        D = A[k]
-        if k:
-            P[k] = B[k] @ Dinv[k - 1]
-            D = D - P[k] @ B[k].T
-        Linv = np.linalg.solve(np.linalg.cholesky(0.5 * (D + D.T)), eye)
-        Dinv[k] = Linv.T @ Linv
-    Q = np.zeros((nb, b, b))
-    Q[:-1] = P[1:].transpose(0, 2, 1)
-    return tuple(np.ascontiguousarray(X.transpose(0, 2, 1)).reshape(nb * b, b)
-                 for X in (P, Dinv, Q))
+    P, D, Q = (np.zeros((nb * b, b)) for _ in range(3))
+    bad = kernel.entry_points().block_factor(A.reshape(nb * b, b), B.reshape(nb * b, b),
+                                             P, D, Q)
+    if bad >= 0:
+        raise kernel.NotPositiveDefinite(f"not positive definite (its block {bad})")
+    return P, D, Q
 
 
 def envelope_arrays(ab: np.ndarray):
@@ -214,9 +208,12 @@ def envelope_arrays(ab: np.ndarray):
 #: largest entry (S⁻¹ of the effective matrix decays exponentially along the track).
 WINDOW_TOL = 1e-8
 
-def _influence_windows(env, rail_perm, n, period: int | None = None,
+def _influence_windows(solve, rail_perm, n, period: int | None = None,
                        stats: dict | None = None):
     """Columns of S⁻¹ for every rail DOF, truncated to a window of ±W permuted indices.
+
+    ``solve``: the arrays of S's factor the kernel's ``fill_windows`` takes (those of
+    :func:`envelope_arrays`, then those of :func:`block_tridiagonal_factor`).
 
     Returns (Xw, row, W): the window of rail DOF c is the table row ``Xw[row[c]]``,
     Xw[row[c], k] = S⁻¹[rail_perm[c] − W + k, rail_perm[c]]; W is grown until every dropped
@@ -239,14 +236,14 @@ def _influence_windows(env, rail_perm, n, period: int | None = None,
     mid = rail_perm.size // 2
     probe = rail_perm[mid - 8: mid + 8].astype(np.int64)
     Xp = np.zeros((probe.size, 2 * n + 1))
-    _fill_windows(*env, probe, n, Xp)
+    _fill_windows(*solve, probe, n, Xp)
     radius = 0
     for row in Xp:
         big = np.flatnonzero(np.abs(row) > WINDOW_TOL * np.abs(row).max())
         radius = max(radius, int(np.max(np.abs(big - n))))
     W = min(int(1.2 * radius) + 4, n)
     while True:
-        Xw, row, worst, solved, translated = _fill_periodic(env, rail_perm, n, W, period)
+        Xw, row, worst, solved, translated = _fill_periodic(solve, rail_perm, n, W, period)
         if worst <= WINDOW_TOL or 2 * W + 1 >= n:
             if stats is not None:
                 stats.update(solved_columns=solved, translated=translated)
@@ -254,7 +251,7 @@ def _influence_windows(env, rail_perm, n, period: int | None = None,
         W = int(W * 1.5)
 
 
-def _fill_periodic(env, rail_perm, n, W, period):
+def _fill_periodic(solve, rail_perm, n, W, period):
     """The windows (see :func:`_influence_windows`): (table, row of each rail DOF, the
     largest dropped entry, the number of columns solved, whether the periodic translation
     was used)."""
@@ -264,7 +261,7 @@ def _fill_periodic(env, rail_perm, n, W, period):
 
     def solve_all():
         Xw = np.zeros((nr, 2 * W + 1))
-        return Xw, np.arange(nr, dtype=np.int64), _fill_windows(*env, perm, W, Xw), nr, False
+        return Xw, np.arange(nr, dtype=np.int64), _fill_windows(*solve, perm, W, Xw), nr, False
 
     if q <= 0 or nr < 4 * q:
         return solve_all()
@@ -280,19 +277,19 @@ def _fill_periodic(env, rail_perm, n, W, period):
         return solve_all()
     exact = np.flatnonzero(~interior)  # near the ends: solved
     Xw = np.zeros((q + exact.size, 2 * W + 1))
-    worst = _fill_windows(*env, perm[c0:c0 + q], W, Xw[:q])
+    worst = _fill_windows(*solve, perm[c0:c0 + q], W, Xw[:q])
     c = np.flatnonzero(interior)
     row = np.empty(nr, dtype=np.int64)
     row[c] = (c - c0) % q
     if exact.size:
         sub = np.zeros((exact.size, 2 * W + 1))
-        worst = max(worst, _fill_windows(*env, perm[exact], W, sub))
+        worst = max(worst, _fill_windows(*solve, perm[exact], W, sub))
         Xw[q:] = sub
         row[exact] = q + np.arange(exact.size)
     # check the translation on a few interior columns away from the reference period
     check = c[np.linspace(0, c.size - 1, 4).astype(int)]
     test = np.zeros((check.size, 2 * W + 1))
-    _fill_windows(*env, perm[check], W, test)
+    _fill_windows(*solve, perm[check], W, test)
     scale = np.abs(test).max(axis=1, keepdims=True)
     if np.any(np.abs(test - Xw[row[check]]) > 1e-11 * scale):
         return solve_all()
@@ -451,7 +448,8 @@ class CoupledSystem:
                 "that is not positive; check the track's parameters") from None
         n_rail = 2 * track_model.rail_x.size
         env = envelope_arrays(ab)
-        Xw, Xrow, W = _influence_windows(env, perm_inv[:n_rail], n,
+        blocks = block_tridiagonal_factor(Sab)
+        Xw, Xrow, W = _influence_windows((*env, *blocks), perm_inv[:n_rail], n,
                                    period=2 * track_model.elements_per_bay
                                    * track_model.period_bays)
         moving = isinstance(vehicle, MovingLoads)
@@ -496,7 +494,7 @@ class CoupledSystem:
         # the kernel's layouts, built once: the factor's envelope, K and C by diagonals, the
         # vehicle matrices' non-zero columns
         system._env = env
-        system._blocks = block_tridiagonal_factor(Sab)
+        system._blocks = blocks
         Kb, Cb = band_diagonals(Kab), band_diagonals(Cab)
         system._doff = np.r_[0, 1 + np.flatnonzero(np.any(Kb[1:] != 0, axis=1)
                                                    | np.any(Cb[1:] != 0, axis=1))

@@ -74,16 +74,19 @@ SIGNATURES: dict[str, tuple[tuple[str, str], ...]] = {
         "stats:f8[::1] newton_max_iter:i8 step0:i8").split()),
     "fill_windows": tuple(tuple(a.split(":", 1)) for a in (
         "cval:f8[::1] cptr:i8[::1] cfirst:i8[::1] rval:f8[::1] rptr:i8[::1] rlast:i8[::1] "
-        "rail_perm:i8[::1] W:i8 Xw:f8[:,::1]").split()),
+        "bP:f8[:,::1] bD:f8[:,::1] bQ:f8[:,::1] rail_perm:i8[::1] W:i8 Xw:f8[:,::1]").split()),
+    "block_factor": (("A", "f8[:,::1]"), ("B", "f8[:,::1]"), ("P", "f8[:,::1]"),
+                     ("D", "f8[:,::1]"), ("Q", "f8[:,::1]")),
     "band_cholesky": (("ab", "f8[:,::1]"),),
     "band_solve": (("ab", "f8[:,::1]"), ("b", "f8[:,::1]")),
 }
 #: The source function of each entry point in :mod:`railseat.kernel.source`.
 SOURCE_FUNCTIONS = {"run_chunk": "_run_chunk", "fill_windows": "_fill_windows",
-                    "band_cholesky": "_band_cholesky", "band_solve": "_band_solve"}
+                    "block_factor": "_block_factor", "band_cholesky": "_band_cholesky",
+                    "band_solve": "_band_solve"}
 #: Return type of each entry point.
-RETURNS = {"run_chunk": "i8", "fill_windows": "f8", "band_cholesky": "i8",
-           "band_solve": "none"}
+RETURNS = {"run_chunk": "i8", "fill_windows": "f8", "block_factor": "i8",
+           "band_cholesky": "i8", "band_solve": "none"}
 
 _DTYPES = {"f8": np.dtype(np.float64), "i8": np.dtype(np.int64)}
 _MODES = ("auto", "compiled", "jit")
@@ -103,6 +106,7 @@ class Kernel:
 
     run_chunk: Callable
     fill_windows: Callable
+    block_factor: Callable
     band_cholesky: Callable
     band_solve: Callable
     kind: str  # "compiled" or "jit"

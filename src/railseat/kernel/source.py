@@ -625,17 +625,21 @@ def _run_chunk(
 
 
 @numba.njit(cache=True)
-def _fill_windows(cval, cptr, cfirst, rval, rptr, rlast, rail_perm, W, Xw):
+def _fill_windows(cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ, rail_perm, W, Xw):
     """Xw[c, k] = S⁻¹[rail_perm[c] − W + k, rail_perm[c]]; returns the largest dropped
-    entry relative to its column maximum."""
+    entry relative to its column maximum. The columns by the block solve where bP has rows
+    (as the time steps), else by the envelope factor."""
     n = cptr.size - 1
-    e = np.zeros(n)
-    x = np.empty(n)
+    e = np.zeros(max(n, bP.shape[0]))
+    x = np.zeros(e.size)
     worst = 0.0
     for c in range(rail_perm.size):
         r = rail_perm[c]
         e[r] = 1.0
-        _env_solve(cval, cptr, cfirst, rval, rptr, rlast, e, x)
+        if bP.shape[0] > 0:
+            _block_solve(bP, bD, bQ, e, x)
+        else:
+            _env_solve(cval, cptr, cfirst, rval, rptr, rlast, e, x)
         e[r] = 0.0
         cmax = 0.0
         for i in range(n):
@@ -647,6 +651,73 @@ def _fill_windows(cval, cptr, cfirst, rval, rptr, rlast, rail_perm, W, Xw):
             else:
                 worst = max(worst, abs(x[i]) / cmax)
     return worst
+
+
+@numba.njit(cache=True)
+def _block_factor(A, B, P, D, Q):
+    """Block LDLᵀ factor of a block-tridiagonal S for :func:`_block_solve` (see
+    :func:`railseat.solver.block_tridiagonal_factor`): A and B hold S's diagonal and
+    sub-diagonal blocks row by row (row 12 k + r: row r of A_k, of B_k = S[block k,
+    block k − 1]); P, D, Q receive P_k = B_k D_{k−1}⁻¹, D_k⁻¹ and Q_k = P_{k+1}ᵀ column by
+    column (row 12 k + c: column c of the block). D_k = A_k − P_k B_kᵀ is inverted through
+    its Cholesky factor. Returns −1, or the first block k whose D_k is not positive
+    definite."""
+    nb = A.shape[0] // 12
+    Dinv = np.zeros((12, 12))  # D_{k−1}⁻¹
+    Pk = np.zeros((12, 12))
+    Dk = np.empty((12, 12))
+    L = np.zeros((12, 12))
+    Li = np.zeros((12, 12))
+    for k in range(nb):
+        o = 12 * k
+        for r in range(12):
+            for c in range(12):
+                s = 0.0
+                if k > 0:
+                    for m in range(12):
+                        s += B[o + r, m] * Dinv[m, c]
+                Pk[r, c] = s
+        for r in range(12):
+            for c in range(r + 1):
+                s = 0.5 * (A[o + r, c] + A[o + c, r])
+                if k > 0:
+                    for m in range(12):
+                        s -= 0.5 * (Pk[r, m] * B[o + c, m] + Pk[c, m] * B[o + r, m])
+                Dk[r, c] = s
+        for j in range(12):  # D_k = L Lᵀ
+            s = Dk[j, j]
+            for m in range(j):
+                s -= L[j, m] * L[j, m]
+            if not s > 0.0:
+                return k
+            L[j, j] = np.sqrt(s)
+            for i in range(j + 1, 12):
+                s = Dk[i, j]
+                for m in range(j):
+                    s -= L[i, m] * L[j, m]
+                L[i, j] = s / L[j, j]
+        for c in range(12):  # Li = L⁻¹ (lower triangular), column by column
+            for r in range(12):
+                if r < c:
+                    Li[r, c] = 0.0
+                else:
+                    s = 1.0 if r == c else 0.0
+                    for m in range(c, r):
+                        s -= L[r, m] * Li[m, c]
+                    Li[r, c] = s / L[r, r]
+        for r in range(12):  # D_k⁻¹ = Liᵀ Li
+            for c in range(12):
+                s = 0.0
+                for m in range(max(r, c), 12):
+                    s += Li[m, r] * Li[m, c]
+                Dinv[r, c] = s
+        for r in range(12):
+            for c in range(12):
+                P[o + c, r] = Pk[r, c]
+                D[o + c, r] = Dinv[r, c]
+                if k > 0:
+                    Q[o - 12 + c, r] = Pk[c, r]
+    return -1
 
 
 @numba.njit(cache=True)
