@@ -402,6 +402,10 @@ def generate_profile(components: list[IrregularityComponent] | tuple, length: fl
     children = ss.spawn(len(components))
     k = np.arange(n // 2)
     f = k / L
+    # z = Σ_components n·Re(IDFT(C)) with C_k = a_k e^{iφ_k} on the lines 0 ≤ k < n/2: one
+    # real inverse FFT of the summed lines (irfft's Y_k = C_k/2 for 0 < k < n/2, Y_0 = C_0:
+    # the same sum, a quarter of the work of one complex IFFT per component)
+    Y = np.zeros(n // 2 + 1, dtype=complex)
     for comp, child in zip(components, children, strict=True):
         if comp.spectrum == "csv":
             zm = measured[0].z
@@ -421,9 +425,10 @@ def generate_profile(components: list[IrregularityComponent] | tuple, length: fl
         rng = np.random.default_rng(child)
         phase = rng.uniform(0, TWO_PI, k.size)
         amp = np.sqrt(2 * spec.bin_variances(f, 1 / L))
-        C = np.zeros(n, dtype=complex)
-        C[: k.size] = amp * np.exp(1j * phase)
-        z += n * np.fft.ifft(C).real
+        Y[: k.size] += amp * np.exp(1j * phase)
+    Y[1: k.size] *= 0.5
+    if np.any(Y):
+        z += n * np.fft.irfft(Y, n)
     info = {"root_entropy": str(ss.entropy), "spawn_key": list(ss.spawn_key),
             "components": [c.model_dump() for c in components]}
     return Profile(float(x0), float(dx), z, info)
