@@ -10,7 +10,10 @@ average acceleration). In acceleration form,
     S = M + (1+α)(γΔt C + βΔt² K),  β = (1−α)²/4, γ = (1−2α)/2,
     ũ = u_n + Δt v_n + Δt²(½−β) a_n,  ṽ = v_n + Δt(1−γ) a_n,
 
-so S is factorised once (envelope Cholesky with the DOFs ordered along the track); with a
+so S is factorised once, with the DOFs ordered along the track: by blocks of 12 DOFs
+(block LDLᵀ, :func:`block_tridiagonal_factor`; each step's solve is then a chain of small
+dense mat-vecs that vectorise) where S's half bandwidth is at most 12, else as an envelope
+(skyline) Cholesky factor; with a
 moving window of track (:class:`MovingWindow`) the state is shifted by one period of the
 track as the vehicle advances and S, its factor and the influence columns stay. The
 contact forces p_{n+1} enter F_{n+1} linearly through the shape functions B (rail) and the
@@ -205,7 +208,10 @@ def envelope_arrays(ab: np.ndarray):
 
 # --------------------------------------------------------------------------- system
 #: Influence columns of S⁻¹ are kept where |S⁻¹| exceeds this fraction of the column's
-#: largest entry (S⁻¹ of the effective matrix decays exponentially along the track).
+#: largest entry (S⁻¹ of the effective matrix decays exponentially along the track). What
+#: is dropped moves the contact forces and rail seat loads by less than 3e-11 of the wheel
+#: load (measured against 1e-13, which keeps windows 1.7× as wide, on one car, the 6-car
+#: train, the ballasted and floating-slab tracks and moving loads: railseat ≤ 0.6 used it).
 WINDOW_TOL = 1e-8
 
 def _influence_windows(solve, rail_perm, n, period: int | None = None,
