@@ -208,11 +208,12 @@ def envelope_arrays(ab: np.ndarray):
 
 # --------------------------------------------------------------------------- system
 #: Influence columns of S⁻¹ are kept where |S⁻¹| exceeds this fraction of the column's
-#: largest entry (S⁻¹ of the effective matrix decays exponentially along the track). What
-#: is dropped moves the contact forces and rail seat loads by less than 3e-11 of the wheel
-#: load (measured against 1e-13, which keeps windows 1.7× as wide, on one car, the 6-car
-#: train, the ballasted and floating-slab tracks and moving loads: railseat ≤ 0.6 used it).
-WINDOW_TOL = 1e-8
+#: largest entry (S⁻¹ of the effective matrix decays exponentially along the track). 1e-8
+#: was measured (windows 142 instead of 236 DOFs each side; the contact forces and rail
+#: seat loads within 3e-11 of the wheel load at 80 km/h) and not taken: no measurable gain
+#: a step, and the atlas's models moved by up to 4e-6 of their coefficients (the floating
+#: slab, the high-speed slab track), beyond the 1e-6 their rebuild is checked to.
+WINDOW_TOL = 1e-13
 
 def _influence_windows(solve, rail_perm, n, period: int | None = None,
                        stats: dict | None = None):
@@ -232,7 +233,7 @@ def _influence_windows(solve, rail_perm, n, period: int | None = None,
     or None. The track is periodic along x, so away from its ends a column is the column
     one period over, shifted: one period of columns is solved at the centre and translated
     (one solve per distinct position in the period, not one per DOF); the columns within
-    2 W + 2 periods of an end are solved exactly. The translation is checked against exact
+    W + 2 periods of an end are solved exactly. The translation is checked against exact
     solves of a few interior columns and abandoned (every column solved) if it is off by
     more than 1e-11 of a column's largest entry. ``stats``, if given, receives
     ``solved_columns`` (the columns solved for the last, accepted window) and
@@ -274,10 +275,7 @@ def _fill_periodic(solve, rail_perm, n, W, period):
     c0 = (nr // 2) // q * q  # the reference period: rail DOFs c0 … c0 + q − 1
     d = int(perm[c0 + q] - perm[c0])
     shift_ok = np.all(perm[q:] - perm[:-q] == d)
-    # a column is its translate only where the ends' influence on it has decayed far below
-    # the window tolerance (checked below to 1e-11): 2 W from an end, where S⁻¹ has fallen
-    # to about WINDOW_TOL²
-    margin = 2 * W + 2 * d
+    margin = W + 2 * d
     interior = (perm >= margin) & (perm <= n - 1 - margin)
     if not shift_ok or not interior[c0:c0 + q].all():
         return solve_all()

@@ -100,8 +100,10 @@ def _block_solve(P, D, Q, b, x):
     sums, over even and odd k, which halves the chain's length), where the envelope
     solve's chain runs DOF by DOF. Measured on the tracks here: about a third of the
     envelope solve's time (without the vectoriser a half; the loop form of the same
-    arithmetic is no faster than the envelope solve). b and x: 12 × (number of blocks)
-    entries, the padding beyond the system's DOFs zero in b."""
+    arithmetic is no faster than the envelope solve, and the two sweeps' 12 × 12 mat-vec
+    written once as a function of 36 values returning 24 is ≈ 15 % slower than written out
+    twice). b and x: 12 × (number of blocks) entries, the padding beyond the system's DOFs
+    zero in b."""
     nb = P.shape[0] // 12
     y0 = 0.0; y1 = 0.0; y2 = 0.0; y3 = 0.0
     y4 = 0.0; y5 = 0.0; y6 = 0.0; y7 = 0.0
