@@ -74,7 +74,7 @@ def test_arguments_of_another_type_or_layout_are_refused(mode, fresh_kernel):
     n = 3
     env = [np.ones(n), np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64),
            np.ones(n), np.arange(n + 1, dtype=np.int64), np.arange(n, dtype=np.int64),
-           *(np.zeros((0, 12)) for _ in range(3))]
+           *(np.zeros((0, 12)) for _ in range(3)), np.zeros(0, dtype=np.int64)]
     perm, Xw = np.array([1], dtype=np.int64), np.zeros((1, 3))
     cases = [
         ((*env[:1], env[1].astype(float), *env[2:], perm, 1, Xw), "cptr must be a C-contig"),
@@ -82,7 +82,7 @@ def test_arguments_of_another_type_or_layout_are_refused(mode, fresh_kernel):
         ((*env, perm, 1, np.zeros((3, 2)).T), "Xw must be a C-contiguous 2-d"),
         ((*env, perm, 1, np.zeros(3)), "Xw must be a C-contiguous 2-d"),
         ((*env, perm, 1.0, Xw), "W must be an integer"),
-        ((*env, perm, 1), "11 arguments, expected 12"),
+        ((*env, perm, 1), "12 arguments, expected 13"),
     ]
     for args, msg in cases:
         with pytest.raises(TypeError, match=msg):

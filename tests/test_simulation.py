@@ -330,6 +330,14 @@ def test_runs_that_share_a_seed_share_their_drawn_profile():
     assert other.z is not a.z and not np.array_equal(other.z, a.z)
 
 
+def _band_of(S, system):
+    """The effective matrix's upper band storage, in the kernel's order."""
+    s = system
+    u = max(S._half_bandwidth(A, s.perm_inv) for A in (s.K, s.C, s.M))
+    Kab, Cab, Mab = (S.symmetric_band(A, u, s.perm) for A in (s.K, s.C, s.M))
+    return Mab + (1 + s.alpha) * (s.gamma * s.dt * Cab + s.beta * s.dt ** 2 * Kab)
+
+
 def _effective_matrix(system):
     """S = M + (1+α)(γΔt C + βΔt² K) of a prepared system, dense, in the kernel's order."""
     s = system
@@ -346,21 +354,24 @@ def _effective_matrix(system):
 def test_block_factor_solves_the_effective_matrix(track, rng):
     """The kernel's block-tridiagonal factor (P, D⁻¹, Q) of S, applied by its recurrences
     (z_i = b_i − P_i z_{i−1}, x_i = D_i⁻¹ z_i − Q_i x_{i+1}) in the layout the kernel reads
-    (row 12 i + k: column k of block i), solves S x = b as a dense solve does, to 1e-12."""
+    (row 12 row[i] + k: column k of block i, blocks equal to the bit sharing their rows),
+    solves S x = b as a dense solve does, to 1e-12; the shared rows are far fewer than the
+    blocks on a periodic track."""
     from railseat.solver import BLOCK, block_tridiagonal_factor
 
     system = prepare_run(RunConfig(track=track, irregularity=())).system
     S = _effective_matrix(system)
     n = S.shape[0]
-    P, D, Q = system._blocks
-    assert P.shape[0] == BLOCK * -(-n // BLOCK)  # used here (half bandwidth ≤ 12)
-    b = np.zeros(P.shape[0])
+    P, D, Q, row = system._blocks
+    blocks = -(-n // BLOCK)
+    assert row.size == blocks  # used here (half bandwidth ≤ 12)
+    assert P.shape[0] == BLOCK * (row.max() + 1) < BLOCK * blocks / 1.8
+    b = np.zeros(BLOCK * blocks)
     b[:n] = rng.standard_normal(n)
     x = np.zeros_like(b)
-    blocks = P.shape[0] // BLOCK
 
     def blk(X, i):  # block i of a factor array, rows and columns as in S
-        return X[BLOCK * i: BLOCK * (i + 1)].T
+        return X[BLOCK * row[i]: BLOCK * (row[i] + 1)].T
 
     z = np.zeros(BLOCK)
     for i in range(blocks):
@@ -385,6 +396,17 @@ def test_block_factor_solves_the_effective_matrix(track, rng):
     wide = np.zeros((BLOCK + 2, 30))
     wide[-1] = 1.0
     assert all(a.shape[0] == 0 for a in block_tridiagonal_factor(wide))
+    # and the rows are shared only by blocks equal to the bit: from the unshared factor
+    import railseat.solver as S
+
+    band = _band_of(S, system)
+    full = S.block_tridiagonal_factor(band, share=False)
+    shared = S.block_tridiagonal_factor(band)
+    assert np.array_equal(full[3], np.arange(blocks))
+    for Xs, Xf in zip(shared[:3], full[:3], strict=True):
+        for i in range(blocks):
+            assert np.array_equal(Xs[BLOCK * shared[3][i]: BLOCK * (shared[3][i] + 1)],
+                                  Xf[BLOCK * i: BLOCK * (i + 1)])
 
 
 @pytest.mark.parametrize("cfg", [
@@ -401,7 +423,7 @@ def test_block_and_envelope_solves_give_the_same_run(cfg):
     a = run.system
     b = copy.copy(a)
     assert a._blocks[0].shape[0] > 0
-    b._blocks = tuple(np.zeros((0, 12)) for _ in range(3))
+    b._blocks = (*(np.zeros((0, 12)) for _ in range(3)), np.zeros(0, dtype=np.int64))
     n = 400
     outs = []
     for s in (a, b):

@@ -60,7 +60,7 @@ SIGNATURES: dict[str, tuple[tuple[str, str], ...]] = {
         "n_steps:i8 t0:f8 dt:f8 alpha:f8 beta:f8 gamma:f8 Kb:f8[:,::1] Cb:f8[:,::1] "
         "doff:i8[::1] "
         "cval:f8[::1] cptr:i8[::1] cfirst:i8[::1] rval:f8[::1] rptr:i8[::1] rlast:i8[::1] "
-        "bP:f8[:,::1] bD:f8[:,::1] bQ:f8[:,::1] "
+        "bP:f8[:,::1] bD:f8[:,::1] bQ:f8[:,::1] brow:i8[::1] "
         "perm_inv:i8[::1] Xw:f8[:,::1] Xrow:i8[::1] W:i8 rail_x0:f8 L:f8 phi:f8 "
         "u:f8[::1] v:f8[::1] a:f8[::1] Kv:f8[:,::1] Cv:f8[:,::1] Sv_inv:f8[:,::1] gv:f8[::1] "
         "wheel_dof:i8[::1] u_v:f8[::1] v_v:f8[::1] a_v:f8[::1] "
@@ -74,7 +74,8 @@ SIGNATURES: dict[str, tuple[tuple[str, str], ...]] = {
         "stats:f8[::1] newton_max_iter:i8 step0:i8").split()),
     "fill_windows": tuple(tuple(a.split(":", 1)) for a in (
         "cval:f8[::1] cptr:i8[::1] cfirst:i8[::1] rval:f8[::1] rptr:i8[::1] rlast:i8[::1] "
-        "bP:f8[:,::1] bD:f8[:,::1] bQ:f8[:,::1] rail_perm:i8[::1] W:i8 Xw:f8[:,::1]").split()),
+        "bP:f8[:,::1] bD:f8[:,::1] bQ:f8[:,::1] brow:i8[::1] rail_perm:i8[::1] W:i8 "
+        "Xw:f8[:,::1]").split()),
     "block_factor": (("A", "f8[:,::1]"), ("B", "f8[:,::1]"), ("P", "f8[:,::1]"),
                      ("D", "f8[:,::1]"), ("Q", "f8[:,::1]")),
     "band_cholesky": (("ab", "f8[:,::1]"),),

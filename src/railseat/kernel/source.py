@@ -85,11 +85,12 @@ def _env_solve(cval, cptr, cfirst, rval, rptr, rlast, b, x):
 
 
 @numba.njit(cache=True, fastmath=_FAST)
-def _block_solve(P, D, Q, b, x):
+def _block_solve(P, D, Q, brow, b, x):
     """Solve S x = b for S block tridiagonal in blocks of 12 (:func:`railseat.solver.
-    block_tridiagonal_factor`): row 12 i + k of P, D, Q holds column k of block i's P_i =
-    B_i D_{i−1}⁻¹, D_i⁻¹ and Q_i = D_i⁻¹ B_{i+1}ᵀ, with S's diagonal blocks A_i, its
-    sub-diagonal blocks B_i and D_i = A_i − P_i B_iᵀ (block LDLᵀ; P_0 = Q_{nb−1} = 0):
+    block_tridiagonal_factor`): row 12 brow[i] + k of P, D, Q holds column k of block i's
+    P_i = B_i D_{i−1}⁻¹, D_i⁻¹ and Q_i = D_i⁻¹ B_{i+1}ᵀ (blocks whose three are equal share
+    their rows), with S's diagonal blocks A_i, its sub-diagonal blocks B_i and
+    D_i = A_i − P_i B_iᵀ (block LDLᵀ; P_0 = Q_{nb−1} = 0):
 
         forward   x_i ← b_i − P_i x_{i−1},   backward   x_i ← D_i⁻¹ x_i − Q_i x_{i+1}.
 
@@ -104,63 +105,64 @@ def _block_solve(P, D, Q, b, x):
     written once as a function of 36 values returning 24 is ≈ 15 % slower than written out
     twice). b and x: 12 × (number of blocks) entries, the padding beyond the system's DOFs
     zero in b."""
-    nb = P.shape[0] // 12
+    nb = brow.size
     y0 = 0.0; y1 = 0.0; y2 = 0.0; y3 = 0.0
     y4 = 0.0; y5 = 0.0; y6 = 0.0; y7 = 0.0
     y8 = 0.0; y9 = 0.0; y10 = 0.0; y11 = 0.0
     for i in range(nb):
         o = 12 * i
+        q = 12 * brow[i]  # block i's factor: rows q … q + 11
         s0 = b[o + 0]; s1 = b[o + 1]; s2 = b[o + 2]; s3 = b[o + 3]
         s4 = b[o + 4]; s5 = b[o + 5]; s6 = b[o + 6]; s7 = b[o + 7]
         s8 = b[o + 8]; s9 = b[o + 9]; s10 = b[o + 10]; s11 = b[o + 11]
         t0 = 0.0; t1 = 0.0; t2 = 0.0; t3 = 0.0
         t4 = 0.0; t5 = 0.0; t6 = 0.0; t7 = 0.0
         t8 = 0.0; t9 = 0.0; t10 = 0.0; t11 = 0.0
-        m = o + 0
+        m = q + 0
         s0 -= P[m, 0] * y0; s1 -= P[m, 1] * y0; s2 -= P[m, 2] * y0; s3 -= P[m, 3] * y0
         s4 -= P[m, 4] * y0; s5 -= P[m, 5] * y0; s6 -= P[m, 6] * y0; s7 -= P[m, 7] * y0
         s8 -= P[m, 8] * y0; s9 -= P[m, 9] * y0; s10 -= P[m, 10] * y0; s11 -= P[m, 11] * y0
-        m = o + 1
+        m = q + 1
         t0 -= P[m, 0] * y1; t1 -= P[m, 1] * y1; t2 -= P[m, 2] * y1; t3 -= P[m, 3] * y1
         t4 -= P[m, 4] * y1; t5 -= P[m, 5] * y1; t6 -= P[m, 6] * y1; t7 -= P[m, 7] * y1
         t8 -= P[m, 8] * y1; t9 -= P[m, 9] * y1; t10 -= P[m, 10] * y1; t11 -= P[m, 11] * y1
-        m = o + 2
+        m = q + 2
         s0 -= P[m, 0] * y2; s1 -= P[m, 1] * y2; s2 -= P[m, 2] * y2; s3 -= P[m, 3] * y2
         s4 -= P[m, 4] * y2; s5 -= P[m, 5] * y2; s6 -= P[m, 6] * y2; s7 -= P[m, 7] * y2
         s8 -= P[m, 8] * y2; s9 -= P[m, 9] * y2; s10 -= P[m, 10] * y2; s11 -= P[m, 11] * y2
-        m = o + 3
+        m = q + 3
         t0 -= P[m, 0] * y3; t1 -= P[m, 1] * y3; t2 -= P[m, 2] * y3; t3 -= P[m, 3] * y3
         t4 -= P[m, 4] * y3; t5 -= P[m, 5] * y3; t6 -= P[m, 6] * y3; t7 -= P[m, 7] * y3
         t8 -= P[m, 8] * y3; t9 -= P[m, 9] * y3; t10 -= P[m, 10] * y3; t11 -= P[m, 11] * y3
-        m = o + 4
+        m = q + 4
         s0 -= P[m, 0] * y4; s1 -= P[m, 1] * y4; s2 -= P[m, 2] * y4; s3 -= P[m, 3] * y4
         s4 -= P[m, 4] * y4; s5 -= P[m, 5] * y4; s6 -= P[m, 6] * y4; s7 -= P[m, 7] * y4
         s8 -= P[m, 8] * y4; s9 -= P[m, 9] * y4; s10 -= P[m, 10] * y4; s11 -= P[m, 11] * y4
-        m = o + 5
+        m = q + 5
         t0 -= P[m, 0] * y5; t1 -= P[m, 1] * y5; t2 -= P[m, 2] * y5; t3 -= P[m, 3] * y5
         t4 -= P[m, 4] * y5; t5 -= P[m, 5] * y5; t6 -= P[m, 6] * y5; t7 -= P[m, 7] * y5
         t8 -= P[m, 8] * y5; t9 -= P[m, 9] * y5; t10 -= P[m, 10] * y5; t11 -= P[m, 11] * y5
-        m = o + 6
+        m = q + 6
         s0 -= P[m, 0] * y6; s1 -= P[m, 1] * y6; s2 -= P[m, 2] * y6; s3 -= P[m, 3] * y6
         s4 -= P[m, 4] * y6; s5 -= P[m, 5] * y6; s6 -= P[m, 6] * y6; s7 -= P[m, 7] * y6
         s8 -= P[m, 8] * y6; s9 -= P[m, 9] * y6; s10 -= P[m, 10] * y6; s11 -= P[m, 11] * y6
-        m = o + 7
+        m = q + 7
         t0 -= P[m, 0] * y7; t1 -= P[m, 1] * y7; t2 -= P[m, 2] * y7; t3 -= P[m, 3] * y7
         t4 -= P[m, 4] * y7; t5 -= P[m, 5] * y7; t6 -= P[m, 6] * y7; t7 -= P[m, 7] * y7
         t8 -= P[m, 8] * y7; t9 -= P[m, 9] * y7; t10 -= P[m, 10] * y7; t11 -= P[m, 11] * y7
-        m = o + 8
+        m = q + 8
         s0 -= P[m, 0] * y8; s1 -= P[m, 1] * y8; s2 -= P[m, 2] * y8; s3 -= P[m, 3] * y8
         s4 -= P[m, 4] * y8; s5 -= P[m, 5] * y8; s6 -= P[m, 6] * y8; s7 -= P[m, 7] * y8
         s8 -= P[m, 8] * y8; s9 -= P[m, 9] * y8; s10 -= P[m, 10] * y8; s11 -= P[m, 11] * y8
-        m = o + 9
+        m = q + 9
         t0 -= P[m, 0] * y9; t1 -= P[m, 1] * y9; t2 -= P[m, 2] * y9; t3 -= P[m, 3] * y9
         t4 -= P[m, 4] * y9; t5 -= P[m, 5] * y9; t6 -= P[m, 6] * y9; t7 -= P[m, 7] * y9
         t8 -= P[m, 8] * y9; t9 -= P[m, 9] * y9; t10 -= P[m, 10] * y9; t11 -= P[m, 11] * y9
-        m = o + 10
+        m = q + 10
         s0 -= P[m, 0] * y10; s1 -= P[m, 1] * y10; s2 -= P[m, 2] * y10; s3 -= P[m, 3] * y10
         s4 -= P[m, 4] * y10; s5 -= P[m, 5] * y10; s6 -= P[m, 6] * y10; s7 -= P[m, 7] * y10
         s8 -= P[m, 8] * y10; s9 -= P[m, 9] * y10; s10 -= P[m, 10] * y10; s11 -= P[m, 11] * y10
-        m = o + 11
+        m = q + 11
         t0 -= P[m, 0] * y11; t1 -= P[m, 1] * y11; t2 -= P[m, 2] * y11; t3 -= P[m, 3] * y11
         t4 -= P[m, 4] * y11; t5 -= P[m, 5] * y11; t6 -= P[m, 6] * y11; t7 -= P[m, 7] * y11
         t8 -= P[m, 8] * y11; t9 -= P[m, 9] * y11; t10 -= P[m, 10] * y11; t11 -= P[m, 11] * y11
@@ -175,117 +177,118 @@ def _block_solve(P, D, Q, b, x):
     y8 = 0.0; y9 = 0.0; y10 = 0.0; y11 = 0.0
     for i in range(nb - 1, -1, -1):
         o = 12 * i
+        q = 12 * brow[i]  # block i's factor: rows q … q + 11
         s0 = 0.0; s1 = 0.0; s2 = 0.0; s3 = 0.0
         s4 = 0.0; s5 = 0.0; s6 = 0.0; s7 = 0.0
         s8 = 0.0; s9 = 0.0; s10 = 0.0; s11 = 0.0
         t0 = 0.0; t1 = 0.0; t2 = 0.0; t3 = 0.0
         t4 = 0.0; t5 = 0.0; t6 = 0.0; t7 = 0.0
         t8 = 0.0; t9 = 0.0; t10 = 0.0; t11 = 0.0
-        m = o + 0
-        c = x[m]
+        m = q + 0
+        c = x[o + 0]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 1
-        c = x[m]
+        m = q + 1
+        c = x[o + 1]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 2
-        c = x[m]
+        m = q + 2
+        c = x[o + 2]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 3
-        c = x[m]
+        m = q + 3
+        c = x[o + 3]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 4
-        c = x[m]
+        m = q + 4
+        c = x[o + 4]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 5
-        c = x[m]
+        m = q + 5
+        c = x[o + 5]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 6
-        c = x[m]
+        m = q + 6
+        c = x[o + 6]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 7
-        c = x[m]
+        m = q + 7
+        c = x[o + 7]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 8
-        c = x[m]
+        m = q + 8
+        c = x[o + 8]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 9
-        c = x[m]
+        m = q + 9
+        c = x[o + 9]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 10
-        c = x[m]
+        m = q + 10
+        c = x[o + 10]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 11
-        c = x[m]
+        m = q + 11
+        c = x[o + 11]
         s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
         s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
         s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
-        m = o + 0
+        m = q + 0
         s0 -= Q[m, 0] * y0; s1 -= Q[m, 1] * y0; s2 -= Q[m, 2] * y0; s3 -= Q[m, 3] * y0
         s4 -= Q[m, 4] * y0; s5 -= Q[m, 5] * y0; s6 -= Q[m, 6] * y0; s7 -= Q[m, 7] * y0
         s8 -= Q[m, 8] * y0; s9 -= Q[m, 9] * y0; s10 -= Q[m, 10] * y0; s11 -= Q[m, 11] * y0
-        m = o + 1
+        m = q + 1
         t0 -= Q[m, 0] * y1; t1 -= Q[m, 1] * y1; t2 -= Q[m, 2] * y1; t3 -= Q[m, 3] * y1
         t4 -= Q[m, 4] * y1; t5 -= Q[m, 5] * y1; t6 -= Q[m, 6] * y1; t7 -= Q[m, 7] * y1
         t8 -= Q[m, 8] * y1; t9 -= Q[m, 9] * y1; t10 -= Q[m, 10] * y1; t11 -= Q[m, 11] * y1
-        m = o + 2
+        m = q + 2
         s0 -= Q[m, 0] * y2; s1 -= Q[m, 1] * y2; s2 -= Q[m, 2] * y2; s3 -= Q[m, 3] * y2
         s4 -= Q[m, 4] * y2; s5 -= Q[m, 5] * y2; s6 -= Q[m, 6] * y2; s7 -= Q[m, 7] * y2
         s8 -= Q[m, 8] * y2; s9 -= Q[m, 9] * y2; s10 -= Q[m, 10] * y2; s11 -= Q[m, 11] * y2
-        m = o + 3
+        m = q + 3
         t0 -= Q[m, 0] * y3; t1 -= Q[m, 1] * y3; t2 -= Q[m, 2] * y3; t3 -= Q[m, 3] * y3
         t4 -= Q[m, 4] * y3; t5 -= Q[m, 5] * y3; t6 -= Q[m, 6] * y3; t7 -= Q[m, 7] * y3
         t8 -= Q[m, 8] * y3; t9 -= Q[m, 9] * y3; t10 -= Q[m, 10] * y3; t11 -= Q[m, 11] * y3
-        m = o + 4
+        m = q + 4
         s0 -= Q[m, 0] * y4; s1 -= Q[m, 1] * y4; s2 -= Q[m, 2] * y4; s3 -= Q[m, 3] * y4
         s4 -= Q[m, 4] * y4; s5 -= Q[m, 5] * y4; s6 -= Q[m, 6] * y4; s7 -= Q[m, 7] * y4
         s8 -= Q[m, 8] * y4; s9 -= Q[m, 9] * y4; s10 -= Q[m, 10] * y4; s11 -= Q[m, 11] * y4
-        m = o + 5
+        m = q + 5
         t0 -= Q[m, 0] * y5; t1 -= Q[m, 1] * y5; t2 -= Q[m, 2] * y5; t3 -= Q[m, 3] * y5
         t4 -= Q[m, 4] * y5; t5 -= Q[m, 5] * y5; t6 -= Q[m, 6] * y5; t7 -= Q[m, 7] * y5
         t8 -= Q[m, 8] * y5; t9 -= Q[m, 9] * y5; t10 -= Q[m, 10] * y5; t11 -= Q[m, 11] * y5
-        m = o + 6
+        m = q + 6
         s0 -= Q[m, 0] * y6; s1 -= Q[m, 1] * y6; s2 -= Q[m, 2] * y6; s3 -= Q[m, 3] * y6
         s4 -= Q[m, 4] * y6; s5 -= Q[m, 5] * y6; s6 -= Q[m, 6] * y6; s7 -= Q[m, 7] * y6
         s8 -= Q[m, 8] * y6; s9 -= Q[m, 9] * y6; s10 -= Q[m, 10] * y6; s11 -= Q[m, 11] * y6
-        m = o + 7
+        m = q + 7
         t0 -= Q[m, 0] * y7; t1 -= Q[m, 1] * y7; t2 -= Q[m, 2] * y7; t3 -= Q[m, 3] * y7
         t4 -= Q[m, 4] * y7; t5 -= Q[m, 5] * y7; t6 -= Q[m, 6] * y7; t7 -= Q[m, 7] * y7
         t8 -= Q[m, 8] * y7; t9 -= Q[m, 9] * y7; t10 -= Q[m, 10] * y7; t11 -= Q[m, 11] * y7
-        m = o + 8
+        m = q + 8
         s0 -= Q[m, 0] * y8; s1 -= Q[m, 1] * y8; s2 -= Q[m, 2] * y8; s3 -= Q[m, 3] * y8
         s4 -= Q[m, 4] * y8; s5 -= Q[m, 5] * y8; s6 -= Q[m, 6] * y8; s7 -= Q[m, 7] * y8
         s8 -= Q[m, 8] * y8; s9 -= Q[m, 9] * y8; s10 -= Q[m, 10] * y8; s11 -= Q[m, 11] * y8
-        m = o + 9
+        m = q + 9
         t0 -= Q[m, 0] * y9; t1 -= Q[m, 1] * y9; t2 -= Q[m, 2] * y9; t3 -= Q[m, 3] * y9
         t4 -= Q[m, 4] * y9; t5 -= Q[m, 5] * y9; t6 -= Q[m, 6] * y9; t7 -= Q[m, 7] * y9
         t8 -= Q[m, 8] * y9; t9 -= Q[m, 9] * y9; t10 -= Q[m, 10] * y9; t11 -= Q[m, 11] * y9
-        m = o + 10
+        m = q + 10
         s0 -= Q[m, 0] * y10; s1 -= Q[m, 1] * y10; s2 -= Q[m, 2] * y10; s3 -= Q[m, 3] * y10
         s4 -= Q[m, 4] * y10; s5 -= Q[m, 5] * y10; s6 -= Q[m, 6] * y10; s7 -= Q[m, 7] * y10
         s8 -= Q[m, 8] * y10; s9 -= Q[m, 9] * y10; s10 -= Q[m, 10] * y10; s11 -= Q[m, 11] * y10
-        m = o + 11
+        m = q + 11
         t0 -= Q[m, 0] * y11; t1 -= Q[m, 1] * y11; t2 -= Q[m, 2] * y11; t3 -= Q[m, 3] * y11
         t4 -= Q[m, 4] * y11; t5 -= Q[m, 5] * y11; t6 -= Q[m, 6] * y11; t7 -= Q[m, 7] * y11
         t8 -= Q[m, 8] * y11; t9 -= Q[m, 9] * y11; t10 -= Q[m, 10] * y11; t11 -= Q[m, 11] * y11
@@ -378,7 +381,8 @@ def _shift(x, src, tmp):
 def _run_chunk(
     n_steps, t0, dt, alpha, beta, gamma,
     # track (permuted ordering)
-    Kb, Cb, doff, cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ, perm_inv, Xw, Xrow, W,
+    Kb, Cb, doff, cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ, brow, perm_inv, Xw,
+    Xrow, W,
     rail_x0, L, phi,
     u, v, a,
     # vehicle
@@ -402,9 +406,9 @@ def _run_chunk(
     nw = x_wheel0.size
     nv = u_v.size
     # S⁻¹ by blocks of 12 (bP, bD, bQ: _block_solve) where the track's bandwidth allows,
-    # else (no rows in bP) by the envelope factor; the block solve's vectors are padded to
+    # else (brow empty) by the envelope factor; the block solve's vectors are padded to
     # whole blocks, the padding zero
-    n_pad = max(n, bP.shape[0])
+    n_pad = max(n, 12 * brow.size)
     ut = np.empty(n)
     vt = np.empty(n)
     rhs = np.zeros(n_pad)
@@ -464,8 +468,8 @@ def _run_chunk(
         for j in range(nw):
             for q in range(4):
                 rhs[p_prev_dofs[j, q]] -= alpha * p[j] * p_prev_N[j, q]
-        if bP.shape[0] > 0:
-            _block_solve(bP, bD, bQ, rhs, a0)
+        if brow.size > 0:
+            _block_solve(bP, bD, bQ, brow, rhs, a0)
         else:
             _env_solve(cval, cptr, cfirst, rval, rptr, rlast, rhs, a0)
         # ---- contact geometry at n+1
@@ -627,19 +631,20 @@ def _run_chunk(
 
 
 @numba.njit(cache=True)
-def _fill_windows(cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ, rail_perm, W, Xw):
+def _fill_windows(cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ, brow, rail_perm, W,
+                  Xw):
     """Xw[c, k] = S⁻¹[rail_perm[c] − W + k, rail_perm[c]]; returns the largest dropped
-    entry relative to its column maximum. The columns by the block solve where bP has rows
+    entry relative to its column maximum. The columns by the block solve where brow has blocks
     (as the time steps), else by the envelope factor."""
     n = cptr.size - 1
-    e = np.zeros(max(n, bP.shape[0]))
+    e = np.zeros(max(n, 12 * brow.size))
     x = np.zeros(e.size)
     worst = 0.0
     for c in range(rail_perm.size):
         r = rail_perm[c]
         e[r] = 1.0
-        if bP.shape[0] > 0:
-            _block_solve(bP, bD, bQ, e, x)
+        if brow.size > 0:
+            _block_solve(bP, bD, bQ, brow, e, x)
         else:
             _env_solve(cval, cptr, cfirst, rval, rptr, rlast, e, x)
         e[r] = 0.0
