@@ -1,11 +1,12 @@
 """The time-stepping kernel of :mod:`railseat.solver`, in numba's Python dialect.
 
 Written by hand: no library advances a banded linear system with a small nonlinear contact
-block this way at O(DOF) cost per step (see :mod:`railseat.solver` for the scheme). Two
-entry points, :func:`_run_chunk` and :func:`_fill_windows`, are called from Python, through
-:func:`railseat.kernel.entry_points`, which runs this source either compiled ahead of time
-into an extension module (no numba in the process that runs it) or by numba's JIT. Their
-argument types are fixed by :data:`railseat.kernel.SIGNATURES`.
+block this way at O(DOF) cost per step (see :mod:`railseat.solver` for the scheme). The
+entry points (:func:`_run_chunk`, :func:`_fill_windows`, :func:`_block_factor`, the banded
+Cholesky factor and solve; :data:`railseat.kernel.SOURCE_FUNCTIONS`) are called from
+Python through :func:`railseat.kernel.entry_points`, which runs this source either compiled
+ahead of time into an extension module (no numba in the process that runs it) or by
+numba's JIT. Their argument types are fixed by :data:`railseat.kernel.SIGNATURES`.
 """
 
 import numba
