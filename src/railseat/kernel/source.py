@@ -544,8 +544,12 @@ def _run_chunk(
                     for k in range(k0, k1):
                         dj -= Phi[j, k] * p[k]
                     if dj > 0:
-                        Pj = (dj / Gc[j]) ** 1.5
-                        dP = 1.5 * np.sqrt(dj) / Gc[j] ** 1.5
+                        # Hertz: P = (δ/G)^{3/2}, dP/dδ = 1.5 (δ/G)^{1/2} / G, by one square
+                        # root instead of two powers (24 wheels × 3 iterations a step)
+                        r = dj / Gc[j]
+                        sq = np.sqrt(r)
+                        Pj = r * sq
+                        dP = 1.5 * sq / Gc[j]
                     else:
                         Pj = 0.0
                         dP = 0.0
