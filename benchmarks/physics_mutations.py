@@ -94,7 +94,7 @@ MUTATIONS = {
         "rhs[p_prev_dofs[j, q]] -= 0.0 * alpha * p[j] * p_prev_N[j, q]",
         "the −αF_n term of the contact force dropped"),
     "hertz_exponent": (
-        "src/railseat/kernel/source.py", "Pj = (dj / Gc[j]) ** 1.5", "Pj = (dj / Gc[j]) ** 1.4",
+        "src/railseat/kernel/source.py", "Pj = r * sq", "Pj = r ** 1.4",
         "Hertz exponent 1.4 in the kernel"),
     "hertz_constant": (
         "src/railseat/contact.py", "return 4.57 * wheel_radius**-0.149 * 1e-8",
