@@ -265,3 +265,23 @@ def test_a_damaged_compiled_module_is_built_again(tmp_path, fresh_kernel):
         kernel.entry_points()
     fresh_kernel.setenv("RAILSEAT_KERNEL", "auto")
     assert kernel.entry_points().kind == "jit"
+
+
+@pytest.mark.parametrize("n,bw", [(24, 3), (24, 7), (5, 4)])
+def test_the_contact_jacobians_banded_solve_equals_a_dense_solve(n, bw, rng):
+    """The contact Newton's solve (kernel.source._band_lu_solve, no pivoting, the band
+    only) on J = I + diag(P′) Φ with Φ symmetric positive semi-definite and banded (wheels
+    couple with their neighbours) and some P′ = 0 (wheels off the rail): the solution of a
+    dense solve, to 1e-12."""
+    from railseat.kernel import source
+
+    G = rng.standard_normal((n, n)) * (np.abs(np.subtract.outer(range(n), range(n))) <= bw // 2)
+    Phi = G @ G.T  # PSD, band ≤ bw
+    dP = rng.uniform(0.0, 50.0, n)
+    dP[::5] = 0.0
+    J = np.eye(n) + dP[:, None] * Phi
+    b = rng.standard_normal(n)
+    expect = np.linalg.solve(J, b)
+    x = np.zeros(n)
+    source._band_lu_solve.py_func(J.copy(), b.copy(), x, bw)
+    np.testing.assert_allclose(x, expect, rtol=0, atol=1e-12 * np.abs(expect).max())
