@@ -325,7 +325,9 @@ def _write_arrays(ds: ArrayDataset, path: Path) -> None:
     dimension a dimension scale with its id (``_Netcdf4Dimid``, in order of first use, data
     variables first) — its coordinate variable, or a placeholder dataset named as netCDF-C
     names one; every other variable attached to its dimensions' scales, with the ids of
-    its dimensions (``_Netcdf4Coordinates``) and of its first (``_Netcdf4Dimid``).
+    its dimensions (``_Netcdf4Coordinates``). (h5netcdf < 1.9 also gave each of those the
+    id of its first dimension as ``_Netcdf4Dimid``; 1.9 no longer does, and netCDF-C reads
+    either file the same: railseat requires h5netcdf ≥ 1.9 and writes its layout.)
     Written by hand because xarray costs the import this function exists to avoid, and
     h5netcdf (0.5's way) spent ≈ 60 ms of Python on a result's fourteen variables."""
     import h5py
@@ -386,8 +388,6 @@ def _write_arrays(ds: ArrayDataset, path: Path) -> None:
                     v.dims[k].attach_scale(scales[d])
             if dims:
                 v.attrs["_Netcdf4Coordinates"] = np.array([dimid[d] for d in dims], np.int32)
-                if dims != (name,):
-                    v.attrs["_Netcdf4Dimid"] = dimid[dims[0]]
             if "fillvalue" in kw:
                 v.attrs["_FillValue"] = np.atleast_1d(data.dtype.type(np.nan))
             for k, val in attrs.items():
