@@ -201,25 +201,27 @@ def test_shape_functions_give_exact_cantilever_deflection(xi):
     assert w[0] == pytest.approx(s**2 * (3 * L - s) / (6 * EI) + s / kGA, rel=1e-12)
 
 
-def test_coo_matrix_is_the_sparse_matrix_of_its_triplets(rng):
+@pytest.mark.parametrize("n, m, reach", [(9, 60, 9), (400, 3000, 6), (3000, 300, 3000)])
+def test_coo_matrix_is_the_sparse_matrix_of_its_triplets(rng, n, m, reach):
     """track.CooMatrix (the track's K, C, M without scipy.sparse): duplicates summed and
-    exact zeros dropped as scipy does; products, sums, indexing and dense form equal to
-    scipy's matrix of the same triplets."""
+    exact zeros dropped as scipy does, entries in row-major order; products, sums, indexing
+    and dense form equal to scipy's matrix of the same triplets. Banded triplets (summed in
+    the band) and scattered ones (summed by sorting their keys: the last case) alike."""
     import scipy.sparse as sp
 
     from railseat.track import CooMatrix
 
-    n = 9
-    r = rng.integers(0, n - 1, 60)  # row n − 1 only for the duplicates below
-    c = rng.integers(0, n, 60)
-    v = rng.standard_normal(60)
+    r = rng.integers(0, n - 1, m)  # row n − 1 only for the duplicates below
+    c = np.clip(r + rng.integers(-reach, reach + 1, m), 0, n - 1)
+    v = rng.standard_normal(m)
     v[:5] = 0.0
-    r[10:14], c[10:14], v[10:14] = n - 1, 4, [1.0, -1.0, 2.0, -2.0]  # duplicates, sum 0
+    r[10:14], c[10:14], v[10:14] = n - 1, n - 3, [1.0, -1.0, 2.0, -2.0]  # duplicates, sum 0
     A = CooMatrix.from_triplets(r, c, v, (n, n))
     S = sp.coo_matrix((v, (r, c)), shape=(n, n)).tocsr()
     S.sum_duplicates()
     S.eliminate_zeros()
     assert A.nnz == S.nnz and not np.any(A.row == n - 1)
+    assert np.all(np.diff(A.row * n + A.col) > 0)
     np.testing.assert_array_equal(A.toarray(), S.toarray())
     x, X = rng.standard_normal(n), rng.standard_normal((n, 3))
     np.testing.assert_allclose(A @ x, S @ x, rtol=1e-14, atol=1e-14)

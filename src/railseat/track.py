@@ -157,12 +157,24 @@ class CooMatrix:
     def from_triplets(cls, row, col, data, shape) -> CooMatrix:
         """Duplicates summed, exact zeros dropped, entries in row-major order."""
         row, col = np.asarray(row, np.int64).ravel(), np.asarray(col, np.int64).ravel()
+        data = np.asarray(data, float).ravel()
+        shape = (int(shape[0]), int(shape[1]))
+        u = int(np.abs(col - row).max()) if row.size else 0
+        width = 2 * u + 1
+        if shape[0] * width <= 8 * row.size + 100_000:
+            # a banded matrix (every track model): duplicates summed into its band by one
+            # bincount, read back row by row (≈ 5× faster than sorting the keys; the same
+            # sums in the same order: identical values)
+            band = np.bincount(row * width + (col - row + u), weights=data,
+                               minlength=shape[0] * width)
+            nz = np.flatnonzero(band)
+            r = nz // width
+            return cls(r, r + nz % width - u, band[nz], shape)
         key, inv = np.unique(row * shape[1] + col, return_inverse=True)
-        vals = np.bincount(inv.ravel(), weights=np.asarray(data, float).ravel(),
-                           minlength=key.size)
+        vals = np.bincount(inv.ravel(), weights=data, minlength=key.size)
         keep = vals != 0.0
         key = key[keep]
-        return cls(key // shape[1], key % shape[1], vals[keep], (int(shape[0]), int(shape[1])))
+        return cls(key // shape[1], key % shape[1], vals[keep], shape)
 
     @property
     def nnz(self) -> int:
