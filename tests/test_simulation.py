@@ -307,6 +307,50 @@ def test_influence_windows_from_periodicity_equal_exact_solves(track):
     assert per["translated"] and per["solved_columns"] < rail.size / 2
 
 
+@pytest.mark.parametrize("track, vehicle", [("shijiazhuang-line1-monolithic", "a-type-1car"),
+                                            ("metro-floating-slab", "a-type-6car")])
+def test_a_moving_window_solves_only_the_columns_its_wheels_read(track, vehicle):
+    """In a moving window the wheels stay ``extent`` from the model's ends, so the influence
+    columns there are not solved: those the wheels can reach equal one exact solve per rail
+    DOF; of the others, those near the ends are NaN (a wheel that read one would make the
+    run diverge, never give a wrong answer), the rest translates like every interior one —
+    and every element a wheel is on, step by step through a whole run, has its DOFs among
+    those reached."""
+    from railseat import solver as S
+    from railseat.simulation import prepare_run
+
+    cfg = RunConfig(track=track, vehicle=vehicle, irregularity=())
+    pr = prepare_run(cfg)
+    sysm = pr.system
+    assert sysm.window is not None
+    env = (*S.envelope_arrays(sysm.ab), *sysm._blocks)
+    n, rail = sysm.ab.shape[1], sysm.perm_inv[:sysm.n_rail_dof]
+    exact, row0, W0 = S._influence_windows(env, rail, n, period=None)
+    assert W0 == sysm.W
+    needed = S._reachable_rail_dofs(pr.model, sysm.x_wheel0, sysm.window)
+    assert 0.2 * rail.size < needed.sum() < 0.8 * rail.size
+    got, ref = sysm.Xw[sysm.Xrow], exact[row0]
+    np.testing.assert_allclose(got[needed], ref[needed], rtol=0, atol=1e-12 * np.abs(ref).max())
+    unread = np.isnan(got).all(axis=1)
+    assert not np.isnan(got[~unread]).any() and not unread[needed].any()
+    assert unread.sum() > 0.1 * rail.size  # the ends' columns, not solved
+    rest = ~needed & ~unread
+    np.testing.assert_allclose(got[rest], ref[rest], rtol=0, atol=1e-12 * np.abs(ref).max())
+    # the wheels' elements through the run, one step at a time (the window's left end read
+    # after each step)
+    nw, m = sysm.x_wheel0.size, pr.stored.size
+    out = {"F": np.zeros((1, m)), "P": np.zeros((1, nw)), "wr": np.zeros((1, m)),
+           "zv": np.zeros((1, sysm.u_v.size)), "eta": np.zeros((1, nw))}
+    lo, hi = np.inf, -np.inf
+    for step in range(1, pr.n_steps + 1):
+        sysm.run(1, 1, out, 0)
+        x = sysm.x_wheel0 + sysm.speed * step * sysm.dt - sysm.window_offset
+        lo, hi = min(lo, x.min()), max(hi, x.max())
+    assert sysm.window_shifts > 2
+    e = np.floor((np.array([lo, hi]) - sysm.rail_x0) / sysm.L).astype(int)
+    assert needed[2 * e[0]] and needed[2 * e[1] + 3]
+
+
 def test_runs_that_share_a_seed_share_their_drawn_profile():
     """run_profile draws a spectral profile once per (spectra, period, grid, seed) in a
     process (a study's runs share their seed): the profile is the one generate_profile

@@ -237,7 +237,7 @@ def envelope_arrays(ab: np.ndarray):
 WINDOW_TOL = 1e-13
 
 def _influence_windows(solve, rail_perm, n, period: int | None = None,
-                       stats: dict | None = None):
+                       stats: dict | None = None, needed: np.ndarray | None = None):
     """Columns of S⁻¹ for every rail DOF, truncated to a window of ±W permuted indices.
 
     ``solve``: the arrays of S's factor the kernel's ``fill_windows`` takes (those of
@@ -259,6 +259,12 @@ def _influence_windows(solve, rail_perm, n, period: int | None = None,
     more than 1e-11 of a column's largest entry. ``stats``, if given, receives
     ``solved_columns`` (the columns solved for the last, accepted window) and
     ``translated`` (whether the periodic shortcut was taken).
+
+    ``needed``: a mask of the rail DOFs whose columns the run can read (those a wheel's
+    element can reach; default all). The others near the ends are not solved: they share
+    a row of NaN, so that a wheel reading one (which the caller's bound rules out) would
+    make the run diverge, never go on with a wrong column. (A moving window's wheels stay
+    ``extent`` from its ends: its end columns, half of one car's, are never read.)
     """
     # first guess from the decay of a few interior columns (the track is nearly periodic)
     mid = rail_perm.size // 2
@@ -271,7 +277,8 @@ def _influence_windows(solve, rail_perm, n, period: int | None = None,
         radius = max(radius, int(np.max(np.abs(big - n))))
     W = min(int(1.2 * radius) + 4, n)
     while True:
-        Xw, row, worst, solved, translated = _fill_periodic(solve, rail_perm, n, W, period)
+        Xw, row, worst, solved, translated = _fill_periodic(solve, rail_perm, n, W, period,
+                                                            needed)
         if worst <= WINDOW_TOL or 2 * W + 1 >= n:
             if stats is not None:
                 stats.update(solved_columns=solved, translated=translated)
@@ -279,17 +286,17 @@ def _influence_windows(solve, rail_perm, n, period: int | None = None,
         W = int(W * 1.5)
 
 
-def _fill_periodic(solve, rail_perm, n, W, period):
+def _fill_periodic(solve, rail_perm, n, W, period, needed=None):
     """The windows (see :func:`_influence_windows`): (table, row of each rail DOF, the
     largest dropped entry, the number of columns solved, whether the periodic translation
     was used)."""
     perm = rail_perm.astype(np.int64)
     nr = perm.size
     q = period or 0
+    needed = np.ones(nr, bool) if needed is None else np.asarray(needed, bool)
 
     def solve_all():
-        Xw = np.zeros((nr, 2 * W + 1))
-        return Xw, np.arange(nr, dtype=np.int64), _fill_windows(*solve, perm, W, Xw), nr, False
+        return _solve_listed(solve, perm, W, np.flatnonzero(needed), nr)
 
     if q <= 0 or nr < 4 * q:
         return solve_all()
@@ -300,8 +307,9 @@ def _fill_periodic(solve, rail_perm, n, W, period):
     interior = (perm >= margin) & (perm <= n - 1 - margin)
     if not shift_ok or not interior[c0:c0 + q].all():
         return solve_all()
-    exact = np.flatnonzero(~interior)  # near the ends: solved
-    Xw = np.zeros((q + exact.size, 2 * W + 1))
+    exact = np.flatnonzero(~interior & needed)  # near the ends: solved
+    unread = ~interior & ~needed
+    Xw = np.zeros((q + exact.size + 1, 2 * W + 1))
     worst = _fill_windows(*solve, perm[c0:c0 + q], W, Xw[:q])
     c = np.flatnonzero(interior)
     row = np.empty(nr, dtype=np.int64)
@@ -309,8 +317,10 @@ def _fill_periodic(solve, rail_perm, n, W, period):
     if exact.size:
         sub = np.zeros((exact.size, 2 * W + 1))
         worst = max(worst, _fill_windows(*solve, perm[exact], W, sub))
-        Xw[q:] = sub
+        Xw[q:-1] = sub
         row[exact] = q + np.arange(exact.size)
+    Xw[-1] = np.nan  # the columns no wheel reads
+    row[unread] = Xw.shape[0] - 1
     # check the translation on a few interior columns away from the reference period
     check = c[np.linspace(0, c.size - 1, 4).astype(int)]
     test = np.zeros((check.size, 2 * W + 1))
@@ -319,6 +329,19 @@ def _fill_periodic(solve, rail_perm, n, W, period):
     if np.any(np.abs(test - Xw[row[check]]) > 1e-11 * scale):
         return solve_all()
     return Xw, row, worst, q + exact.size + check.size, True
+
+
+def _solve_listed(solve, perm, W, listed, nr):
+    """Every listed rail DOF's column solved, one row each; the others (if any) share a
+    last row of NaN (see :func:`_influence_windows`): (table, row, worst, solved, False)."""
+    Xw = np.zeros((listed.size + 1, 2 * W + 1))
+    worst = _fill_windows(*solve, perm[listed], W, Xw[:-1])
+    Xw[-1] = np.nan
+    row = np.full(nr, listed.size, dtype=np.int64)
+    row[listed] = np.arange(listed.size)
+    if listed.size == nr:
+        Xw = Xw[:-1]
+    return Xw, row, worst, listed.size, False
 
 
 @dataclass(frozen=True)
@@ -388,6 +411,24 @@ def shift_maps(track_model, perm_inv, bays: int) -> tuple[np.ndarray, np.ndarray
     ok = src >= 0
     dst[src[ok]] = np.flatnonzero(ok)
     return src, dst
+
+
+def _reachable_rail_dofs(track_model, x_wheel0, window: MovingWindow | None):
+    """Mask of the rail DOFs whose elements a wheel can be on (None: all, as on a model
+    of the whole track, where a run may go on to its end). In a moving window the rear
+    wheel stays between trigger − period (where a move puts it back) and trigger (or its
+    place at t = 0, if outside), the others at their offsets from it; a bay's margin each
+    side (a step moves a wheel by far less)."""
+    if window is None:
+        return None
+    x0 = np.asarray(x_wheel0, float) - window.start  # in the model
+    rear = x0.min()
+    pad = track_model.track.fastening.spacing + track_model.element_length
+    lo = min(rear, window.trigger - window.period) - pad
+    hi = max(rear, window.trigger) + (x0.max() - rear) + pad
+    x = track_model.rail_x
+    node = (x >= lo) & (x <= hi)
+    return np.repeat(node, 2)  # w and θ of each rail node
 
 
 @dataclass
@@ -475,8 +516,10 @@ class CoupledSystem:
         env = envelope_arrays(ab)
         blocks = block_tridiagonal_factor(Sab)
         Xw, Xrow, W = _influence_windows((*env, *blocks), perm_inv[:n_rail], n,
-                                   period=2 * track_model.elements_per_bay
-                                   * track_model.period_bays)
+                                         period=2 * track_model.elements_per_bay
+                                         * track_model.period_bays,
+                                         needed=_reachable_rail_dofs(track_model, x_wheel0,
+                                                                     window))
         moving = isinstance(vehicle, MovingLoads)
         if moving:
             z0 = np.zeros((0, 0))
