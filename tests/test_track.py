@@ -205,8 +205,8 @@ def test_shape_functions_give_exact_cantilever_deflection(xi):
 def test_coo_matrix_is_the_sparse_matrix_of_its_triplets(rng, n, m, reach):
     """track.CooMatrix (the track's K, C, M without scipy.sparse): duplicates summed and
     exact zeros dropped as scipy does, entries in row-major order; products, sums, indexing
-    and dense form equal to scipy's matrix of the same triplets. Banded triplets (summed in
-    the band) and scattered ones (summed by sorting their keys: the last case) alike."""
+    and dense form equal to scipy's matrix of the same triplets (narrow and wide bands,
+    few and many duplicates); several matrices on one set of coordinates each as alone."""
     import scipy.sparse as sp
 
     from railseat.track import CooMatrix
@@ -222,6 +222,12 @@ def test_coo_matrix_is_the_sparse_matrix_of_its_triplets(rng, n, m, reach):
     S.eliminate_zeros()
     assert A.nnz == S.nnz and not np.any(A.row == n - 1)
     assert np.all(np.diff(A.row * n + A.col) > 0)
+    # several matrices on the same coordinates at once: each as it is alone
+    w = rng.standard_normal(m)
+    for X, d in zip(CooMatrix.from_shared_triplets(r, c, [v, w], (n, n)), (v, w), strict=True):
+        Y = CooMatrix.from_triplets(r, c, d, (n, n))
+        for part in ("row", "col", "data"):
+            np.testing.assert_array_equal(getattr(X, part), getattr(Y, part))
     np.testing.assert_array_equal(A.toarray(), S.toarray())
     x, X = rng.standard_normal(n), rng.standard_normal((n, 3))
     np.testing.assert_allclose(A @ x, S @ x, rtol=1e-14, atol=1e-14)

@@ -156,25 +156,25 @@ class CooMatrix:
     @classmethod
     def from_triplets(cls, row, col, data, shape) -> CooMatrix:
         """Duplicates summed, exact zeros dropped, entries in row-major order."""
+        return cls.from_shared_triplets(row, col, [data], shape)[0]
+
+    @classmethod
+    def from_shared_triplets(cls, row, col, datas, shape) -> list[CooMatrix]:
+        """One matrix per array of ``datas`` on the same coordinates (a model's K, C and M
+        from one assembly), each as :meth:`from_triplets` gives it: the coordinates'
+        duplicates are found once for all of them."""
         row, col = np.asarray(row, np.int64).ravel(), np.asarray(col, np.int64).ravel()
-        data = np.asarray(data, float).ravel()
+        datas = [np.asarray(d, float).ravel() for d in datas]
         shape = (int(shape[0]), int(shape[1]))
-        u = int(np.abs(col - row).max()) if row.size else 0
-        width = 2 * u + 1
-        if shape[0] * width <= 8 * row.size + 100_000:
-            # a banded matrix (every track model): duplicates summed into its band by one
-            # bincount, read back row by row (≈ 5× faster than sorting the keys; the same
-            # sums in the same order: identical values)
-            band = np.bincount(row * width + (col - row + u), weights=data,
-                               minlength=shape[0] * width)
-            nz = np.flatnonzero(band)
-            r = nz // width
-            return cls(r, r + nz % width - u, band[nz], shape)
         key, inv = np.unique(row * shape[1] + col, return_inverse=True)
-        vals = np.bincount(inv.ravel(), weights=data, minlength=key.size)
-        keep = vals != 0.0
-        key = key[keep]
-        return cls(key // shape[1], key % shape[1], vals[keep], shape)
+        inv = inv.ravel()
+        out = []
+        for data in datas:
+            vals = np.bincount(inv, weights=data, minlength=key.size)
+            keep = vals != 0.0
+            k = key[keep]
+            out.append(cls(k // shape[1], k % shape[1], vals[keep], shape))
+        return out
 
     @property
     def nnz(self) -> int:
@@ -558,8 +558,8 @@ def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = N
     rows, cols, kvals, cvals, mvals = (list(t) for t in zip(*triplets, strict=True))
     R, Cc = np.concatenate(rows), np.concatenate(cols)
     shape = (n_dof, n_dof)
-    K, M, C = (CooMatrix.from_triplets(R, Cc, np.concatenate(v), shape)
-               for v in (kvals, mvals, cvals))
+    K, M, C = CooMatrix.from_shared_triplets(
+        R, Cc, [np.concatenate(v) for v in (kvals, mvals, cvals)], shape)
     return TrackModel(
         track=track, n_bays=int(n_bays), elements_per_bay=int(epb),
         rail_x=np.linspace(0.0, n_bays * a, n_rail_nodes), fastening_x=a * np.arange(n_bays + 1),
