@@ -55,7 +55,7 @@ def test_variance_equals_integral_of_psd():
     fk = np.arange(n // 2) / (n * dx)
     rect = np.sum(c.spectrum_object().psd_f(fk)) / (n * dx)  # Σ S_f Δf, Δf = 1/L
     # each line carries the integral of S over its bin: the mean square of the sample is
-    # the band integral ∫S df (log-grid trapezoid, 1e-6), and close to the rectangle sum
+    # the band integral ∫S df (Gauss–Legendre, to rounding), and close to the rectangle sum
     # (which errs by ~Δf/f_low ≈ 0.5 % on this ∝ f⁻⁴ spectrum)
     band = c.spectrum_object().variance()
     assert np.mean(prof.z ** 2) == pytest.approx(band, rel=1e-4)
@@ -172,27 +172,84 @@ def test_fft_length_is_scipys_next_fast_len():
         assert _next_5_smooth(int(t)) == next_fast_len(int(t), real=True), t
 
 
-def test_equal_components_share_one_band_integral():
-    """The band integral of a spectrum is computed once for equal components (every run of
-    a study draws from the same spectra); what it gives is what a fresh computation gives
-    (the trapezoid of S_f on the log grid), and no caller can change the cached arrays."""
+def test_equal_components_share_one_spectrum():
+    """Equal components give one Spectrum object (every run of a study draws from the same
+    spectra), different ones their own."""
     a = _comp(spectrum="fra", track_class=6)
     b = _comp(spectrum="fra", track_class=6)
     assert a is not b and a.spectrum_object() is b.spectrum_object()
     assert a.spectrum_object() is not _comp(spectrum="fra", track_class=5).spectrum_object()
-    spec = a.spectrum_object()
-    fg = np.geomspace(1 / spec.wavelength_max, 1 / spec.wavelength_min, 200001)
-    assert spec.variance() == float(np.trapezoid(spec.psd_f_fn(fg), fg))
-    f = np.arange(1, 400) / 2048.0
-    first = spec.bin_variances(f, 1 / 2048.0)
-    S = spec.psd_f_fn(fg)
-    cum = np.concatenate([[0.0], np.cumsum(0.5 * (S[1:] + S[:-1]) * np.diff(fg))])
-    expect = (np.interp(f + 1 / 4096.0, fg, cum, left=0.0, right=cum[-1])
-              - np.interp(f - 1 / 4096.0, fg, cum, left=0.0, right=cum[-1]))
-    np.testing.assert_array_equal(first, expect)
-    first[:] = 0.0  # the caller's copy, not the cache
-    np.testing.assert_array_equal(spec.bin_variances(f, 1 / 2048.0), expect)
-    from railseat.irregularity import _band_table
 
+
+def _fra_antiderivative(f, A_v):
+    """∫ S_f df in closed form for the FRA spectrum: S_f df = 1e-4·S_Ω dΩ (Ω = 2πf) with
+    S_Ω = k A_v Ω_c²/(Ω²(Ω² + Ω_c²)) = k A_v (1/Ω² − 1/(Ω² + Ω_c²)), whose antiderivative is
+    k A_v (−1/Ω − arctan(Ω/Ω_c)/Ω_c) [m²]."""
+    w, wc = 2 * np.pi * np.asarray(f, float), 0.8245
+    return 1e-4 * 0.25 * A_v * (-1 / w - np.arctan(w / wc) / wc)
+
+
+def _china_antiderivative(f):
+    """∫ S_f df in closed form for TB/T 3352's piecewise power law S = A/fⁿ [mm²·m]:
+    A f^(1−n)/(1−n) on each segment, made continuous across the breaks [m²]."""
+    brk = (0.0187, 0.0474, 0.1533)
+    A = (1.0544e-5, 3.5588e-3, 1.9784e-2, 3.9488e-4)
+    n = (3.3891, 1.9271, 1.3643, 3.4516)
+
+    def seg(k, x):
+        return 1e-6 * A[k] * x ** (1 - n[k]) / (1 - n[k])
+
+    def F(x):
+        k = int(np.searchsorted(brk, x))
+        total = seg(k, x)
+        for j in range(k):  # every break below x: the jump between the two segments' forms
+            total += seg(j, brk[j]) - seg(j + 1, brk[j])
+        return total
+
+    return np.array([F(x) for x in np.atleast_1d(f)])
+
+
+@pytest.mark.parametrize("case", ["fra", "sato", "china"])
+def test_bin_variances_are_the_closed_form_integrals(case):
+    """Each line's variance is the integral of S_f over its bin ∩ band, here against the
+    closed-form antiderivatives (FRA: partial fractions; Sato A/Ω³: −A/(2Ω²); China
+    ballastless: a power law per segment, the bins across its breaks included), on a coarse
+    grid (Δf/f up to 0.4 at the long-wave end) and at the band's edges; the whole band's
+    variance the same."""
+    if case == "fra":
+        c = _comp(spectrum="fra", track_class=6)
+        F = lambda f: _fra_antiderivative(f, 0.0339)  # noqa: E731
+    elif case == "sato":
+        c = _comp(spectrum="sato", A=4.15e-8, wavelength_min=0.1, wavelength_max=1.0)
+        F = lambda f: -4.15e-8 / (2 * (2 * np.pi * np.asarray(f)) ** 2)  # noqa: E731
+    else:
+        c = _comp(spectrum="china-ballastless")
+        F = _china_antiderivative
+    spec = c.spectrum_object()
+    f_lo, f_hi = 1 / spec.wavelength_max, 1 / spec.wavelength_min
+    L = 2.5 / f_lo  # Δf = 0.4 f_lo: a coarse grid on the steep long-wave end
+    df = 1 / L
+    f = np.arange(int(f_hi * L) + 3) * df
+    lo = np.clip(f - df / 2, f_lo, f_hi)
+    hi = np.clip(f + df / 2, f_lo, f_hi)
+    expect = F(hi) - F(lo)
+    got = spec.bin_variances(f, df)
+    assert np.all(got[hi <= lo] == 0.0) and np.all(got[hi > lo] > 0)
+    np.testing.assert_allclose(got, expect, rtol=1e-11, atol=1e-13 * expect.max())
+    band = F(np.array([f_hi]))[0] - F(np.array([f_lo]))[0]
+    assert spec.variance() == pytest.approx(band, rel=1e-12)
+    assert got.sum() == pytest.approx(band, rel=1e-12)
+
+
+def test_gauss_legendre_nodes_are_numpys():
+    """The band integrals' Gauss–Legendre rule (Golub–Welsch, to spare importing
+    numpy.polynomial) is numpy's leggauss to rounding, and integrates x¹⁴ exactly."""
+    from railseat.irregularity import GAUSS_NODES, _gauss_legendre
+
+    x, w = _gauss_legendre()
+    X, Wt = np.polynomial.legendre.leggauss(GAUSS_NODES)
+    np.testing.assert_allclose(x, X, atol=1e-14)
+    np.testing.assert_allclose(w, Wt, atol=1e-14)
+    assert np.sum(w * x ** 14) == pytest.approx(2 / 15, rel=1e-13)
     with pytest.raises(ValueError, match="read-only"):
-        _band_table(spec, 200001)[1][0] = 1.0
+        x[0] = 0.0

@@ -27,6 +27,7 @@ ballastless). Y. Sato, RTRI Quarterly Reports 18(3):22–27, 1977. M. Shinozuka,
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -170,14 +171,66 @@ class IrregularityComponent(StrictModel):
         return _spectrum_of(self)
 
 
+#: Gauss–Legendre nodes of each piece of a band integral: exact for polynomials of degree
+#: 15; on these smooth spectra a bin (or a log-spaced panel of the band) is integrated to
+#: rounding (tests/test_irregularity.py: closed forms of the FRA, Sato and China ballastless
+#: spectra, 1e-11 a bin). It replaces 0.7's cumulative trapezoid on 200 001 log-spaced
+#: points (errors up to 1e-6 of a bin, ≈ 40 ms a spectrum).
+GAUSS_NODES = 8
+#: Log-spaced panels of :meth:`Spectrum.variance` over the band (a ratio of 1.0104 in f a
+#: panel on the widest default band, FRA's 200 : 1: far finer than the nodes need).
+VARIANCE_PANELS = 512
+
+
+@functools.lru_cache(maxsize=1)
+def _gauss_legendre() -> tuple[np.ndarray, np.ndarray]:
+    """Nodes on [−1, 1] and weights of :data:`GAUSS_NODES`-point Gauss–Legendre, by the
+    Golub–Welsch eigenvalue problem of the Legendre recurrence (what
+    ``numpy.polynomial.legendre.leggauss`` returns to rounding, tests/test_irregularity.py,
+    without importing numpy.polynomial: 7 ms of a run's start-up)."""
+    k = np.arange(1, GAUSS_NODES)
+    off = k / np.sqrt(4.0 * k * k - 1.0)
+    x, vec = np.linalg.eigh(np.diag(off, 1) + np.diag(off, -1))
+    w = 2.0 * vec[0] ** 2
+    x.flags.writeable = False
+    w.flags.writeable = False
+    return x, w
+
+
+def _split_at(lo: np.ndarray, hi: np.ndarray, breaks) -> tuple[np.ndarray, np.ndarray,
+                                                                  np.ndarray]:
+    """Intervals [lo_k, hi_k] cut at the breaks inside them: (lo, hi, k of each piece)."""
+    if not breaks:
+        return lo, hi, np.arange(lo.size)
+    cuts = np.asarray(sorted(breaks), float)
+    inner = (cuts[None, :] > lo[:, None]) & (cuts[None, :] < hi[:, None])
+    n_pieces = 1 + inner.sum(axis=1)
+    owner = np.repeat(np.arange(lo.size), n_pieces)
+    edges_lo = np.empty(owner.size)
+    edges_hi = np.empty(owner.size)
+    start = np.concatenate([[0], np.cumsum(n_pieces)[:-1]])
+    for k in np.flatnonzero(n_pieces > 1):  # only the few intervals that hold a break
+        e = np.concatenate([[lo[k]], cuts[inner[k]], [hi[k]]])
+        edges_lo[start[k]:start[k] + e.size - 1] = e[:-1]
+        edges_hi[start[k]:start[k] + e.size - 1] = e[1:]
+    one = n_pieces == 1
+    edges_lo[start[one]] = lo[one]
+    edges_hi[start[one]] = hi[one]
+    return edges_lo, edges_hi, owner
+
+
 @dataclass(frozen=True)
 class Spectrum:
-    """A one-sided PSD as S_f(f) [m²/(cycle/m)] with a wavelength band."""
+    """A one-sided PSD as S_f(f) [m²/(cycle/m)] with a wavelength band.
+
+    ``breaks``: frequencies [cycle/m] where the PSD changes form (a piecewise spectrum's
+    breaks); integrals are cut there, so that each piece is smooth."""
 
     name: str
     psd_f_fn: object
     wavelength_min: float
     wavelength_max: float
+    breaks: tuple[float, ...] = ()
 
     def psd_f(self, f: ArrayLike) -> np.ndarray:
         """S_f(f) [m²/(cycle/m)], zero outside the band."""
@@ -187,61 +240,72 @@ class Spectrum:
         out[inside] = self.psd_f_fn(f[inside])
         return out
 
-    def variance(self, n: int = 200001) -> float:
-        """∫ S_f df over the band [m²] (log-spaced trapezoid)."""
-        return _band_table(self, n)[2]
+    def integrals(self, lo: ArrayLike, hi: ArrayLike) -> np.ndarray:
+        """∫ S_f df over [lo_k, hi_k] ∩ band for each k [m²] (f in cycle/m).
 
-    def bin_variances(self, f: np.ndarray, df: float, n: int = 200001) -> np.ndarray:
+        Gauss–Legendre with :data:`GAUSS_NODES` nodes on each interval, cut at the
+        spectrum's breaks (written here rather than scipy.integrate.quad_vec because the
+        intervals are thousands of tiny, smooth pieces: one vectorised evaluation of the
+        PSD at 8 nodes each, ≈ 1 ms for a run's lines, where an adaptive scheme would
+        evaluate per interval)."""
+        f_lo, f_hi = 1 / self.wavelength_max, 1 / self.wavelength_min
+        lo = np.maximum(np.asarray(lo, float), f_lo)
+        hi = np.minimum(np.asarray(hi, float), f_hi)
+        out = np.zeros(np.broadcast(lo, hi).shape)
+        lo, hi = np.broadcast_to(lo, out.shape).ravel(), np.broadcast_to(hi, out.shape).ravel()
+        keep = np.flatnonzero(hi > lo)
+        if keep.size == 0:
+            return out
+        a, b, owner = _split_at(lo[keep], hi[keep], self.breaks)
+        x, w = _gauss_legendre()
+        half = 0.5 * (b - a)
+        nodes = (0.5 * (a + b))[:, None] + half[:, None] * x
+        piece = half * (self.psd_f_fn(nodes) @ w)
+        flat = out.reshape(-1)
+        flat[keep] = np.bincount(owner, weights=piece, minlength=keep.size)
+        return out
+
+    def variance(self) -> float:
+        """∫ S_f df over the band [m²]: :meth:`integrals` on :data:`VARIANCE_PANELS`
+        log-spaced panels."""
+        edges = np.geomspace(1 / self.wavelength_max, 1 / self.wavelength_min,
+                             VARIANCE_PANELS + 1)
+        return float(np.sum(self.integrals(edges[:-1], edges[1:])))
+
+    def bin_variances(self, f: np.ndarray, df: float) -> np.ndarray:
         """∫ S_f over [f_k − Δf/2, f_k + Δf/2] ∩ band for each line f_k [m²].
 
         The lines of a spectral representation carry these, so that the variance of a
         sample is the band integral exactly, however coarse the frequency grid (the
         rectangle rule S(f_k)·Δf errs by ~Δf/f_low on the steep long-wave end).
         """
-        fg, cum, _ = _band_table(self, n)
-        lo = np.interp(np.asarray(f) - df / 2, fg, cum, left=0.0, right=cum[-1])
-        hi = np.interp(np.asarray(f) + df / 2, fg, cum, left=0.0, right=cum[-1])
-        return hi - lo
+        f = np.asarray(f, float)
+        return self.integrals(f - df / 2, f + df / 2)
 
     @classmethod
     def from_component(cls, c: IrregularityComponent) -> Spectrum:
         lo, hi = c.band()
         s = c.scale
+        breaks: tuple[float, ...] = ()
         if c.spectrum == "fra":
             fn = lambda f: s * TWO_PI * 1e-4 * fra_vertical(TWO_PI * f, c.track_class)  # noqa: E731
         elif c.spectrum == "german":
             fn = lambda f: s * TWO_PI * german_vertical(TWO_PI * f, c.level)  # noqa: E731
         elif c.spectrum == "china-ballastless":
             fn = lambda f: s * 1e-6 * china_ballastless_vertical(f)  # noqa: E731
+            breaks = _CHINA_V[0]
         elif c.spectrum == "sato":
             fn = lambda f: s * TWO_PI * sato(TWO_PI * f, c.A)  # noqa: E731
         elif c.spectrum == "fitted7":
             fn = lambda f: s * 1e-6 * fitted7(f, c.coefficients)  # noqa: E731
         else:
             raise ValueError("a measured (csv) profile has no spectrum")
-        return cls(c.spectrum, fn, lo, hi)
+        return cls(c.spectrum, fn, lo, hi, breaks)
 
 
 @functools.lru_cache(maxsize=64)
 def _spectrum_of(c: IrregularityComponent) -> Spectrum:
     return Spectrum.from_component(c)
-
-
-@functools.lru_cache(maxsize=16)
-def _band_table(spec: Spectrum, n: int) -> tuple[np.ndarray, np.ndarray, float]:
-    """The band of ``spec`` on ``n`` log-spaced frequencies f [cycle/m], the cumulative
-    trapezoid integral of S_f there [m²], and the whole integral (np.trapezoid) [m²].
-
-    Computed once per spectrum (a few hundredths of a second; every run of a study draws
-    from the same spectra); read-only arrays, so that no caller can change the cache. An
-    entry holds ≈ 3 MB (two arrays of 200 001 values): 16 of them at most."""
-    fg = np.geomspace(1 / spec.wavelength_max, 1 / spec.wavelength_min, n)
-    S = spec.psd_f_fn(fg)
-    cum = np.concatenate([[0.0], np.cumsum(0.5 * (S[1:] + S[:-1]) * np.diff(fg))])
-    total = float(np.trapezoid(S, fg))
-    fg.flags.writeable = False
-    cum.flags.writeable = False
-    return fg, cum, total
 
 
 @dataclass(frozen=True)
@@ -424,8 +488,12 @@ def generate_profile(components: list[IrregularityComponent] | tuple, length: fl
                              "lower wavelength_max or lengthen the sample")
         rng = np.random.default_rng(child)
         phase = rng.uniform(0, TWO_PI, k.size)
-        amp = np.sqrt(2 * spec.bin_variances(f, 1 / L))
-        Y[: k.size] += amp * np.exp(1j * phase)
+        # the lines whose bins meet the band (the others carry nothing; every line's phase
+        # is drawn all the same, so that a band's phases do not depend on the others)
+        k_lo = max(0, math.floor(L / spec.wavelength_max - 0.5))
+        k_hi = min(k.size, math.ceil(L / spec.wavelength_min + 0.5) + 1)
+        var = spec.bin_variances(f[k_lo:k_hi], 1 / L)
+        Y[k_lo:k_hi] += np.sqrt(2 * var) * np.exp(1j * phase[k_lo:k_hi])
     Y[1: k.size] *= 0.5
     if np.any(Y):
         z += n * np.fft.irfft(Y, n)
