@@ -162,6 +162,27 @@ def test_static_reach_of_a_beam_on_a_winkler_foundation():
     assert static_reach(soft, 1e-5) == pytest.approx(2 * static_reach(t, 1e-5), rel=0.15)
 
 
+def test_static_reach_is_computed_once_for_equal_arguments(monkeypatch):
+    """A process's runs share a track's static reach (one model built and solved per track,
+    not per run); a track that differs in any parameter, another tolerance or mesh, gets
+    its own — never another track's stale reach."""
+    from railseat import track as T
+
+    calls = []
+    inner = T._static_reach
+    monkeypatch.setattr(T, "_static_reach", lambda *a: calls.append(a) or inner(*a))
+    monkeypatch.setattr(T, "_REACH_CACHE", {})
+    t = load_track()
+    first = static_reach(t, 1e-5)
+    assert static_reach(load_track(), 1e-5) == first and len(calls) == 1
+    soft = t.with_(fastening={"stiffness": t.fastening.stiffness / 16})
+    for args in ((soft, 1e-5), (t, 1e-4), (t, 1e-5, 2)):
+        assert static_reach(*args) == inner(*args, *((4,) if len(args) == 2 else ()),
+                                            "timoshenko")
+    assert len(calls) == 4
+    assert static_reach(soft, 1e-5) > first
+
+
 def test_absorbing_layer_damps_only_the_ends_and_leaves_statics_alone():
     t = load_track()
     m = build_track(t, n_bays=60)

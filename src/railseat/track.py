@@ -415,6 +415,13 @@ def track_dof_order(track_model) -> np.ndarray:
 STATIC_REACH_MAX_BAYS = 2000
 
 
+#: static_reach's results in this process, by (track as JSON, tol, elements, rail model):
+#: the runs of a study share a track, and each would build and solve the same 72 m model
+#: (≈ 5 ms of a one-car run's ≈ 25 ms set-up). At most _REACH_CACHE_SIZE entries.
+_REACH_CACHE: dict[tuple, float] = {}
+_REACH_CACHE_SIZE = 64
+
+
 def static_reach(track: Track, tol: float = 1e-5, elements_per_bay: int = 4,
                  rail_model: str = "timoshenko") -> float:
     """Distance [m] from a static point load beyond which the rail deflection and the rail
@@ -425,7 +432,17 @@ def static_reach(track: Track, tol: float = 1e-5, elements_per_bay: int = 4,
     how far along the track the load is felt, used to size a moving window of track
     (:func:`railseat.simulation.window_extent`). A track whose load is felt further is
     refused (ParameterError) rather than given a reach that the model's ends cut short.
+    Computed once per process for equal arguments (a track's parameters are frozen).
     """
+    key = (track.model_dump_json(), float(tol), int(elements_per_bay), rail_model)
+    if key not in _REACH_CACHE:
+        if len(_REACH_CACHE) >= _REACH_CACHE_SIZE:
+            _REACH_CACHE.clear()
+        _REACH_CACHE[key] = _static_reach(track, tol, elements_per_bay, rail_model)
+    return _REACH_CACHE[key]
+
+
+def _static_reach(track: Track, tol: float, elements_per_bay: int, rail_model: str) -> float:
     n_bays = 120
     a = track.fastening.spacing
     while n_bays <= STATIC_REACH_MAX_BAYS:
