@@ -649,6 +649,8 @@ def warm_up(xarray: bool = True) -> None:
     (a study worker's runs need no xarray)."""
     arrays = simulate_arrays(RunConfig(n_measured=1, margin=3.0, irregularity=(),
                                        moving_window=False))
+    import numpy.fft  # noqa: F401  (numpy loads it on first use: ≈ 5 ms of a first draw)
+
     if xarray:
         arrays.to_xarray()
 
