@@ -392,8 +392,9 @@ def test_railseat_simulate_never_imports_dask_array(tmp_path):
 def test_railseat_simulate_imports_no_xarray_scipy_or_numba(tmp_path):
     """`railseat simulate` writes its result without xarray and pandas, assembles and
     factorises without scipy (sparse or linalg) and runs the compiled kernel without numba
-    (together about 1.1 s of its start-up before 0.5); the file it writes is a complete
-    result (open_result)."""
+    (together about 1.1 s of its start-up before 0.5), and without numpy.ma (numpy 2.4's
+    np.unique and np.setdiff1d import it on their first call: ≈ 20 ms); the file it writes
+    is a complete result (open_result)."""
     from railseat import kernel
 
     kernel.entry_points()  # the compiled kernel, built here on a first run
@@ -406,9 +407,10 @@ def test_railseat_simulate_imports_no_xarray_scipy_or_numba(tmp_path):
         "    main()\n"
         "except SystemExit as e:\n"
         "    assert not e.code, e.code\n"
-        "print(*[m in sys.modules for m in ('xarray', 'pandas', 'scipy', 'numba')])\n")
+        "print(*[m in sys.modules for m in ('xarray', 'pandas', 'scipy', 'numba', "
+        "'numpy.ma')])\n")
     r = _fresh_process(code)
-    assert r.stdout.split()[-4:] == ["False"] * 4, r.stdout[-300:]
+    assert r.stdout.split()[-5:] == ["False"] * 5, r.stdout[-300:]
     from railseat.io import open_result
 
     ds = open_result(out)

@@ -653,8 +653,8 @@ def _floating_slab(track: Track, fx: np.ndarray, offset: int, add, fasten):
     # one segment, from its left end: nodes, the node under each fastening and isolator
     at_f = a * (0.5 + np.arange(n_per))
     at_i = iso.spacing * (0.5 + np.arange(n_iso))
-    nodes = np.unique(np.r_[0.0, at_f, at_i, slab.segment_length])
-    nodes = nodes[np.r_[True, np.diff(nodes) > 1e-9 * a]]
+    nodes = np.sort(np.r_[0.0, at_f, at_i, slab.segment_length])  # (np.unique imports np.ma)
+    nodes = nodes[np.r_[True, np.diff(nodes) > 1e-9 * a]]  # coincident ones once
     node_f = np.abs(nodes[None, :] - at_f[:, None]).argmin(axis=1)
     node_i = np.abs(nodes[None, :] - at_i[:, None]).argmin(axis=1)
     elems = [euler_element(EI, rhoA, float(L)) for L in np.diff(nodes)]

@@ -114,16 +114,24 @@ class VehicleModel:
         """Number of wheels on the rail."""
         return self.wheel_dofs.size
 
+    @property
+    def body_dofs(self) -> np.ndarray:
+        """The DOFs other than the wheels', in order (a mask, not np.setdiff1d: numpy 2.4's
+        imports numpy.ma on its first call, ≈ 20 ms of a `railseat simulate`)."""
+        free = np.ones(self.n_dof, dtype=bool)
+        free[self.wheel_dofs] = False
+        return np.flatnonzero(free)
+
     def static_wheel_loads(self) -> np.ndarray:
         """Static wheel–rail forces [N] (wheels held fixed; statically determinate)."""
-        f = np.setdiff1d(np.arange(self.n_dof), self.wheel_dofs)
+        f = self.body_dofs
         w = self.wheel_dofs
         zf = np.linalg.solve(self.K[np.ix_(f, f)], self.gravity_force[f])
         return self.gravity_force[w] - self.K[np.ix_(w, f)] @ zf
 
     def static_state(self, wheel_displacement: np.ndarray) -> np.ndarray:
         """Static DOFs given the wheel displacements [m] (bodies in equilibrium)."""
-        f = np.setdiff1d(np.arange(self.n_dof), self.wheel_dofs)
+        f = self.body_dofs
         w = self.wheel_dofs
         z = np.zeros(self.n_dof)
         z[w] = wheel_displacement
@@ -135,7 +143,7 @@ class VehicleModel:
         """Undamped natural frequencies with the wheels held fixed (rigid track) [Hz]."""
         import scipy.linalg as sla
 
-        f = np.setdiff1d(np.arange(self.n_dof), self.wheel_dofs)
+        f = self.body_dofs
         lam = sla.eigh(self.K[np.ix_(f, f)], self.M[np.ix_(f, f)], eigvals_only=True)
         return np.sqrt(np.clip(lam, 0, None)) / (2 * np.pi)
 
