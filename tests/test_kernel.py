@@ -285,3 +285,25 @@ def test_the_contact_jacobians_banded_solve_equals_a_dense_solve(n, bw, rng):
     x = np.zeros(n)
     source._band_lu_solve.py_func(J.copy(), b.copy(), x, bw)
     np.testing.assert_allclose(x, expect, rtol=0, atol=1e-12 * np.abs(expect).max())
+
+
+@pytest.mark.parametrize("n, doff", [(200, [0, 1, 2, 3, 4, 5, 9, 10, 11]), (30, [0, 2, 12]),
+                                     (13, [0, 1, 7, 12]), (5, [0, 3, 4]), (1, [0])])
+def test_band_matvec_is_the_dense_product(n, doff, rng):
+    """The kernel's K x + C y over stored diagonals (each diagonal's upper and lower terms in
+    one sweep, its rows split where one of them is missing) against the dense product, on
+    bands narrow and wide against the matrix — 2d > n included, where no row has both."""
+    from railseat.kernel.source import _band_matvec2
+
+    doff = np.array([d for d in doff if d < n], dtype=np.int64)
+    Kb, Cb = rng.standard_normal((2, doff.size, n))
+    K, C = np.zeros((n, n)), np.zeros((n, n))
+    for t, d in enumerate(doff):
+        i = np.arange(n - d)
+        for A, B in ((K, Kb), (C, Cb)):
+            A[i, i + d] = B[t, :n - d]
+            A[i + d, i] = B[t, :n - d]
+    x, y = rng.standard_normal((2, n))
+    out = np.full(n, np.nan)
+    _band_matvec2(Kb, Cb, doff, x, y, out)
+    np.testing.assert_allclose(out, K @ x + C @ y, rtol=0, atol=1e-13 * n)

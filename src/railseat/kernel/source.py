@@ -27,7 +27,12 @@ def _band_matvec2(Kb, Cb, doff, x, y, out):
     Diagonal by diagonal, so that every inner loop is a contiguous, branch-free sweep the
     compiler vectorises (about twice as fast as a CSR loop on these matrices, whose band is
     about a quarter full: the zeros cost less than the indirect indexing); diagonals that
-    are zero in both matrices (a slab track's 6–8 of 11) are not stored."""
+    are zero in both matrices (a slab track's 6–8 of 11) are not stored. A diagonal's upper
+    (K[i, i + d] x[i + d]) and lower (K[i − d, i] x[i − d]) terms are added to a row in one
+    sweep: out is read and written once a diagonal instead of twice, and the diagonal's
+    second read is d rows behind its first, in the first-level cache (one car ≈ 8.1 → 6.4 µs,
+    the 6-car train ≈ 22 → 16 µs, in isolation). The memory traffic, not the arithmetic, is
+    what this costs."""
     n = Kb.shape[1]
     for i in range(n):
         out[i] = Kb[0, i] * x[i] + Cb[0, i] * y[i]
@@ -38,11 +43,21 @@ def _band_matvec2(Kb, Cb, doff, x, y, out):
         d = doff[t]
         m = n - d
         kd, cd = Kb[t, :m], Cb[t, :m]
-        xd, yd, od = x[d:], y[d:], out[d:]
-        for i in range(m):
+        # rows 0 … d − 1: the upper term only
+        xd, yd = x[d:], y[d:]
+        for i in range(min(d, m)):
             out[i] += kd[i] * xd[i] + cd[i] * yd[i]
-        for i in range(m):
-            od[i] += kd[i] * x[i] + cd[i] * y[i]
+        # rows d … n − d − 1: both terms (j = i − d)
+        od = out[d:]
+        mid = m - d
+        if mid > 0:
+            ku, cu = kd[d:], cd[d:]
+            x2, y2 = x[2 * d:], y[2 * d:]
+            for j in range(mid):
+                od[j] += (ku[j] * x2[j] + cu[j] * y2[j]) + (kd[j] * x[j] + cd[j] * y[j])
+        # rows n − d … n − 1 (and every row ≥ d where 2d > n): the lower term only
+        for j in range(max(0, mid), m):
+            od[j] += kd[j] * x[j] + cd[j] * y[j]
 
 
 
