@@ -649,7 +649,9 @@ def warm_up(xarray: bool = True) -> None:
     (a study worker's runs need no xarray)."""
     arrays = simulate_arrays(RunConfig(n_measured=1, margin=3.0, irregularity=(),
                                        moving_window=False))
-    import numpy.fft  # noqa: F401  (numpy loads it on first use: ≈ 5 ms of a first draw)
+    # the modules of an irregularity's draw, which numpy loads on first use (≈ 5 and 15 ms)
+    import numpy.fft  # noqa: F401
+    import numpy.random  # noqa: F401
 
     if xarray:
         arrays.to_xarray()
