@@ -93,6 +93,11 @@ MUTATIONS = {
         "src/railseat/kernel/source.py", "rhs[p_prev_dofs[j, q]] -= alpha * p[j] * p_prev_N[j, q]",
         "rhs[p_prev_dofs[j, q]] -= 0.0 * alpha * p[j] * p_prev_N[j, q]",
         "the −αF_n term of the contact force dropped"),
+    "matvec_lower_term": (
+        "src/railseat/kernel/source.py",
+        "od[j] += (ku[j] * x2[j] + cu[j] * y2[j]) + (kd[j] * x[j] + cd[j] * y[j])",
+        "od[j] += (ku[j] * x2[j] + cu[j] * y2[j])",
+        "a diagonal's lower term left out of K·x + C·y"),
     "hertz_exponent": (
         "src/railseat/kernel/source.py", "Pj = r * sq", "Pj = r ** 1.4",
         "Hertz exponent 1.4 in the kernel"),
