@@ -173,3 +173,22 @@ def test_verification_fig4(tmp_path):
     st = static_lsr(load_track("bian2014-model-test"), [0.0])
     assert res["table"].iloc[3]["static"] == pytest.approx(st.ratio[0].max())
     assert (tmp_path / "verification_fig4.png").stat().st_size > 0
+
+
+def test_band_percentiles_are_numpys_nanpercentile_to_the_bit():
+    """The 5–95 % bands across fastenings: numpy's nanpercentile (linear method) computed
+    for all columns at once — the same values to the bit, on columns with and without
+    NaN, one number only, ties, and quantiles at and between the samples."""
+    from railseat.lsr.extract import _nan_percentiles
+
+    rng = np.random.default_rng(7)
+    for _ in range(100):
+        m, k = rng.integers(1, 40), rng.integers(1, 200)
+        C = np.round(rng.standard_normal((m, k)) * rng.uniform(0.1, 100), rng.integers(0, 3))
+        C[rng.random((m, k)) < rng.uniform(0, 0.7)] = np.nan
+        C = C[:, np.any(np.isfinite(C), axis=0)]
+        if C.shape[1] == 0:
+            continue
+        qs = (5, 95, 0, 50, 100, 37.5)
+        for q, got in zip(qs, _nan_percentiles(C, qs), strict=True):
+            np.testing.assert_array_equal(got, np.nanpercentile(C, q, axis=0))

@@ -177,9 +177,34 @@ def _bands(x, y, fid, grid, spacing_x):
     mean, p05, p95 = (np.full(grid.size, np.nan) for _ in range(3))
     have = np.any(np.isfinite(C), axis=0)  # grid points covered by at least one fastening
     mean[have] = np.nanmean(C[:, have], axis=0)
-    p05[have] = np.nanpercentile(C[:, have], 5, axis=0)
-    p95[have] = np.nanpercentile(C[:, have], 95, axis=0)
+    p05[have], p95[have] = _nan_percentiles(C[:, have], (5, 95))
     return mean, p05, p95
+
+
+def _nan_percentiles(C, qs):
+    """``np.nanpercentile(C, q, axis=0)`` for each q (its default "linear" method: Hyndman
+    & Fan's 7th), every column with at least one number. Written here because numpy
+    computes a column with a NaN by its own call (≈ 0.1 ms a column: a quarter of a study
+    run's LSR extraction), where this sorts once for all columns; the same arithmetic —
+    virtual index (n − 1)·q/100, its neighbours, numpy's two-sided linear interpolation —
+    so the same values to the bit (tests/test_extract.py)."""
+    S = np.sort(C, axis=0)  # NaN last
+    n = np.count_nonzero(~np.isnan(C), axis=0)
+    out = []
+    for q in qs:
+        v = (n - 1) * np.true_divide(q, 100)
+        lo = np.floor(v)
+        g = v - lo
+        lo = lo.astype(np.intp)
+        hi = np.minimum(lo + 1, n - 1)
+        a = np.take_along_axis(S, lo[None], 0)[0]
+        b = np.take_along_axis(S, hi[None], 0)[0]
+        d = b - a
+        r = a + d * g
+        upper = g >= 0.5  # numpy interpolates from the upper neighbour there
+        r[upper] = (b - d * (1 - g))[upper]
+        out.append(r)
+    return out
 
 
 def _fit(x, y, x_max):
