@@ -351,6 +351,32 @@ def test_a_moving_window_solves_only_the_columns_its_wheels_read(track, vehicle)
     assert needed[2 * e[0]] and needed[2 * e[1] + 3]
 
 
+def test_a_wheel_reading_an_unsolved_column_makes_the_run_diverge(monkeypatch):
+    """The columns a moving window does not solve share a row of NaN: were a wheel ever to
+    read one (every wheel pointed at it here), its contact forces are NaN from that step on
+    and the run stops with SimulationDiverged — it does not go on, or end, with wrong
+    forces."""
+    from railseat import solver as S
+    from railseat.simulation import prepare_run, simulate_arrays
+
+    real = S._influence_windows
+
+    def unsolved(*args, **kw):
+        Xw, row, W = real(*args, **kw)
+        return S._unread_row(Xw, row, np.ones(row.size, bool)), row, W
+
+    monkeypatch.setattr(S, "_influence_windows", unsolved)
+    cfg = RunConfig(n_measured=2, irregularity=())
+    pr = prepare_run(cfg)
+    m, nw = pr.stored.size, pr.offsets.size
+    out = {"F": np.zeros((1, m)), "P": np.zeros((1, nw)), "wr": np.zeros((1, m)),
+           "zv": np.zeros((1, pr.system.u_v.size)), "eta": np.zeros((1, nw))}
+    pr.system.run(1, 1, out, 0)
+    assert np.isnan(out["P"]).all()
+    with pytest.raises(S.SimulationDiverged):
+        simulate_arrays(cfg)
+
+
 def test_runs_that_share_a_seed_share_their_drawn_profile():
     """run_profile draws a spectral profile once per (spectra, period, grid, seed) in a
     process (a study's runs share their seed): the profile is the one generate_profile

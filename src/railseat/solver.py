@@ -308,19 +308,15 @@ def _fill_periodic(solve, rail_perm, n, W, period, needed=None):
     if not shift_ok or not interior[c0:c0 + q].all():
         return solve_all()
     exact = np.flatnonzero(~interior & needed)  # near the ends: solved
-    unread = ~interior & ~needed
-    Xw = np.zeros((q + exact.size + 1, 2 * W + 1))
+    Xw = np.zeros((q + exact.size, 2 * W + 1))
     worst = _fill_windows(*solve, perm[c0:c0 + q], W, Xw[:q])
     c = np.flatnonzero(interior)
     row = np.empty(nr, dtype=np.int64)
     row[c] = (c - c0) % q
     if exact.size:
-        sub = np.zeros((exact.size, 2 * W + 1))
-        worst = max(worst, _fill_windows(*solve, perm[exact], W, sub))
-        Xw[q:-1] = sub
+        worst = max(worst, _fill_windows(*solve, perm[exact], W, Xw[q:]))
         row[exact] = q + np.arange(exact.size)
-    Xw[-1] = np.nan  # the columns no wheel reads
-    row[unread] = Xw.shape[0] - 1
+    Xw = _unread_row(Xw, row, ~interior & ~needed)
     # check the translation on a few interior columns away from the reference period
     check = c[np.linspace(0, c.size - 1, 4).astype(int)]
     test = np.zeros((check.size, 2 * W + 1))
@@ -334,14 +330,22 @@ def _fill_periodic(solve, rail_perm, n, W, period, needed=None):
 def _solve_listed(solve, perm, W, listed, nr):
     """Every listed rail DOF's column solved, one row each; the others (if any) share a
     last row of NaN (see :func:`_influence_windows`): (table, row, worst, solved, False)."""
-    Xw = np.zeros((listed.size + 1, 2 * W + 1))
-    worst = _fill_windows(*solve, perm[listed], W, Xw[:-1])
-    Xw[-1] = np.nan
-    row = np.full(nr, listed.size, dtype=np.int64)
+    Xw = np.zeros((listed.size, 2 * W + 1))
+    worst = _fill_windows(*solve, perm[listed], W, Xw)
+    row = np.empty(nr, dtype=np.int64)
     row[listed] = np.arange(listed.size)
-    if listed.size == nr:
-        Xw = Xw[:-1]
-    return Xw, row, worst, listed.size, False
+    unread = np.ones(nr, bool)
+    unread[listed] = False
+    return _unread_row(Xw, row, unread), row, worst, listed.size, False
+
+
+def _unread_row(Xw, row, unread):
+    """The table with one row of NaN appended for the ``unread`` columns (``row`` set to it
+    there), or as it is where every column is read."""
+    if not unread.any():
+        return Xw
+    row[unread] = Xw.shape[0]
+    return np.vstack([Xw, np.full((1, Xw.shape[1]), np.nan)])
 
 
 @dataclass(frozen=True)
