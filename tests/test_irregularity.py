@@ -62,6 +62,24 @@ def test_variance_equals_integral_of_psd():
     assert rect == pytest.approx(band, rel=0.01)
 
 
+@pytest.mark.parametrize("comp", [{"spectrum": "fra", "track_class": 6},
+                                  {"spectrum": "sato", "A": 4.15e-8, "wavelength_min": 0.1,
+                                   "wavelength_max": 1.0},
+                                  {"spectrum": "china-ballastless"},
+                                  {"spectrum": "german", "level": "low"}])
+def test_a_sample_carries_every_line_of_the_band(comp):
+    """The draw evaluates only the lines whose bins meet the band: a one-component sample's
+    mean square over its period is the sum of every line's bin variance (Parseval for
+    z = Σ √(2σ_k²) cos(…) on the grid, to rounding), so no line at either edge of a band is
+    left out. (Two components' lines at one frequency add with their phases: not a sum.)"""
+    c = _comp(**comp)
+    prof = generate_profile([c], 1300.0, dx=0.01, seed=5)
+    n = prof.z.size
+    L = n * prof.dx
+    every = c.spectrum_object().bin_variances(np.arange(n // 2) / L, 1 / L).sum()
+    assert np.mean(prof.z ** 2) == pytest.approx(every, rel=1e-10)
+
+
 def test_fra_class6_rms():
     # REFERENCES.md §4.1 [D]: RMS over 1.524–304.8 m for class 6 = 6.3 mm
     spec = _comp(spectrum="fra", track_class=6).spectrum_object()

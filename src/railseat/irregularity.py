@@ -185,7 +185,10 @@ VARIANCE_PANELS = 512
 @functools.lru_cache(maxsize=1)
 def _gauss_legendre() -> tuple[np.ndarray, np.ndarray]:
     """Nodes on [−1, 1] and weights of :data:`GAUSS_NODES`-point Gauss–Legendre, by the
-    Golub–Welsch eigenvalue problem of the Legendre recurrence (what
+    Golub–Welsch eigenvalue problem of the Legendre recurrence (G. H. Golub, J. H. Welsch,
+    "Calculation of Gauss quadrature rules", Math. Comp. 23:221–230, 1969: the nodes are the
+    eigenvalues of the Jacobi matrix with off-diagonal k/√(4k² − 1), the weights 2·v₀²;
+    what
     ``numpy.polynomial.legendre.leggauss`` returns to rounding, tests/test_irregularity.py,
     without importing numpy.polynomial: 7 ms of a run's start-up)."""
     k = np.arange(1, GAUSS_NODES)
