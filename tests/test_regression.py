@@ -27,11 +27,48 @@ def test_eq7_reproduced_from_table5(paper, name):
 
 
 def test_ols_matches_normal_equations(paper):
-    # independent check of the statsmodels fit: solve the normal equations directly
+    # independent check of the least-squares fit: solve the normal equations directly
     s = paper["surfaces"]["A"]
     X = s.design.model_matrix()
     beta = np.linalg.solve(X.T @ X, X.T @ s.y)
     assert np.allclose(s.coefficients["coef"].to_numpy(), beta, atol=1e-12)
+
+
+@pytest.mark.parametrize("case", ["table5-A", "table5-B", "random"])
+def test_ols_statistics_match_statsmodels(paper, rng, case):
+    """The regression's statistics (written out to spare importing statsmodels) are
+    statsmodels' OLS: coefficients, standard errors, t, p, R², adjusted R², σ̂²; the
+    lack-of-fit p-value is scipy.stats' F survival function."""
+    import statsmodels.api as sm  # a dev dependency: the reference
+    from scipy import stats
+
+    from railseat.study.regression import ordinary_least_squares
+
+    if case == "random":
+        d = orthogonal_design([Factor("x1", "m", 8, 12), Factor("x2", "s", 0.5, 1.5),
+                               Factor("x3", "kg", 1, 3)], center_runs=3)
+        y = rng.normal(size=d.n_runs) + d.coded @ np.array([1.0, -2.0, 0.5])
+        s = fit_response_surface(d, y, "y")
+    else:
+        s = paper["surfaces"][case[-1]]
+    X, y = s.design.model_matrix(), s.y
+    ref = sm.OLS(y, X).fit()
+    ours = ordinary_least_squares(y, X)
+    for key, val in (("coef", ref.params), ("se", ref.bse), ("t", ref.tvalues),
+                     ("p", ref.pvalues)):
+        np.testing.assert_allclose(ours[key], val, rtol=1e-10, atol=1e-14, err_msg=key)
+        np.testing.assert_allclose(s.coefficients[key].to_numpy(), val, rtol=1e-10,
+                                   atol=1e-14, err_msg=key)
+    if case != "random":  # the pseudo-inverse formed as statsmodels forms it: same bits
+        np.testing.assert_array_equal(ours["coef"], ref.params)
+    assert ours["ssr"] == pytest.approx(ref.ssr, rel=1e-10)
+    assert ours["scale"] == pytest.approx(ref.scale, rel=1e-10)
+    assert s.r_squared == pytest.approx(ref.rsquared, rel=1e-12)
+    assert s.adj_r_squared == pytest.approx(ref.rsquared_adj, rel=1e-12)
+    assert s.residual_std == pytest.approx(np.sqrt(ref.scale), rel=1e-10)
+    lof = s.lack_of_fit
+    assert lof["p"] == pytest.approx(stats.f.sf(lof["F"], lof["df_lof"], lof["df_pe"]),
+                                     rel=1e-10)
 
 
 def test_lack_of_fit_with_replicated_centre(paper):

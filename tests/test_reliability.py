@@ -541,7 +541,7 @@ def test_an_array_dataset_is_written_as_xarray_writes_its_dataset(tmp_path):
 
 def test_a_study_worker_starts_without_the_regression_modules():
     """A study's pool worker unpickles its task from railseat.study.runner: that must not
-    import the package's regression (statsmodels, scipy.stats) and designs (about a second
+    import the package's regression (scipy.special) and designs (about a second
     of every worker's start-up); the package's names still resolve on use."""
     code = (
         "import sys\n"
@@ -559,6 +559,24 @@ def test_a_study_worker_starts_without_the_regression_modules():
 
     with pytest.raises(AttributeError, match="no attribute 'nonsense'"):
         st.nonsense  # noqa: B018
+
+
+def test_a_regression_imports_neither_statsmodels_nor_scipy_stats():
+    """The response surface's least squares and its p-values need numpy and scipy.special
+    only (statsmodels and scipy.stats: ≈ 1.2 s of a study's serial tail)."""
+    code = (
+        "import sys\n"
+        "import numpy as np\n"
+        "from railseat.study import Factor, fit_response_surface, orthogonal_design\n"
+        "d = orthogonal_design([Factor('x1', 'm', 8, 12), Factor('x2', 's', 0.5, 1.5)], "
+        "center_runs=2)\n"
+        "e = np.zeros(d.n_runs)\n"
+        "e[-1] = 0.1  # the two centre runs differ: a pure error, an F test\n"
+        "s = fit_response_surface(d, d.coded[:, 0] + d.coded[:, 1] ** 2 + e)\n"
+        "print(s.lack_of_fit['p'] > 0, *[m in sys.modules for m in ('scipy.stats', "
+        "'statsmodels')])\n")
+    r = _fresh_process(code)
+    assert r.stdout.split()[-3:] == ["True", "False", "False"], r.stdout + r.stderr
 
 
 def test_a_study_worker_runs_without_xarray_and_pandas(tmp_path):

@@ -43,7 +43,7 @@ def show_versions() -> dict[str, str]:
     out = {"railseat": __version__, "python": platform.python_version(),
            "platform": platform.platform()}
     for dist in ("numpy", "scipy", "numba", "pydantic", "xarray", "h5netcdf", "h5py", "pandas",
-                 "matplotlib", "statsmodels", "typer", "rich", "distributed"):
+                 "matplotlib", "typer", "rich", "distributed"):
         try:
             out[dist] = version(dist)
         except PackageNotFoundError:

@@ -3,6 +3,8 @@ every function takes ``ax=None`` (or makes its own figure) and returns the figur
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 
 import numpy as np
@@ -18,14 +20,89 @@ def _plt():
 
 
 def save(fig, path: str | Path, dpi: int = 150) -> Path:
-    """Write a figure atomically (temporary file, then rename) and close it."""
+    """Write a figure atomically (temporary file, then rename) and close it.
+
+    Inside :func:`saved_by` the figure is pickled and drawn and written by a worker of that
+    pool instead (the same PNG, byte for byte); the path is returned at once."""
     from railseat.io import atomic_write
 
     plt = _plt()
+    pending = _SAVER.get()
+    if pending is not None:
+        import pickle
+
+        try:
+            blob = pickle.dumps(fig)
+        finally:
+            plt.close(fig)
+        pending.submit(blob, Path(path), dpi)
+        return Path(path)
     try:
         return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight"))
     finally:
         plt.close(fig)
+
+
+def _save_pickled(blob: bytes, path: str, dpi: int) -> str:
+    """A worker's part of :func:`saved_by`: unpickle a figure, write it, close it."""
+    import pickle
+
+    _plt()  # the Agg backend before the figure is restored
+    fig = pickle.loads(blob)
+    return str(save(fig, path, dpi))
+
+
+#: the :class:`PoolSaving` of :func:`saved_by` while figures are saved by a pool
+_SAVER: ContextVar = ContextVar("railseat_figure_saver", default=None)
+
+
+class PoolSaving:
+    """The figures of one :func:`saved_by` block: ``queued`` (every path handed to the
+    pool, in order) and ``drawn_here`` (those no worker had started when the block ended,
+    drawn by the caller)."""
+
+    def __init__(self, executor):
+        self.executor = executor
+        self.queued: list[Path] = []
+        self.drawn_here: list[Path] = []
+        self._jobs: list = []
+
+    def submit(self, blob: bytes, path: Path, dpi: int) -> None:
+        self._jobs.append((self.executor.submit(_save_pickled, blob, str(path), dpi), blob,
+                           path, dpi))
+        self.queued.append(path)
+
+    def finish(self) -> None:
+        """Draw here what no worker has started (the last queued first), then wait for the
+        rest; the first error of a worker is raised."""
+        for future, blob, path, dpi in reversed(self._jobs):
+            if future.cancel():
+                _save_pickled(blob, str(path), dpi)
+                self.drawn_here.append(path)
+        for future, *_ in self._jobs:
+            if not future.cancelled():
+                future.result()
+
+
+@contextmanager
+def saved_by(executor):
+    """Within this context :func:`save` hands each figure to ``executor`` (a local process
+    pool: its workers must see the same file system) to draw and write, while the caller
+    goes on; on leaving, the figures no worker has started yet are drawn here (this process
+    would only wait otherwise), and every figure has been written (the first error is
+    raised). Yields the block's :class:`PoolSaving`. With ``executor=None`` figures are
+    saved here, as usual (and None is yielded). Drawing is most of a figure's cost
+    (0.1–0.5 s each at 150 dpi), pickling it a few milliseconds."""
+    if executor is None:
+        yield None
+        return
+    saving = PoolSaving(executor)
+    token = _SAVER.set(saving)
+    try:
+        yield saving
+    finally:
+        _SAVER.reset(token)
+    saving.finish()  # not reached after an error in the body: the pool is stopped then
 
 
 def sensitivity_bars(sens, ax=None, labels=None):

@@ -181,11 +181,11 @@ def verification(outdir: str | Path | None = None, speed_kmh: float = 100.0,
     from railseat.lsr.extract import extract_lsr
     from railseat.lsr.static import static_lsr
     from railseat.params import load_track
-    from railseat.simulation import RunConfig, simulate
+    from railseat.simulation import RunConfig, simulate_arrays
 
     cfg = RunConfig(track="bian2014-model-test", speed=speed_kmh / 3.6, n_measured=12,
                     **({} if irregularity else {"irregularity": ()}))
-    ds = simulate(cfg, progress=progress)
+    ds = simulate_arrays(cfg, progress=progress)  # the arrays: no xarray needed (≈ 0.4 s)
     curve = extract_lsr(ds, method="bogie-half")
     track = load_track("bian2014-model-test")
     a = track.fastening.spacing
@@ -263,7 +263,12 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     # studies is queued before the verification runs here, so the workers compute while
     # this process verifies, imports and draws; the studies' tables and figures are then
     # made from their finished runs
-    with executor(kind, workers, scheduler) as ex:
+    from railseat import plots
+
+    # a local pool's workers (same file system) also draw and write the figures, once
+    # their runs are done, while this process goes on; a dask cluster's may not see outdir
+    with executor(kind, workers, scheduler) as ex, \
+            plots.saved_by(ex if kind == "local" else None):
         for _ in range(worker_count(workers)):
             ex.submit(warm_worker)
         from railseat.studies import (
@@ -283,9 +288,6 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
         ver = verification(outdir / "verification")
         # every run is done then: read, not computed (a failed one is reported, not retried)
         runner = {"executor_override": ex, "retry_failed": False}
-        # the design's regression imports statsmodels (≈ 0.6 s): here, while its runs end
-        import statsmodels.api  # noqa: F401
-
         runs.wait(0)
         des = design_study(base, des_dir, **runner)
         runs.wait(1)

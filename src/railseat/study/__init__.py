@@ -2,7 +2,7 @@
 
 The names below are looked up on first use: importing a submodule (``railseat.study.runner``
 in every worker of a study's pool, ``railseat.study.parameters``) does not import the
-regression's statsmodels and scipy.stats nor the designs' pandas (about a second of each
+regression's scipy.special nor the designs' pandas (about a second of each
 worker's start-up).
 """
 

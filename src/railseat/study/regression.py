@@ -4,7 +4,8 @@
 
     ŷ = b_0 + Σ_j b_j z_j + Σ_{j<k} b_jk z_j z_k + Σ_j b_jj z_j²          (eq. 6)
 
-by ordinary least squares (statsmodels) in the coded variables z of eq. (4), with the
+by ordinary least squares (:func:`ordinary_least_squares`) in the coded variables z of
+eq. (4), with the
 *uncentred* quadratic columns — the form in which the paper prints eq. (7a/7b). In an
 orthogonal design every coefficient except b_0 is the same as in the centred form.
 
@@ -25,8 +26,8 @@ from railseat.study.design import Factor, OrthogonalDesign
 
 __all__ = [
     "ActualPolynomial", "DomainWarning", "ResponseSurface",
-    "factor_value", "fit_response_surface", "gather_values", "relative_errors",
-    "warn_outside_domain",
+    "factor_value", "fit_response_surface", "gather_values", "ordinary_least_squares",
+    "relative_errors", "warn_outside_domain",
 ]
 
 
@@ -293,8 +294,6 @@ def fit_response_surface(design: OrthogonalDesign, y, response: str = "y") -> Re
     response : str
         Name of the response, used in equations and reports.
     """
-    import statsmodels.api as sm
-
     y = np.asarray(y, dtype=float).ravel()
     if y.size != design.n_runs:
         raise ValueError(
@@ -310,9 +309,9 @@ def fit_response_surface(design: OrthogonalDesign, y, response: str = "y") -> Re
             f"fit_response_surface: {y.size} runs cannot estimate {p} coefficients with "
             "residual degrees of freedom; add centre runs"
         )
-    res = sm.OLS(y, X).fit()
+    res = ordinary_least_squares(y, X)
     table = pd.DataFrame(
-        {"coef": res.params, "se": res.bse, "t": res.tvalues, "p": res.pvalues}, index=names
+        {"coef": res["coef"], "se": res["se"], "t": res["t"], "p": res["p"]}, index=names
     )
     table.index.name = "term"
 
@@ -326,21 +325,67 @@ def fit_response_surface(design: OrthogonalDesign, y, response: str = "y") -> Re
     df_pe = sum(len(g) - 1 for g in groups.values())
     df_lof = len(groups) - p
     if df_pe > 0 and df_lof > 0:
-        ss_lof = float(res.ssr) - ss_pe
+        ss_lof = res["ssr"] - ss_pe
         if ss_pe > 0:
             F = (ss_lof / df_lof) / (ss_pe / df_pe)
-            from scipy import stats  # here: the module's importers need not pay for it
+            from scipy.special import fdtrc  # F distribution's survival function
 
-            pval = float(stats.f.sf(F, df_lof, df_pe))
+            pval = float(fdtrc(df_lof, df_pe, F))
         else:
             F, pval = float("inf"), 0.0
         lof = {"ss_lof": ss_lof, "df_lof": df_lof, "ss_pe": ss_pe, "df_pe": df_pe,
                "F": float(F), "p": pval}
     return ResponseSurface(
         design=design, response=response, y=y, coefficients=table,
-        r_squared=float(res.rsquared), adj_r_squared=float(res.rsquared_adj),
-        residual_std=float(np.sqrt(res.scale)), lack_of_fit=lof,
+        r_squared=res["r_squared"], adj_r_squared=res["adj_r_squared"],
+        residual_std=float(np.sqrt(res["scale"])), lack_of_fit=lof,
     )
+
+def ordinary_least_squares(y, X) -> dict:
+    """Ordinary least squares of ``y`` on the columns of ``X`` (the first a constant).
+
+    The textbook formulas (e.g. Montgomery, *Design and Analysis of Experiments*, §10.2;
+    Draper & Smith, *Applied Regression Analysis*, ch. 5): b = X⁺y,
+    residual sum of squares SSR = |y − Xb|², σ̂² = SSR/(n − p), standard errors
+    √diag(σ̂² (XᵀX)⁻¹), t = b/se with two-sided p-values from Student's t on n − p degrees
+    of freedom (``scipy.special.stdtr``), R² = 1 − SSR/Σ(y − ȳ)² and
+    adjusted R² = 1 − (1 − R²)(n − 1)/(n − p).
+
+    Written out rather than taken from statsmodels because importing statsmodels costs
+    about 1.2 s on top of numpy, scipy and pandas — more than the whole regression of a
+    study — for eight figures. The pseudo-inverse is formed as statsmodels'
+    ``OLS(y, X).fit()`` forms it (SVD, singular values below 1e-15 of the largest
+    dropped), so the coefficients are statsmodels' to the last bit on the paper's Table 5
+    (tested, with every other figure to 1e-10; the tests keep statsmodels as the reference).
+
+    Returns a dict: ``coef``, ``se``, ``t``, ``p`` (arrays, one per column), ``ssr``,
+    ``scale`` (σ̂²), ``df_resid``, ``r_squared``, ``adj_r_squared`` (floats).
+    """
+    from scipy.special import stdtr
+
+    y = np.asarray(y, dtype=float)
+    X = np.asarray(X, dtype=float)
+    n, p = X.shape
+    u, sv, vt = np.linalg.svd(X, full_matrices=False)
+    keep = sv > 1e-15 * sv.max()
+    if not keep.all():
+        raise ValueError(f"the regression's model matrix ({n} runs × {p} terms) is rank "
+                         "deficient: its coefficients are not determined by the design")
+    pinv = np.dot(vt.T, (1.0 / sv)[:, None] * u.T)  # X⁺ = V Σ⁻¹ Uᵀ
+    coef = np.dot(pinv, y)
+    resid = y - X @ coef
+    ssr = float(np.sum(resid**2))
+    df_resid = n - p
+    scale = ssr / df_resid
+    se = np.sqrt(scale * np.diag(pinv @ pinv.T))  # (XᵀX)⁻¹ = X⁺ X⁺ᵀ
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = coef / se
+    pval = 2.0 * stdtr(df_resid, -np.abs(t))
+    tss = float(((y - y.mean()) ** 2).sum())
+    r2 = 1.0 - ssr / tss
+    return {"coef": coef, "se": se, "t": t, "p": pval, "ssr": ssr, "scale": scale,
+            "df_resid": df_resid, "r_squared": r2,
+            "adj_r_squared": 1.0 - (1.0 - r2) * (n - 1) / df_resid}
 
 
 def relative_errors(surface: ResponseSurface) -> pd.DataFrame:
