@@ -57,3 +57,13 @@ def test_a_figure_a_worker_cannot_write_is_an_error_on_leaving(tmp_path, pool):
         time.sleep(1.0)  # the worker takes it
     assert saving.drawn_here == []  # the worker's error, not this process's
     assert (tmp_path / "fig.png").is_dir()
+
+
+def test_a_figure_that_cannot_be_pickled_is_written_here(tmp_path, pool):
+    import matplotlib.ticker as mticker
+
+    fig = _figure(0)
+    fig.axes[0].xaxis.set_major_formatter(mticker.FuncFormatter(lambda v, _: f"{v:.1f} a"))
+    with plots.saved_by(pool) as saving:
+        path = plots.save(fig, tmp_path / "lambda.png")
+    assert saving.queued == [] and path.stat().st_size > 0

@@ -23,7 +23,8 @@ def save(fig, path: str | Path, dpi: int = 150) -> Path:
     """Write a figure atomically (temporary file, then rename) and close it.
 
     Inside :func:`saved_by` the figure is pickled and drawn and written by a worker of that
-    pool instead (the same PNG, byte for byte); the path is returned at once."""
+    pool instead (the same PNG, byte for byte); the path is returned at once. A figure that
+    cannot be pickled (a lambda in it, say) is written here, as outside."""
     from railseat.io import atomic_write
 
     plt = _plt()
@@ -33,10 +34,12 @@ def save(fig, path: str | Path, dpi: int = 150) -> Path:
 
         try:
             blob = pickle.dumps(fig)
-        finally:
+        except (pickle.PicklingError, TypeError, AttributeError):
+            blob = None  # e.g. a formatter given as a lambda: drawn here instead
+        if blob is not None:
             plt.close(fig)
-        pending.submit(blob, Path(path), dpi)
-        return Path(path)
+            pending.submit(blob, Path(path), dpi)
+            return Path(path)
     try:
         return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, bbox_inches="tight"))
     finally:
