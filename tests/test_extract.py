@@ -152,6 +152,15 @@ def test_nan_and_lost_contact_samples_are_not_silent(quasi_static_car):
     with pytest.raises(ValueError, match="normalise='dynamic' divides by the wheel–rail force"):
         extract_lsr(lost, normalise="dynamic")
     assert extract_lsr(quasi_static_car).warnings == []
+    # off the rail where no wheel is within 3.1a of a measured fastening: not counted
+    far = quasi_static_car.copy(deep=True)
+    xz = far.fastening_x.where(far.in_zone, drop=True).values
+    a = float(far.attrs["fastening_spacing"])
+    gap = np.abs(far.wheel_position.values[:, :, None] - xz[None, None, :]).min(axis=2)
+    k = int(np.argmax(gap.min(axis=1)))  # the step whose wheels are all furthest away
+    assert gap[k].min() > 3.1 * a
+    far["wheel_rail_force"][k, 0] = 0.0
+    assert extract_lsr(far, normalise="static").warnings == []
 
 
 def test_with_irregularities_bands_and_fit():

@@ -224,9 +224,11 @@ def _sample_checks(F, xf, xw, Pd, a, x_max, normalise) -> list[str]:
         raise InputError(f"extract_lsr: the result has {n_bad} NaN/inf samples of the "
                          "fastening or wheel–rail force; it is damaged or from a diverged "
                          "run")
-    near = np.any(np.abs(xw[:, None, :] - xf[None, :, None]) <= (x_max + 0.1) * a, axis=1)
-    lost = (Pd <= 0) & near
-    n_lost = int(np.count_nonzero(lost))
+    no_contact = Pd <= 0
+    n_lost = 0
+    if no_contact.any():  # (the wheels' distances to every fastening only when needed)
+        near = np.any(np.abs(xw[:, None, :] - xf[None, :, None]) <= (x_max + 0.1) * a, axis=1)
+        n_lost = int(np.count_nonzero(no_contact & near))
     if n_lost and normalise == "dynamic":
         raise InputError(f"extract_lsr: normalise='dynamic' divides by the wheel–rail force, "
                          f"which is 0 (loss of contact) in {n_lost} samples near the measured "

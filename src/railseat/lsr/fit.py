@@ -164,7 +164,8 @@ def _validate(x: ArrayLike, lsr: ArrayLike, drop_nonpositive: bool) -> tuple[np.
             f"fit_lsr: need at least 3 points with LSR > 0 to fit A and B, got "
             f"{np.count_nonzero(y > 0)} (of {y.size})"
         )
-    if np.unique(np.abs(x[y > 0])).size < 2:
+    ax = np.abs(x[y > 0])
+    if ax.max() == ax.min():  # fewer than 2 distinct |x| (no sort: 52 000 points a run)
         raise ValueError("fit_lsr: the positive points must lie at at least 2 distinct |x|")
     return x, y
 
@@ -205,13 +206,25 @@ def fit_lsr(x: ArrayLike, lsr: ArrayLike, *, drop_nonpositive: bool = False) -> 
     """
     x, y = _validate(x, lsr, drop_nonpositive)
     x2 = x * x
+    # MINPACK asks for the Jacobian where it last asked for the residuals: γ is kept from
+    # that call (the same values; one exp over the points spared an iteration)
+    last: dict = {}
+
+    def model(p: np.ndarray) -> np.ndarray:
+        key = p.tobytes()
+        if last.get("p") != key:
+            last["p"], last["g"] = key, lsr_function(x, p[0], p[1])
+        return last["g"]
 
     def residual(p: np.ndarray) -> np.ndarray:
-        return lsr_function(x, p[0], p[1]) - y
+        return model(p) - y
 
     def jacobian(p: np.ndarray) -> np.ndarray:
-        g = lsr_function(x, p[0], p[1])
-        return np.column_stack([g, -x2 * g])
+        g = model(p)
+        J = np.empty((g.size, 2))
+        J[:, 0] = g
+        np.multiply(-x2, g, out=J[:, 1])
+        return J
 
     p0 = np.array(_log_linear_start(x, y))
     sol = least_squares(residual, p0, jac=jacobian, method="lm", xtol=1e-15, ftol=1e-15,
