@@ -7,7 +7,7 @@ from typer.testing import CliRunner
 
 from railseat.cli import app
 from railseat.lsr.extract import extract_lsr
-from railseat.model_builder import build_model, candidate_parameters, default_range
+from railseat.model_builder import build_model, build_models, candidate_parameters, default_range
 from railseat.simulation import RunConfig, simulate
 
 runner = CliRunner()
@@ -77,6 +77,44 @@ def test_build_model_ballasted(tmp_path):
     # resumable: a second build recomputes nothing
     again = build_model(base, tmp_path, candidates=cands, workers=2)
     assert again.sensitivity["study"].computed == 0 and again.design["study"].computed == 0
+
+
+def test_build_models_share_one_pool_and_build_what_build_model_builds(tmp_path, monkeypatch):
+    """Several builds by one pool (every sensitivity run queued at once, each design as
+    soon as its factors are chosen): the same factors and prediction models as one
+    build_model each, to the bit; resumable."""
+    import railseat.study.runner as study_runner
+
+    pools = []
+    made = study_runner.executor
+
+    def counted(*args, **kwargs):
+        pools.append(args)
+        return made(*args, **kwargs)
+
+    monkeypatch.setattr(study_runner, "executor", counted)
+    bases = {"ballasted": RunConfig(track="zhai-ballasted-main-line", **TINY),
+             "slab": RunConfig(**TINY)}
+    cands = {"ballasted": ("fastening_stiffness", "fastening_spacing", "ballast_stiffness"),
+             "slab": ("speed", "fastening_stiffness", "fastening_spacing")}
+    counts = []
+    builds = build_models(bases, tmp_path / "together", candidates=cands, workers=2,
+                          progress=lambda *c: counts.append(c))
+    assert len(pools) == 1
+    assert counts[-1] == (2 * (4 + 10), 0, 2 * (4 + 10))  # every run of both builds, done
+    for name, base in bases.items():
+        alone = build_model(base, tmp_path / name, candidates=cands[name], workers=2)
+        b = builds[name]
+        assert b.factors == alone.factors
+        assert b.model.to_dict()["coefficients"] == alone.model.to_dict()["coefficients"]
+        assert (tmp_path / "together" / name / "report.md").read_text() == \
+            (tmp_path / name / "report.md").read_text()
+        for fig in ("sensitivity/fig9_sensitivity_curves.png",
+                    "design/fig11a_regression_errors.png"):
+            assert (tmp_path / "together" / name / fig).stat().st_size > 0
+    again = build_models(bases, tmp_path / "together", candidates=cands, workers=2)
+    for b in again.values():
+        assert b.sensitivity["study"].computed == 0 and b.design["study"].computed == 0
 
 
 def test_build_model_cli_errors(tmp_path):

@@ -24,7 +24,7 @@ import pandas as pd
 
 from railseat.io import atomic_write_text
 from railseat.lsr.fit import sharing_count
-from railseat.model_builder import ModelBuild, build_model
+from railseat.model_builder import ModelBuild, build_models
 from railseat.simulation import RunConfig
 
 __all__ = ["AtlasEntry", "atlas_entries", "build_atlas", "compare_with_shipped",
@@ -107,12 +107,15 @@ def build_atlas(outdir: str | Path, names: list[str] | None = None, progress=Non
     ``atlas.md`` and ``atlas_comparison.png`` (see :func:`write_atlas`).
     """
     outdir = Path(outdir)
-    builds, rows = {}, []
-    for e in atlas_entries(names):
-        b = build_model(e.run, outdir / e.name, progress=progress, **runner)
+    entries = atlas_entries(names)
+    # one pool for every entry's runs, kept busy while the finished studies are analysed
+    builds = build_models({e.name: e.run for e in entries}, outdir, progress=progress,
+                          **runner)
+    rows = []
+    for e in entries:
+        b = builds[e.name]
         b.model.provenance.update({"atlas_entry": e.name, "description": e.description})
         b.model.save(outdir / e.name / f"{e.name}.json")
-        builds[e.name] = b
         rows.append(comparison_row(e, b))
     table = comparison_table(rows)
     write_atlas(table, outdir)

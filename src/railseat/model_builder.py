@@ -36,8 +36,8 @@ from railseat.study import parameters as P
 from railseat.study.design import Factor
 from railseat.units import QUANTITIES, UNITS
 
-__all__ = ["ModelBuild", "build_model", "candidate_parameters", "default_range",
-           "write_build_report"]
+__all__ = ["ModelBuild", "build_model", "build_models", "candidate_parameters",
+           "default_range", "main_factors", "write_build_report"]
 
 #: Half-width of a factor's default range, relative to its base value.
 DEFAULT_RELATIVE_RANGE = 0.25
@@ -141,9 +141,83 @@ def build_model(base, outdir: str | Path, *, candidates: tuple[str, ...] | None 
     center_runs, method, progress, **runner
         As for :func:`railseat.studies.design_study`.
     """
+    outdir = Path(outdir)
+    cands = _checked_candidates(base, candidates, n_factors)
+    sens = sensitivity_study(base, outdir / "sensitivity", parameters=cands, method=method,
+                             progress=progress, **runner)
+    return _build_from_sensitivity(base, outdir, cands, sens, n_factors, ranges,
+                                   center_runs, method, progress, **runner)
+
+
+def build_models(bases: dict[str, object], outdir: str | Path, *,
+                 candidates: dict[str, tuple[str, ...]] | None = None, n_factors: int = 2,
+                 center_runs: int = 2, method: str = "bogie-half", progress=None,
+                 kind: str = "local", workers: int | None = None,
+                 scheduler: str | None = None) -> dict[str, ModelBuild]:
+    """:func:`build_model` for several base runs (name → RunConfig), each into
+    ``outdir/<name>``, by one pool of workers kept busy throughout: every build's
+    sensitivity runs are queued at once, each build's design runs as soon as its
+    sensitivity step has chosen the factors, while this process analyses the finished
+    studies; a local pool's workers also draw the figures (:func:`railseat.plots.saved_by`).
+    The same builds, files and resumability as one :func:`build_model` call each (each study
+    is an ordinary resumable :func:`~railseat.study.runner.run_study`); the default factor
+    ranges and rule of :func:`build_model`; ``candidates`` (name → parameters) as its
+    ``candidates``, each build's default where not given.
+
+    ``progress(done, failed, total)`` counts the runs of every build together (the total
+    grows as the designs are queued)."""
+    import threading
+
+    from railseat import plots
+    from railseat.studies import design_specs, sensitivity_specs
+    from railseat.study.runner import BackgroundStudies, executor, warm_worker, worker_count
+
+    outdir = Path(outdir)
+    names = list(bases)
+    cands = {n: _checked_candidates(bases[n], (candidates or {}).get(n), n_factors)
+             for n in names}
+    lock, counts = threading.Lock(), {}
+
+    def counter(key):
+        def report(done: int, failed: int, total: int) -> None:
+            with lock:
+                counts[key] = (done, failed, total)
+                if progress is not None:
+                    progress(*(sum(c[k] for c in counts.values()) for k in range(3)))
+        return report
+
+    builds: dict[str, ModelBuild] = {}
+    with executor(kind, workers, scheduler) as ex, \
+            plots.saved_by(ex if kind == "local" else None):
+        if kind == "local":
+            for _ in range(worker_count(workers)):
+                ex.submit(warm_worker)
+        sens_runs = BackgroundStudies(
+            [(sensitivity_specs(bases[n], parameters=cands[n]), outdir / n / "sensitivity")
+             for n in names], ex, method=method, progress=counter("sensitivity"))
+        # the runs are done when a study is read: read, not computed, failures reported
+        runner = {"executor_override": ex, "retry_failed": False}
+        sens, design_runs = {}, {}
+        for i, n in enumerate(names):
+            sens_runs.wait(i)
+            sens[n] = sensitivity_study(bases[n], outdir / n / "sensitivity",
+                                        parameters=cands[n], method=method, **runner)
+            factors = main_factors(bases[n], sens[n], cands[n], n_factors)
+            specs = design_specs(bases[n], factors, center_runs)[1]
+            design_runs[n] = BackgroundStudies([(specs, outdir / n / "design")], ex,
+                                               method=method, progress=counter(n))
+        for n in names:
+            design_runs[n].wait(0)
+            builds[n] = _build_from_sensitivity(bases[n], outdir / n, cands[n], sens[n],
+                                                n_factors, None, center_runs, method, None,
+                                                **runner)
+    return builds
+
+
+def _checked_candidates(base, candidates, n_factors: int) -> tuple[str, ...]:
+    """The sensitivity step's parameters, checked against the base run's track."""
     if n_factors not in (2, 3):
         raise ValueError(f"n_factors must be 2 or 3, got {n_factors}")
-    outdir = Path(outdir)
     cands = tuple(candidates) if candidates else candidate_parameters(base)
     for n in cands:
         P.value(base, n)  # the track has this layer (clear error otherwise)
@@ -156,18 +230,30 @@ def build_model(base, outdir: str | Path, *, candidates: tuple[str, ...] | None 
                          f"{unknown_ranges}; known: {sorted(P.PARAMETERS)}")
     if len(cands) < n_factors:
         raise ValueError(f"{len(cands)} candidate parameter(s) for {n_factors} factors")
-    sens = sensitivity_study(base, outdir / "sensitivity", parameters=cands, method=method,
-                             progress=progress, **runner)
+    return cands
+
+
+def main_factors(base, sens: dict, cands: tuple[str, ...], n_factors: int = 2,
+                 ranges: dict[str, Factor] | None = None) -> tuple[Factor, ...]:
+    """Step 2 and the design ranges of step 3: the ``n_factors`` candidates of largest
+    importance in the sensitivity study ``sens`` (:func:`railseat.studies.sensitivity_study`),
+    each with its range (``ranges``, else :func:`default_range`)."""
     if sens["failed"]:
         from railseat.study.runner import StudyRunsFailed
 
         raise StudyRunsFailed("model build: sensitivity step", sens["failed"])
     table = sens["sensitivity"].table
     order = sorted(cands, key=lambda n: (-table.loc[n, "importance"], cands.index(n)))
-    chosen = order[:n_factors]
     ranges = dict(ranges or {})
-    unknown = sorted(set(ranges) - set(chosen))
-    factors = tuple(ranges.get(n) or default_range(base, n) for n in chosen)
+    return tuple(ranges.get(n) or default_range(base, n) for n in order[:n_factors])
+
+
+def _build_from_sensitivity(base, outdir: Path, cands, sens, n_factors, ranges, center_runs,
+                            method, progress, **runner) -> ModelBuild:
+    """Steps 2–4 after the sensitivity step: factors, design, regressions, report."""
+    factors = main_factors(base, sens, cands, n_factors, ranges)
+    chosen = [f.name for f in factors]
+    unknown = sorted(set(ranges or {}) - set(chosen))
     des = design_study(base, outdir / "design", factors=factors, center_runs=center_runs,
                        method=method, progress=progress, **runner)
     build = ModelBuild(case=_case(base), candidates=cands, sensitivity=sens,
