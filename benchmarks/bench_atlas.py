@@ -1,5 +1,5 @@
 """Benchmark of the LSR atlas rebuild (`railseat atlas`: every entry's model build, about
-170 study runs), beside an earlier release in the same run.
+150 study runs), beside an earlier release in the same run.
 
     python benchmarks/bench_atlas.py                               # this tree only
     python benchmarks/bench_atlas.py --baseline-src /tmp/railseat-0.9.0/src --repeats 2

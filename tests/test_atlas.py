@@ -65,7 +65,7 @@ def test_predict_counts_sharing_beyond_three_spacings():
 
 @pytest.mark.slow
 def test_atlas_rebuild_matches_the_shipped_models(tmp_path):
-    """The whole atlas rebuilt from its entries (2–3 min on 2 cores) reproduces every
+    """The whole atlas rebuilt from its entries (≈ 20 s on 2 cores) reproduces every
     shipped model's coefficients."""
     table, builds = build_atlas(tmp_path, workers=2)
     diff = compare_with_shipped(builds)
