@@ -46,10 +46,17 @@ def test_design_ranges_are_checked(tmp_path):
             "fastening_stiffness": ["20", "50"]}}), "fastening_stiffness")  # bare = N/m
 
 
-def test_build_model_ballasted(tmp_path):
+def test_build_model_ballasted(tmp_path, monkeypatch):
+    import railseat.study.runner as study_runner
+
+    pools = []
+    made = study_runner.executor
+    monkeypatch.setattr(study_runner, "executor",
+                        lambda *a, **k: pools.append(a) or made(*a, **k))
     base = RunConfig(track="zhai-ballasted-main-line", **TINY)
     cands = ("fastening_stiffness", "fastening_spacing", "ballast_stiffness")
     b = build_model(base, tmp_path, candidates=cands, workers=2)
+    assert len(pools) == 1  # one pool for both steps
     table = b.sensitivity["sensitivity"].table
     # the rule: the two largest importances are the factors, in that order
     top = table.sort_values("importance", ascending=False).index[:2].tolist()
@@ -103,7 +110,11 @@ def test_build_models_share_one_pool_and_build_what_build_model_builds(tmp_path,
     assert len(pools) == 1
     assert counts[-1] == (2 * (4 + 10), 0, 2 * (4 + 10))  # every run of both builds, done
     for name, base in bases.items():
-        alone = build_model(base, tmp_path / name, candidates=cands[name], workers=2)
+        # the steps one after the other on a given executor (no pipelining, no figures
+        # drawn by the workers)
+        with made("local", 2) as ex:
+            alone = build_model(base, tmp_path / name, candidates=cands[name],
+                                executor_override=ex)
         b = builds[name]
         assert b.factors == alone.factors
         assert b.model.to_dict()["coefficients"] == alone.model.to_dict()["coefficients"]

@@ -139,9 +139,15 @@ def build_model(base, outdir: str | Path, *, candidates: tuple[str, ...] | None 
     ranges : dict name -> Factor, optional
         Design ranges; others default to :func:`default_range`.
     center_runs, method, progress, **runner
-        As for :func:`railseat.studies.design_study`.
+        As for :func:`railseat.studies.design_study`. With only ``kind``, ``workers`` and
+        ``scheduler`` (or none) the build starts one pool for both of its studies and has
+        its workers draw the figures (as :func:`build_models`); with an
+        ``executor_override`` each study runs on that executor in turn.
     """
     outdir = Path(outdir)
+    if set(runner) <= {"kind", "workers", "scheduler"}:  # its own pool: one for both steps
+        return _build_together({"": (base, outdir, candidates, ranges)}, n_factors,
+                               center_runs, method, progress, **runner)[""]
     cands = _checked_candidates(base, candidates, n_factors)
     sens = sensitivity_study(base, outdir / "sensitivity", parameters=cands, method=method,
                              progress=progress, **runner)
@@ -166,16 +172,28 @@ def build_models(bases: dict[str, object], outdir: str | Path, *,
 
     ``progress(done, failed, total)`` counts the runs of every build together (the total
     grows as the designs are queued)."""
+    outdir = Path(outdir)
+    jobs = {n: (b, outdir / n, (candidates or {}).get(n), None) for n, b in bases.items()}
+    return _build_together(jobs, n_factors, center_runs, method, progress, kind, workers,
+                           scheduler)
+
+
+def _build_together(jobs: dict, n_factors: int, center_runs: int, method: str, progress,
+                    kind: str = "local", workers: int | None = None,
+                    scheduler: str | None = None) -> dict:
+    """The builds ``jobs`` (name → (base, folder, candidates or None, ranges or None)) by
+    one pool (see :func:`build_models`)."""
     import threading
 
     from railseat import plots
     from railseat.studies import design_specs, sensitivity_specs
     from railseat.study.runner import BackgroundStudies, executor, warm_worker, worker_count
 
-    outdir = Path(outdir)
-    names = list(bases)
-    cands = {n: _checked_candidates(bases[n], (candidates or {}).get(n), n_factors)
-             for n in names}
+    names = list(jobs)
+    bases = {n: jobs[n][0] for n in names}
+    folder = {n: Path(jobs[n][1]) for n in names}
+    ranges = {n: jobs[n][3] for n in names}
+    cands = {n: _checked_candidates(bases[n], jobs[n][2], n_factors) for n in names}
     lock, counts = threading.Lock(), {}
 
     def counter(key):
@@ -193,24 +211,24 @@ def build_models(bases: dict[str, object], outdir: str | Path, *,
             for _ in range(worker_count(workers)):
                 ex.submit(warm_worker)
         sens_runs = BackgroundStudies(
-            [(sensitivity_specs(bases[n], parameters=cands[n]), outdir / n / "sensitivity")
+            [(sensitivity_specs(bases[n], parameters=cands[n]), folder[n] / "sensitivity")
              for n in names], ex, method=method, progress=counter("sensitivity"))
         # the runs are done when a study is read: read, not computed, failures reported
         runner = {"executor_override": ex, "retry_failed": False}
         sens, design_runs = {}, {}
         for i, n in enumerate(names):
             sens_runs.wait(i)
-            sens[n] = sensitivity_study(bases[n], outdir / n / "sensitivity",
+            sens[n] = sensitivity_study(bases[n], folder[n] / "sensitivity",
                                         parameters=cands[n], method=method, **runner)
-            factors = main_factors(bases[n], sens[n], cands[n], n_factors)
+            factors = main_factors(bases[n], sens[n], cands[n], n_factors, ranges[n])
             specs = design_specs(bases[n], factors, center_runs)[1]
-            design_runs[n] = BackgroundStudies([(specs, outdir / n / "design")], ex,
+            design_runs[n] = BackgroundStudies([(specs, folder[n] / "design")], ex,
                                                method=method, progress=counter(n))
         for n in names:
             design_runs[n].wait(0)
-            builds[n] = _build_from_sensitivity(bases[n], outdir / n, cands[n], sens[n],
-                                                n_factors, None, center_runs, method, None,
-                                                **runner)
+            builds[n] = _build_from_sensitivity(bases[n], folder[n], cands[n], sens[n],
+                                                n_factors, ranges[n], center_runs, method,
+                                                None, **runner)
     return builds
 
 
