@@ -93,6 +93,24 @@ def test_damaged_manifest_is_set_aside(tmp_path):
     assert "damaged" in res.messages[0]
 
 
+def test_a_killed_writers_temporaries_are_removed_by_the_next_run(tmp_path):
+    """A runner killed mid-write leaves atomic_write's temporary beside the (whole) file it
+    was to replace; the next run of the study removes those of dead processes only."""
+    d = tmp_path / "study"
+    (d / "runs").mkdir(parents=True)
+    dead = 2**22 + 12345  # above Linux's default pid_max: no such process
+    assert not Path(f"/proc/{dead}").exists()
+    stale = [d / f".manifest.{dead}.0123abcd.tmp.json",
+             d / "runs" / f".{'f' * 16}.{dead}.89abcdef.tmp.nc"]
+    live = d / f".manifest.{os.getpid()}.0123abcd.tmp.json"  # a writer still running
+    other = d / ".notes.txt"
+    for p in (*stale, live, other):
+        p.write_text("x")
+    _run([RunSpec("a", _tiny())], d)
+    assert not any(p.exists() for p in stale)
+    assert live.exists() and other.exists()
+
+
 def test_second_runner_on_one_directory_is_refused(tmp_path):
     with study_lock(tmp_path), pytest.raises(StudyLocked, match=r"in use by another .*pid"):
         _run([RunSpec("a", _tiny())], tmp_path)
@@ -175,3 +193,56 @@ def test_killed_runner_leaves_no_worker_behind(tmp_path, sig):
             proc.kill()
     manifest = json.loads((tmp_path / "study" / "manifest.json").read_text())
     assert all(r["status"] in ("pending", "done") for r in manifest["runs"].values())
+
+
+def _done_runs(manifest: Path) -> dict[str, str]:
+    """hash → result checksum of the runs a study's manifest records as done."""
+    try:
+        runs = json.loads(manifest.read_text())["runs"]
+    except (OSError, ValueError, KeyError):  # not written yet
+        return {}
+    return {h: r["result"]["result_sha256"] for h, r in runs.items() if r["status"] == "done"}
+
+
+@pytest.mark.slow
+def test_reproduce_interrupted_by_ctrl_c_resumes(tmp_path):
+    """Ctrl-C (SIGINT, to the command alone) to `railseat reproduce liu2021 --quick` once a
+    few study runs are done: exit 130 with the resume message, no worker left behind, no
+    half-written file; the same command again finishes and computes only the runs that were
+    not done (the finished ones are read, their files untouched). The half-written file
+    a missing join of the studies' threads leaves is a race (seen in one of two runs
+    without it): this test catches it often, not always."""
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-c", "from railseat.cli import main; main()", "reproduce",
+           "liu2021", "--quick", "-o", str(out), "--workers", "2"]
+    manifest = out / "design" / "manifest.json"
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        for _ in range(1200):
+            if len(_done_runs(manifest)) >= 2 or proc.poll() is not None:
+                break
+            time.sleep(0.05)
+        assert proc.poll() is None, "reproduce ended before it could be interrupted"
+        workers = _children(proc.pid)
+        os.kill(proc.pid, signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    assert "run the same command again to resume" in err and "Traceback" not in err
+    deadline = time.time() + 15
+    while time.time() < deadline and any(_alive(w) for w in workers):
+        time.sleep(0.2)
+    assert not any(_alive(w) for w in workers), "workers outlived the interrupted command"
+    assert not [p for p in out.rglob("*") if ".tmp" in p.name], "a half-written file is left"
+    kept = _done_runs(manifest)
+    assert 2 <= len(kept) < 10  # interrupted with design runs still to do
+    stamps = {h: (out / "design" / "runs" / f"{h}.nc").stat().st_mtime_ns for h in kept}
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    after = _done_runs(manifest)
+    assert len(after) == 10 and all(after[h] == kept[h] for h in kept)
+    assert all((out / "design" / "runs" / f"{h}.nc").stat().st_mtime_ns == t
+               for h, t in stamps.items())  # read, not computed again
+    assert (out / "report.md").stat().st_size > 0

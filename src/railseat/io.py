@@ -11,6 +11,7 @@ failure or Ctrl-C leaves either the old file or the new one, never half of one.
 from __future__ import annotations
 
 import os
+import re
 import stat
 import sys
 import threading
@@ -98,7 +99,7 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     path = Path(path)
     _refuse_special(path, "output")
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp{path.suffix}")
+    tmp = _temporary_name(path)
     try:
         write(tmp)
         fd = os.open(tmp, os.O_RDONLY)
@@ -112,6 +113,39 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
         if tmp.exists():
             tmp.unlink()
     return path
+
+
+def _temporary_name(path: Path) -> Path:
+    """The temporary file of :func:`atomic_write` for ``path``: hidden, in the same folder,
+    named by the writing process's id (see :func:`remove_stale_temporaries`)."""
+    return path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp{path.suffix}")
+
+
+_TEMPORARY = re.compile(r"\..+\.(\d+)\.[0-9a-f]{8}\.tmp(\.[^.]+)?")
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OSError):
+        return True  # someone else's process: not ours to judge
+    return True
+
+
+def remove_stale_temporaries(folder: str | Path) -> list[Path]:
+    """Remove the temporary files of :func:`atomic_write` in ``folder`` whose writing
+    process no longer runs (it was killed mid-write: SIGKILL, a crash, a power cut), and
+    return them. The file each was meant to replace is whole (written by rename only);
+    a temporary of a running process is left alone."""
+    gone = []
+    for p in Path(folder).glob(".*.tmp*"):
+        m = _TEMPORARY.fullmatch(p.name)
+        if m and p.is_file() and not _process_alive(int(m.group(1))):
+            p.unlink(missing_ok=True)
+            gone.append(p)
+    return gone
 
 
 def atomic_write_text(path: str | Path, text: str) -> Path:

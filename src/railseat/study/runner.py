@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from railseat.errors import InputError, RuntimeFailure
-from railseat.io import atomic_write_text
+from railseat.io import atomic_write_text, remove_stale_temporaries
 
 __all__ = ["RunSpec", "StudyLocked", "StudyResult", "StudyRunsFailed", "atomic_write_text",
            "executor", "run_hash", "run_inputs", "run_study", "study_lock"]
@@ -228,9 +228,13 @@ def executor(kind: str = "local", workers: int | None = None, scheduler: str | N
         try:
             yield ex
         except BaseException:
-            # Ctrl-C or an error: stop the workers now, not after their current runs
-            for proc in list(getattr(ex, "_processes", {}).values()):
+            # Ctrl-C or an error: stop the workers now, not after their current runs (and
+            # reap them, so that the files they were writing are seen as abandoned)
+            procs = list(getattr(ex, "_processes", {}).values())
+            for proc in procs:
                 proc.terminate()
+            for proc in procs:
+                proc.join(timeout=5.0)
             ex.shutdown(wait=False, cancel_futures=True)
             raise
         else:
@@ -312,6 +316,7 @@ class BackgroundStudies:
         # the studies' runs enter the queue in the order given: each thread starts once the
         # one before it has queued its runs (or ended)
         self._queued = [threading.Event() for _ in jobs]
+        self._directories = [Path(directory) for _, directory in jobs]
         self._threads = [
             threading.Thread(target=self._run, args=(i, specs, directory, method, executor),
                              name=f"railseat-study-{i}", daemon=True)
@@ -337,6 +342,20 @@ class BackgroundStudies:
             self._results[i] = exc
         finally:
             self._queued[i].set()
+
+    def join(self, timeout: float) -> None:
+        """Wait up to ``timeout`` seconds in all for the threads to end: after the caller's
+        error or Ctrl-C, once the executor has stopped its workers, they record what is left
+        (cancelled or broken runs: recomputed by the next call) and end, so that the
+        process does not exit in the middle of a manifest's write; then the temporary files
+        of the runs the stopped workers were writing are removed."""
+        deadline = time.monotonic() + timeout
+        for t in self._threads:
+            t.join(max(0.0, deadline - time.monotonic()))
+        for directory in self._directories:  # what the stopped workers were writing
+            for folder in (directory, directory / "runs"):
+                if folder.is_dir():
+                    remove_stale_temporaries(folder)
 
     def wait(self, index: int | None = None):
         """The :class:`StudyResult` of study ``index`` once its runs are done (or of every
@@ -392,6 +411,8 @@ def _run_study_locked(specs, directory, method, kind, workers, scheduler, progre
                       executor_override, on_submitted, retry_failed) -> StudyResult:
     from railseat._version import __version__
 
+    for folder in (directory, directory / "runs"):  # left by a runner killed mid-write
+        remove_stale_temporaries(folder)
     mpath = directory / "manifest.json"
     manifest = _load_manifest(mpath)
     messages = manifest.pop("messages", [])
