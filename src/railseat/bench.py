@@ -1,8 +1,10 @@
 """Speed and memory benchmark of the coupled simulation (``railseat bench``).
 
 Each case runs in a fresh spawned process (so its peak resident memory is its own and the
-kernel's loading or first compile is excluded by a warm-up run inside that process). Run on
-demand; targets live here and in the README, never in unit tests.
+kernel's loading or first compile is excluded by a warm-up run inside that process). The
+real-time factor is that of the process's first run; ``real_time_factor_later_run`` that of
+the same run once more in the process (as a study's runs sharing a seed). Run on demand;
+targets live here and in the README, never in unit tests.
 """
 
 from __future__ import annotations
@@ -31,9 +33,15 @@ def _child(overrides: dict, queue) -> None:
     t0 = time.perf_counter()
     ds = simulate(cfg)
     wall = time.perf_counter() - t0
+    # the same run again in this process: what each run of a study with common random
+    # numbers costs (the irregularity's draw and the window's reach are kept per process)
+    t0 = time.perf_counter()
+    simulate(cfg)
+    wall_later = time.perf_counter() - t0
     sim_t = float(ds.time[-1])
     queue.put({
         "wall_time_s": wall, "simulated_time_s": sim_t, "real_time_factor": sim_t / wall,
+        "real_time_factor_later_run": sim_t / wall_later,
         "steps": int(ds.attrs["n_steps"]), "steps_per_s": ds.attrs["n_steps"] / wall,
         "dt_s": cfg.time_step, "track_dofs": int(ds.attrs["n_dof_track"]),
         "vehicle_dofs": int(ds.attrs["n_dof_vehicle"]), "wheels": int(ds.sizes["wheel"]),
