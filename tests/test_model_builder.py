@@ -9,6 +9,7 @@ from railseat.cli import app
 from railseat.lsr.extract import extract_lsr
 from railseat.model_builder import build_model, build_models, candidate_parameters, default_range
 from railseat.simulation import RunConfig, simulate
+from railseat.study.runner import executor
 
 runner = CliRunner()
 TINY = dict(n_measured=1, margin=4.0, irregularity=(), dt=5e-4)
@@ -46,13 +47,7 @@ def test_design_ranges_are_checked(tmp_path):
             "fastening_stiffness": ["20", "50"]}}), "fastening_stiffness")  # bare = N/m
 
 
-def test_build_model_ballasted(tmp_path, monkeypatch):
-    import railseat.study.runner as study_runner
-
-    pools = []
-    made = study_runner.executor
-    monkeypatch.setattr(study_runner, "executor",
-                        lambda *a, **k: pools.append(a) or made(*a, **k))
+def test_build_model_ballasted(tmp_path, pools):
     base = RunConfig(track="zhai-ballasted-main-line", **TINY)
     cands = ("fastening_stiffness", "fastening_spacing", "ballast_stiffness")
     b = build_model(base, tmp_path, candidates=cands, workers=2)
@@ -86,20 +81,10 @@ def test_build_model_ballasted(tmp_path, monkeypatch):
     assert again.sensitivity["study"].computed == 0 and again.design["study"].computed == 0
 
 
-def test_build_models_share_one_pool_and_build_what_build_model_builds(tmp_path, monkeypatch):
+def test_build_models_share_one_pool_and_build_what_build_model_builds(tmp_path, pools):
     """Several builds by one pool (every sensitivity run queued at once, each design as
     soon as its factors are chosen): the same factors and prediction models as one
     build_model each, to the bit; resumable."""
-    import railseat.study.runner as study_runner
-
-    pools = []
-    made = study_runner.executor
-
-    def counted(*args, **kwargs):
-        pools.append(args)
-        return made(*args, **kwargs)
-
-    monkeypatch.setattr(study_runner, "executor", counted)
     bases = {"ballasted": RunConfig(track="zhai-ballasted-main-line", **TINY),
              "slab": RunConfig(**TINY)}
     cands = {"ballasted": ("fastening_stiffness", "fastening_spacing", "ballast_stiffness"),
@@ -112,7 +97,7 @@ def test_build_models_share_one_pool_and_build_what_build_model_builds(tmp_path,
     for name, base in bases.items():
         # the steps one after the other on a given executor (no pipelining, no figures
         # drawn by the workers)
-        with made("local", 2) as ex:
+        with executor("local", 2) as ex:  # the runner's own, not the counted one
             alone = build_model(base, tmp_path / name, candidates=cands[name],
                                 executor_override=ex)
         b = builds[name]

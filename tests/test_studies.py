@@ -220,18 +220,9 @@ def test_rsl_history_single_wheel_and_superposition():
 
 
 @pytest.mark.slow
-def test_reproduce_quick(tmp_path, monkeypatch):
-    import railseat.study.runner as runner
+def test_reproduce_quick(tmp_path, pools):
     from railseat.cases.liu2021_report import write_report
 
-    pools = []
-    made = runner.executor
-
-    def counted(*args, **kwargs):
-        pools.append(args)
-        return made(*args, **kwargs)
-
-    monkeypatch.setattr(runner, "executor", counted)
     res = liu2021.reproduce(tmp_path, quick=True, workers=2)
     assert len(pools) == 1  # one pool (started once) served both studies
     # every run was computed once, queued before the verification; the studies read them
