@@ -111,6 +111,10 @@ def test_build_models_share_one_pool_and_build_what_build_model_builds(tmp_path,
     again = build_models(bases, tmp_path / "together", candidates=cands, workers=2)
     for b in again.values():
         assert b.sensitivity["study"].computed == 0 and b.design["study"].computed == 0
+    # candidates for a build that is not there: a typo, refused before any run
+    with pytest.raises(ValueError, match=r"candidates given for \['slab '\]"):
+        build_models(bases, tmp_path / "typo", candidates={"slab ": cands["slab"]})
+    assert not (tmp_path / "typo").exists()
 
 
 def test_build_model_cli_errors(tmp_path):

@@ -171,7 +171,7 @@ def test_static_reach_is_computed_once_for_equal_arguments(monkeypatch):
     calls = []
     inner = T._static_reach
     monkeypatch.setattr(T, "_static_reach", lambda *a: calls.append(a) or inner(*a))
-    monkeypatch.setattr(T, "_REACH_CACHE", {})
+    T._reach_of.cache_clear()
     t = load_track()
     first = static_reach(t, 1e-5)
     assert static_reach(load_track(), 1e-5) == first and len(calls) == 1

@@ -143,3 +143,13 @@ def test_too_few_runs():
         fit_response_surface(d, [1, 2, 3])
     with pytest.raises(ValueError, match="NaN"):
         fit_response_surface(d, [1, 2, 3, np.nan, 5])
+
+
+def test_a_rank_deficient_model_matrix_is_refused(rng):
+    from railseat.study.regression import ordinary_least_squares
+
+    X = np.column_stack([np.ones(8), rng.normal(size=8)])
+    y = rng.normal(size=8)
+    assert ordinary_least_squares(y, X)["df_resid"] == 6
+    with pytest.raises(ValueError, match=r"\(8 runs × 3 terms\) is rank deficient"):
+        ordinary_least_squares(y, np.column_stack([X, 2 * X[:, 1]]))

@@ -188,9 +188,9 @@ def _gauss_legendre() -> tuple[np.ndarray, np.ndarray]:
     Golub–Welsch eigenvalue problem of the Legendre recurrence (G. H. Golub, J. H. Welsch,
     "Calculation of Gauss quadrature rules", Math. Comp. 23:221–230, 1969: the nodes are the
     eigenvalues of the Jacobi matrix with off-diagonal k/√(4k² − 1), the weights 2·v₀²;
-    what
-    ``numpy.polynomial.legendre.leggauss`` returns to rounding, tests/test_irregularity.py,
-    without importing numpy.polynomial: 7 ms of a run's start-up)."""
+    what ``numpy.polynomial.legendre.leggauss`` returns to rounding,
+    tests/test_irregularity.py, without importing numpy.polynomial: 7 ms of a run's
+    start-up)."""
     k = np.arange(1, GAUSS_NODES)
     off = k / np.sqrt(4.0 * k * k - 1.0)
     x, vec = np.linalg.eigh(np.diag(off, 1) + np.diag(off, -1))

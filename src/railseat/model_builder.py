@@ -173,6 +173,10 @@ def build_models(bases: dict[str, object], outdir: str | Path, *,
     ``progress(done, failed, total)`` counts the runs of every build together (the total
     grows as the designs are queued)."""
     outdir = Path(outdir)
+    stray = sorted(set(candidates or {}) - set(bases))
+    if stray:
+        raise ValueError(f"build_models: candidates given for {stray}, which are not among "
+                         f"the builds {sorted(bases)}")
     jobs = {n: (b, outdir / n, (candidates or {}).get(n), None) for n, b in bases.items()}
     return _build_together(jobs, n_factors, center_runs, method, progress, kind, workers,
                            scheduler)
@@ -184,11 +188,10 @@ def _build_together(jobs: dict, n_factors: int, center_runs: int, method: str, p
     """The builds ``jobs`` (name → (base, folder, candidates or None, ranges or None)) by
     one pool (see :func:`build_models`)."""
     import threading
-    import time
 
     from railseat import plots
     from railseat.studies import design_specs, sensitivity_specs
-    from railseat.study.runner import BackgroundStudies, executor, warm_worker, worker_count
+    from railseat.study.runner import study_pool
 
     names = list(jobs)
     bases = {n: jobs[n][0] for n in names}
@@ -206,40 +209,27 @@ def _build_together(jobs: dict, n_factors: int, center_runs: int, method: str, p
         return report
 
     builds: dict[str, ModelBuild] = {}
-    background: list[BackgroundStudies] = []
-    try:
-        with executor(kind, workers, scheduler) as ex, \
-                plots.saved_by(ex if kind == "local" else None):
-            if kind == "local":
-                for _ in range(worker_count(workers)):
-                    ex.submit(warm_worker)
-            sens_runs = BackgroundStudies(
-                [(sensitivity_specs(bases[n], parameters=cands[n]),
-                  folder[n] / "sensitivity") for n in names],
-                ex, method=method, progress=counter("sensitivity"))
-            background.append(sens_runs)
-            # the runs are done when a study is read: read, not computed, failures reported
-            runner = {"executor_override": ex, "retry_failed": False}
-            sens, design_runs = {}, {}
-            for i, n in enumerate(names):
-                sens_runs.wait(i)
-                sens[n] = sensitivity_study(bases[n], folder[n] / "sensitivity",
-                                            parameters=cands[n], method=method, **runner)
-                factors = main_factors(bases[n], sens[n], cands[n], n_factors, ranges[n])
-                specs = design_specs(bases[n], factors, center_runs)[1]
-                design_runs[n] = BackgroundStudies([(specs, folder[n] / "design")], ex,
-                                                   method=method, progress=counter(n))
-                background.append(design_runs[n])
-            for n in names:
-                design_runs[n].wait(0)
-                builds[n] = _build_from_sensitivity(bases[n], folder[n], cands[n], sens[n],
-                                                    n_factors, ranges[n], center_runs,
-                                                    method, None, **runner)
-    except BaseException:  # Ctrl-C or an error: the pool is stopped; let the studies'
-        deadline = time.monotonic() + 10.0  # threads write their manifests first
-        for b in background:
-            b.join(max(0.0, deadline - time.monotonic()))
-        raise
+    with study_pool(kind, workers, scheduler) as pool, \
+            plots.saved_by(pool.executor if kind == "local" else None):
+        sens_runs = pool.background(
+            [(sensitivity_specs(bases[n], parameters=cands[n]), folder[n] / "sensitivity")
+             for n in names], method=method, progress=counter("sensitivity"))
+        # the runs are done when a study is read: read, not computed, failures reported
+        runner = {"executor_override": pool.executor, "retry_failed": False}
+        sens, design_runs = {}, {}
+        for i, n in enumerate(names):
+            sens_runs.wait(i)
+            sens[n] = sensitivity_study(bases[n], folder[n] / "sensitivity",
+                                        parameters=cands[n], method=method, **runner)
+            factors = main_factors(bases[n], sens[n], cands[n], n_factors, ranges[n])
+            specs = design_specs(bases[n], factors, center_runs)[1]
+            design_runs[n] = pool.background([(specs, folder[n] / "design")], method=method,
+                                             progress=counter(n))
+        for n in names:
+            design_runs[n].wait(0)
+            builds[n] = _build_from_sensitivity(bases[n], folder[n], cands[n], sens[n],
+                                                n_factors, ranges[n], center_runs, method,
+                                                None, **runner)
     return builds
 
 

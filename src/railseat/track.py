@@ -39,6 +39,7 @@ J. Sound Vib. 270:673–683, 2004.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -415,13 +416,6 @@ def track_dof_order(track_model) -> np.ndarray:
 STATIC_REACH_MAX_BAYS = 2000
 
 
-#: static_reach's results in this process, by (track as JSON, tol, elements, rail model):
-#: the runs of a study share a track, and each would build and solve the same 72 m model
-#: (≈ 5 ms of a one-car run's ≈ 25 ms set-up). At most _REACH_CACHE_SIZE entries.
-_REACH_CACHE: dict[tuple, float] = {}
-_REACH_CACHE_SIZE = 64
-
-
 def static_reach(track: Track, tol: float = 1e-5, elements_per_bay: int = 4,
                  rail_model: str = "timoshenko") -> float:
     """Distance [m] from a static point load beyond which the rail deflection and the rail
@@ -434,12 +428,17 @@ def static_reach(track: Track, tol: float = 1e-5, elements_per_bay: int = 4,
     refused (ParameterError) rather than given a reach that the model's ends cut short.
     Computed once per process for equal arguments (a track's parameters are frozen).
     """
-    key = (track.model_dump_json(), float(tol), int(elements_per_bay), rail_model)
-    if key not in _REACH_CACHE:
-        if len(_REACH_CACHE) >= _REACH_CACHE_SIZE:
-            _REACH_CACHE.clear()
-        _REACH_CACHE[key] = _static_reach(track, tol, elements_per_bay, rail_model)
-    return _REACH_CACHE[key]
+    return _reach_of(track.model_dump_json(), float(tol), int(elements_per_bay), rail_model)
+
+
+@functools.lru_cache(maxsize=64)
+def _reach_of(track_json: str, tol: float, elements_per_bay: int, rail_model: str) -> float:
+    """:func:`static_reach`, keyed by the track's JSON (every parameter, not its name): the
+    runs of a study share a track, and each would build and solve the same 72 m model
+    (≈ 5 ms of a one-car run's set-up). The track is rebuilt from its JSON on a miss (the
+    same values: floats round-trip)."""
+    return _static_reach(Track.model_validate_json(track_json), tol, elements_per_bay,
+                         rail_model)
 
 
 def _static_reach(track: Track, tol: float, elements_per_bay: int, rail_model: str) -> float:

@@ -252,8 +252,9 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     recomputes none of them that finished; the verification run (one simulation of a few
     seconds) is recomputed each time.
     """
+    from railseat import plots
     from railseat.simulation import RunConfig
-    from railseat.study.runner import BackgroundStudies, executor, warm_worker, worker_count
+    from railseat.study.runner import study_pool
 
     outdir = Path(outdir)
     outdir.mkdir(parents=True, exist_ok=True)
@@ -261,45 +262,32 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     stage = getattr(progress, "stage", None)
     # one pool for both studies, started (and its workers warmed) first; every run of both
     # studies is queued before the verification runs here, so the workers compute while
-    # this process verifies, imports and draws; the studies' tables and figures are then
-    # made from their finished runs
-    from railseat import plots
+    # this process verifies and imports; a local pool's workers (same file system) also
+    # draw and write the figures once their runs are done; the studies' tables and figures
+    # are then made from their finished runs
+    with study_pool(kind, workers, scheduler) as pool, \
+            plots.saved_by(pool.executor if kind == "local" else None):
+        # (imported once the workers are starting: they warm up meanwhile)
+        from railseat.studies import (
+            design_specs,
+            design_study,
+            sensitivity_specs,
+            sensitivity_study,
+        )
 
-    # a local pool's workers (same file system) also draw and write the figures, once
-    # their runs are done, while this process goes on; a dask cluster's may not see outdir
-    runs = None
-    try:
-        with executor(kind, workers, scheduler) as ex, \
-                plots.saved_by(ex if kind == "local" else None):
-            for _ in range(worker_count(workers)):
-                ex.submit(warm_worker)
-            # (imported once the workers are starting: they warm up meanwhile)
-            from railseat.studies import (
-                design_specs,
-                design_study,
-                sensitivity_specs,
-                sensitivity_study,
-            )
-
-            if stage:
-                stage("study runs (Tables 5 and 3)")
-            sens_dir, des_dir = outdir / "sensitivity", outdir / "design"
-            # the design's runs first: its analysis (regressions, errors, four figures) is
-            # the longer one, and runs while the sensitivity's runs end
-            runs = BackgroundStudies([(design_specs(base)[1], des_dir),
-                                      (sensitivity_specs(base), sens_dir)], ex,
-                                     progress=progress)
-            ver = verification(outdir / "verification")
-            # every run is done then: read, not computed (a failed one is reported, not
-            # retried)
-            runner = {"executor_override": ex, "retry_failed": False}
-            runs.wait(0)
-            des = design_study(base, des_dir, **runner)
-            runs.wait(1)
-            sens = sensitivity_study(base, sens_dir, **runner)
-    except BaseException:  # Ctrl-C or an error: the pool is stopped; let the studies'
-        if runs is not None:  # threads write their manifests before the process ends
-            runs.join(timeout=10.0)
-        raise
+        if stage:
+            stage("study runs (Tables 5 and 3)")
+        sens_dir, des_dir = outdir / "sensitivity", outdir / "design"
+        # the design's runs first: its analysis (regressions, errors, four figures) is the
+        # longer one, and runs while the sensitivity's runs end
+        runs = pool.background([(design_specs(base)[1], des_dir),
+                                (sensitivity_specs(base), sens_dir)], progress=progress)
+        ver = verification(outdir / "verification")
+        # every run is done then: read, not computed (a failed one is reported, not retried)
+        runner = {"executor_override": pool.executor, "retry_failed": False}
+        runs.wait(0)
+        des = design_study(base, des_dir, **runner)
+        runs.wait(1)
+        sens = sensitivity_study(base, sens_dir, **runner)
     return {"verification": ver, "sensitivity": sens, "design": des, "base": base,
             "quick": quick, "outdir": outdir}

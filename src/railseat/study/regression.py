@@ -5,9 +5,9 @@
     ŷ = b_0 + Σ_j b_j z_j + Σ_{j<k} b_jk z_j z_k + Σ_j b_jj z_j²          (eq. 6)
 
 by ordinary least squares (:func:`ordinary_least_squares`) in the coded variables z of
-eq. (4), with the
-*uncentred* quadratic columns — the form in which the paper prints eq. (7a/7b). In an
-orthogonal design every coefficient except b_0 is the same as in the centred form.
+eq. (4), with the *uncentred* quadratic columns — the form in which the paper prints
+eq. (7a/7b). In an orthogonal design every coefficient except b_0 is the same as in the
+centred form.
 
 ``.to_actual_units()`` substitutes z_j = (x_j − x_0j)/Δ_j exactly (eq. 8): the result is
 the same polynomial written in the factors' own units, not a refit.
@@ -341,6 +341,7 @@ def fit_response_surface(design: OrthogonalDesign, y, response: str = "y") -> Re
         residual_std=float(np.sqrt(res["scale"])), lack_of_fit=lof,
     )
 
+
 def ordinary_least_squares(y, X) -> dict:
     """Ordinary least squares of ``y`` on the columns of ``X`` (the first a constant).
 
@@ -353,10 +354,12 @@ def ordinary_least_squares(y, X) -> dict:
 
     Written out rather than taken from statsmodels because importing statsmodels costs
     about 1.2 s on top of numpy, scipy and pandas — more than the whole regression of a
-    study — for eight figures. The pseudo-inverse is formed as statsmodels'
-    ``OLS(y, X).fit()`` forms it (SVD, singular values below 1e-15 of the largest
-    dropped), so the coefficients are statsmodels' to the last bit on the paper's Table 5
-    (tested, with every other figure to 1e-10; the tests keep statsmodels as the reference).
+    study — for a handful of numbers. The pseudo-inverse is formed as statsmodels'
+    ``OLS(y, X).fit()`` forms it (V Σ⁻¹ Uᵀ from the SVD), so the coefficients are
+    statsmodels' to the last bit on the paper's Table 5 (tested, with every other number to
+    1e-10; the tests keep statsmodels as the reference). A rank-deficient model matrix (a
+    singular value below 1e-15 of the largest, where statsmodels warns and drops it) is
+    refused: a design's coefficients must be determined.
 
     Returns a dict: ``coef``, ``se``, ``t``, ``p`` (arrays, one per column), ``ssr``,
     ``scale`` (σ̂²), ``df_resid``, ``r_squared``, ``adj_r_squared`` (floats).

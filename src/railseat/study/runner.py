@@ -42,8 +42,9 @@ from pathlib import Path
 from railseat.errors import InputError, RuntimeFailure
 from railseat.io import atomic_write_text, remove_stale_temporaries
 
-__all__ = ["RunSpec", "StudyLocked", "StudyResult", "StudyRunsFailed", "atomic_write_text",
-           "executor", "run_hash", "run_inputs", "run_study", "study_lock"]
+__all__ = ["RunSpec", "StudyLocked", "StudyPool", "StudyResult", "StudyRunsFailed",
+           "atomic_write_text", "executor", "run_hash", "run_inputs", "run_study", "study_lock",
+           "study_pool"]
 
 
 def run_inputs(config) -> dict:
@@ -261,6 +262,12 @@ def executor(kind: str = "local", workers: int | None = None, scheduler: str | N
         raise ValueError(f"executor kind must be 'local' or 'dask', got {kind!r}")
 
 
+def _remove_stale_temporaries(directory: Path) -> None:
+    """A study directory's (and its ``runs/``) temporaries of writers no longer running."""
+    for folder in (directory, directory / "runs"):
+        remove_stale_temporaries(folder)
+
+
 def _load_manifest(path: Path) -> dict:
     """The manifest, or a fresh one; a damaged manifest is set aside (not trusted, not
     lost) and the study starts again."""
@@ -353,9 +360,7 @@ class BackgroundStudies:
         for t in self._threads:
             t.join(max(0.0, deadline - time.monotonic()))
         for directory in self._directories:  # what the stopped workers were writing
-            for folder in (directory, directory / "runs"):
-                if folder.is_dir():
-                    remove_stale_temporaries(folder)
+            _remove_stale_temporaries(directory)
 
     def wait(self, index: int | None = None):
         """The :class:`StudyResult` of study ``index`` once its runs are done (or of every
@@ -366,6 +371,51 @@ class BackgroundStudies:
             if isinstance(self._results[i], BaseException):
                 raise self._results[i]
         return list(self._results) if index is None else self._results[index]
+
+
+class StudyPool:
+    """An executor (``executor``) for several studies at once, and the
+    :class:`BackgroundStudies` started on it (:meth:`background`); see :func:`study_pool`."""
+
+    def __init__(self, executor: Executor):
+        self.executor = executor
+        self._background: list[BackgroundStudies] = []
+
+    def background(self, jobs, **kwargs) -> BackgroundStudies:
+        """:class:`BackgroundStudies` of ``jobs`` on this pool (keyword arguments as
+        there)."""
+        studies = BackgroundStudies(jobs, self.executor, **kwargs)
+        self._background.append(studies)
+        return studies
+
+    def join(self, timeout: float) -> None:
+        """:meth:`BackgroundStudies.join` of every one started here, ``timeout`` s in all."""
+        deadline = time.monotonic() + timeout
+        for studies in self._background:
+            studies.join(max(0.0, deadline - time.monotonic()))
+
+
+@contextmanager
+def study_pool(kind: str = "local", workers: int | None = None,
+               scheduler: str | None = None):
+    """A :class:`StudyPool` on :func:`executor` ``(kind, workers, scheduler)``, its local
+    workers warming up (:func:`warm_worker`) from the start, while the caller imports and
+    prepares. On the caller's error or Ctrl-C the workers are stopped first, then the
+    background studies' threads are given up to 10 s to record what is left and their
+    stopped runs' temporary files removed (:meth:`BackgroundStudies.join`), so that the
+    process does not end in the middle of a manifest's write."""
+    pool = None
+    try:
+        with executor(kind, workers, scheduler) as ex:
+            if kind == "local":
+                for _ in range(worker_count(workers)):
+                    ex.submit(warm_worker)
+            pool = StudyPool(ex)
+            yield pool
+    except BaseException:
+        if pool is not None:
+            pool.join(10.0)
+        raise
 
 
 def run_study(specs: Sequence[RunSpec], directory: str | Path, *, method: str = "bogie-half",
@@ -411,8 +461,7 @@ def _run_study_locked(specs, directory, method, kind, workers, scheduler, progre
                       executor_override, on_submitted, retry_failed) -> StudyResult:
     from railseat._version import __version__
 
-    for folder in (directory, directory / "runs"):  # left by a runner killed mid-write
-        remove_stale_temporaries(folder)
+    _remove_stale_temporaries(directory)  # left by a runner killed mid-write
     mpath = directory / "manifest.json"
     manifest = _load_manifest(mpath)
     messages = manifest.pop("messages", [])
