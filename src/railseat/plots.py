@@ -94,7 +94,9 @@ def saved_by(executor):
     goes on; on leaving, the figures no worker has started yet are drawn here (this process
     would only wait otherwise), and every figure has been written (the first error is
     raised). Yields the block's :class:`PoolSaving`. With ``executor=None`` figures are
-    saved here, as usual (and None is yielded). Drawing is most of a figure's cost
+    saved here, as usual (and None is yielded). The block holds for the thread that enters
+    it (a context variable): a figure another thread saves meanwhile is written by that
+    thread. Drawing is most of a figure's cost
     (0.1–0.5 s each at 150 dpi), pickling it a few milliseconds."""
     if executor is None:
         yield None
