@@ -307,3 +307,35 @@ def test_band_matvec_is_the_dense_product(n, doff, rng):
     out = np.full(n, np.nan)
     _band_matvec2(Kb, Cb, doff, x, y, out)
     np.testing.assert_allclose(out, K @ x + C @ y, rtol=0, atol=1e-13 * n)
+
+
+@pytest.mark.parametrize("n, W, dofs", [(60, 7, (20, 21, 24, 25)), (30, 9, (0, 1, 3, 4)),
+                                        (30, 9, (25, 26, 28, 29)), (12, 20, (5, 6, 7, 8))])
+def test_add_columns_is_four_column_updates_in_turn(n, W, dofs, rng):
+    """The kernel's one sweep for a wheel's four influence columns (rows of a zero-padded
+    table, pad = the spread of the four DOFs) against the four updates y[d − W + k] += f
+    X[r, k] one column after another, clipped at the ends of y: the same numbers to the bit
+    (the same additions in the same order)."""
+    from railseat.kernel.source import _add_columns
+    from railseat.solver import padded_windows
+
+    X = rng.standard_normal((4, 2 * W + 1))
+    # rail_perm of one element whose DOFs sit at `dofs`: the pad is their spread
+    pad, table = padded_windows(X, np.array(dofs))
+    assert pad == max(dofs) - min(dofs)
+    assert np.all(table[:, :pad] == 0) and np.all(table[:, pad + 2 * W + 1:] == 0)
+    f = rng.standard_normal(4)
+    y0 = rng.standard_normal(n)
+    expect = y0.copy()
+    for q in range(4):
+        for k in range(2 * W + 1):
+            i = dofs[q] - W + k
+            if 0 <= i < n:
+                expect[i] = expect[i] + f[q] * X[q, k]
+    y = y0.copy()
+    lo, hi = max(0, min(dofs) - W), min(n, max(dofs) + W + 1)
+    _add_columns.py_func(y, lo, hi, table, W + pad, 0, 1, 2, 3, *dofs, *f)
+    np.testing.assert_array_equal(y, expect)
+    y = y0.copy()
+    _add_columns(y, lo, hi, table, W + pad, 0, 1, 2, 3, *dofs, *f)  # compiled
+    np.testing.assert_array_equal(y, expect)

@@ -109,6 +109,24 @@ def band_diagonals(ab: np.ndarray) -> np.ndarray:
     return B
 
 
+def padded_windows(Xw: np.ndarray, rail_perm: np.ndarray) -> tuple[int, np.ndarray]:
+    """(pad, table): the influence windows Xw (:func:`_influence_windows`) with ``pad``
+    zeros before and after each row, pad the largest spread of the permuted positions of a
+    rail element's four DOFs (rail_perm: the permuted position of each rail DOF, in rail
+    order). The kernel adds a wheel's four columns in one sweep over the rows that any of
+    their windows covers; the zeros are the entries beyond each column's own window."""
+    rail_perm = np.asarray(rail_perm, np.int64)
+    n_el = rail_perm.size // 2 - 1
+    if n_el < 1:
+        pad = 0
+    else:
+        dofs = rail_perm[2 * np.arange(n_el)[:, None] + np.arange(4)]
+        pad = int(np.max(dofs.max(axis=1) - dofs.min(axis=1)))
+    table = np.zeros((Xw.shape[0], Xw.shape[1] + 2 * pad))
+    table[:, pad:pad + Xw.shape[1]] = Xw
+    return pad, table
+
+
 def _half_bandwidth(A, order_inv: np.ndarray) -> int:
     """The largest |i − j| of A's entries, old index k at new position order_inv[k]."""
     coo = A.tocoo()
@@ -567,6 +585,7 @@ class CoupledSystem:
         # vehicle matrices' non-zero columns
         system._env = env
         system._blocks = blocks
+        system._Xpad, system._Xw_padded = padded_windows(Xw, perm_inv[:n_rail])
         Kb, Cb = band_diagonals(Kab), band_diagonals(Cab)
         system._doff = np.r_[0, 1 + np.flatnonzero(np.any(Kb[1:] != 0, axis=1)
                                                    | np.any(Cb[1:] != 0, axis=1))
@@ -627,7 +646,7 @@ class CoupledSystem:
         k = kernel.entry_points().run_chunk(
             int(n_steps), self.t, self.dt, self.alpha, self.beta, self.gamma,
             self._Kb, self._Cb, self._doff, *self._env, *self._blocks, self.perm_inv,
-            self.Xw, self.Xrow, self.W,
+            self._Xw_padded, self.Xrow, self.W, self._Xpad,
             self.rail_x0, self.L, self.phi,
             self.u, self.v, self.a,
             self.Kv, self.Cv, self.Sv_inv, self.gv, self.wheel_dof,

@@ -61,7 +61,7 @@ SIGNATURES: dict[str, tuple[tuple[str, str], ...]] = {
         "doff:i8[::1] "
         "cval:f8[::1] cptr:i8[::1] cfirst:i8[::1] rval:f8[::1] rptr:i8[::1] rlast:i8[::1] "
         "bP:f8[:,::1] bD:f8[:,::1] bQ:f8[:,::1] brow:i8[::1] "
-        "perm_inv:i8[::1] Xw:f8[:,::1] Xrow:i8[::1] W:i8 rail_x0:f8 L:f8 phi:f8 "
+        "perm_inv:i8[::1] Xw:f8[:,::1] Xrow:i8[::1] W:i8 Xpad:i8 rail_x0:f8 L:f8 phi:f8 "
         "u:f8[::1] v:f8[::1] a:f8[::1] Kv:f8[:,::1] Cv:f8[:,::1] Sv_inv:f8[:,::1] gv:f8[::1] "
         "wheel_dof:i8[::1] u_v:f8[::1] v_v:f8[::1] a_v:f8[::1] "
         "vk_ptr:i8[::1] vk_col:i8[::1] vs_ptr:i8[::1] vs_col:i8[::1] vw_ptr:i8[::1] "

@@ -37,27 +37,26 @@ def _band_matvec2(Kb, Cb, doff, x, y, out):
     for i in range(n):
         out[i] = Kb[0, i] * x[i] + Cb[0, i] * y[i]
     for t in range(1, doff.size):
-        # views shifted by d, indexed by the loop counter alone: an index i + d with d read
-        # from an array could be negative for all the compiler knows, and the wrap-around
-        # check of a negative index would keep these loops from being vectorised (2–3×)
-        d = doff[t]
-        m = n - d
-        kd, cd = Kb[t, :m], Cb[t, :m]
+        # unsigned indices: an index i + d with d read from an array could be negative for
+        # all the compiler knows, and the wrap-around check of a negative index would keep
+        # these loops from being vectorised (2–3×); unsigned, no check is made. (Views
+        # shifted by d did the same, but each view costs a reference count taken and
+        # released — atomic operations, ≈ 0.5 µs a step for the one car's 72 views.)
+        tu = np.uint64(t)
+        d = np.uint64(doff[t])
+        m = np.uint64(n) - d
         # rows 0 … d − 1: the upper term only
-        xd, yd = x[d:], y[d:]
         for i in range(min(d, m)):
-            out[i] += kd[i] * xd[i] + cd[i] * yd[i]
-        # rows d … n − d − 1: both terms (j = i − d)
-        od = out[d:]
-        mid = m - d
-        if mid > 0:
-            ku, cu = kd[d:], cd[d:]
-            x2, y2 = x[2 * d:], y[2 * d:]
-            for j in range(mid):
-                od[j] += (ku[j] * x2[j] + cu[j] * y2[j]) + (kd[j] * x[j] + cd[j] * y[j])
+            out[i] += Kb[tu, i] * x[i + d] + Cb[tu, i] * y[i + d]
+        # rows d … n − d − 1: both terms (row j + d: upper from column j + 2d, lower from j)
+        mid = m - d if m > d else np.uint64(0)
+        for j in range(mid):
+            jd = j + d
+            out[jd] += (Kb[tu, jd] * x[jd + d] + Cb[tu, jd] * y[jd + d]) + (
+                Kb[tu, j] * x[j] + Cb[tu, j] * y[j])
         # rows n − d … n − 1 (and every row ≥ d where 2d > n): the lower term only
-        for j in range(max(0, mid), m):
-            od[j] += kd[j] * x[j] + cd[j] * y[j]
+        for j in range(mid, m):
+            out[j + d] += Kb[tu, j] * x[j] + Cb[tu, j] * y[j]
 
 
 
@@ -108,7 +107,14 @@ def _block_solve(P, D, Q, brow, b, x):
     their rows), with S's diagonal blocks A_i, its sub-diagonal blocks B_i and
     D_i = A_i − P_i B_iᵀ (block LDLᵀ; P_0 = Q_{nb−1} = 0):
 
-        forward   x_i ← b_i − P_i x_{i−1},   backward   x_i ← D_i⁻¹ x_i − Q_i x_{i+1}.
+        forward   y_i = b_i − P_i y_{i−1},  x_i ← D_i⁻¹ y_i,
+        backward  x_i ← x_i − Q_i x_{i+1}.
+
+    D_i⁻¹ y_i is formed in the forward sweep, where it is off the chain from block to
+    block (the next block needs y_i, not D_i⁻¹ y_i); the backward sweep's chain is then the
+    Q_i product alone (≈ 8 % faster than D_i⁻¹ in the backward sweep, whose sum waited for
+    it; more partial sums than two gain nothing: the solve is bound by its loads and
+    multiply-adds, not by the chain's latency).
 
     Written out for the 12 rows of a block, so that the block's values (its sums s and t,
     and the previous block's y) stay in registers and the compiler's straight-line
@@ -185,15 +191,6 @@ def _block_solve(P, D, Q, brow, b, x):
         y0 = s0 + t0; y1 = s1 + t1; y2 = s2 + t2; y3 = s3 + t3
         y4 = s4 + t4; y5 = s5 + t5; y6 = s6 + t6; y7 = s7 + t7
         y8 = s8 + t8; y9 = s9 + t9; y10 = s10 + t10; y11 = s11 + t11
-        x[o + 0] = y0; x[o + 1] = y1; x[o + 2] = y2; x[o + 3] = y3
-        x[o + 4] = y4; x[o + 5] = y5; x[o + 6] = y6; x[o + 7] = y7
-        x[o + 8] = y8; x[o + 9] = y9; x[o + 10] = y10; x[o + 11] = y11
-    y0 = 0.0; y1 = 0.0; y2 = 0.0; y3 = 0.0
-    y4 = 0.0; y5 = 0.0; y6 = 0.0; y7 = 0.0
-    y8 = 0.0; y9 = 0.0; y10 = 0.0; y11 = 0.0
-    for i in range(nb - 1, -1, -1):
-        o = 12 * i
-        q = 12 * brow[i]  # block i's factor: rows q … q + 11
         s0 = 0.0; s1 = 0.0; s2 = 0.0; s3 = 0.0
         s4 = 0.0; s5 = 0.0; s6 = 0.0; s7 = 0.0
         s8 = 0.0; s9 = 0.0; s10 = 0.0; s11 = 0.0
@@ -201,65 +198,68 @@ def _block_solve(P, D, Q, brow, b, x):
         t4 = 0.0; t5 = 0.0; t6 = 0.0; t7 = 0.0
         t8 = 0.0; t9 = 0.0; t10 = 0.0; t11 = 0.0
         m = q + 0
-        c = x[o + 0]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        s0 += D[m, 0] * y0; s1 += D[m, 1] * y0; s2 += D[m, 2] * y0; s3 += D[m, 3] * y0
+        s4 += D[m, 4] * y0; s5 += D[m, 5] * y0; s6 += D[m, 6] * y0; s7 += D[m, 7] * y0
+        s8 += D[m, 8] * y0; s9 += D[m, 9] * y0; s10 += D[m, 10] * y0; s11 += D[m, 11] * y0
         m = q + 1
-        c = x[o + 1]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        t0 += D[m, 0] * y1; t1 += D[m, 1] * y1; t2 += D[m, 2] * y1; t3 += D[m, 3] * y1
+        t4 += D[m, 4] * y1; t5 += D[m, 5] * y1; t6 += D[m, 6] * y1; t7 += D[m, 7] * y1
+        t8 += D[m, 8] * y1; t9 += D[m, 9] * y1; t10 += D[m, 10] * y1; t11 += D[m, 11] * y1
         m = q + 2
-        c = x[o + 2]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        s0 += D[m, 0] * y2; s1 += D[m, 1] * y2; s2 += D[m, 2] * y2; s3 += D[m, 3] * y2
+        s4 += D[m, 4] * y2; s5 += D[m, 5] * y2; s6 += D[m, 6] * y2; s7 += D[m, 7] * y2
+        s8 += D[m, 8] * y2; s9 += D[m, 9] * y2; s10 += D[m, 10] * y2; s11 += D[m, 11] * y2
         m = q + 3
-        c = x[o + 3]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        t0 += D[m, 0] * y3; t1 += D[m, 1] * y3; t2 += D[m, 2] * y3; t3 += D[m, 3] * y3
+        t4 += D[m, 4] * y3; t5 += D[m, 5] * y3; t6 += D[m, 6] * y3; t7 += D[m, 7] * y3
+        t8 += D[m, 8] * y3; t9 += D[m, 9] * y3; t10 += D[m, 10] * y3; t11 += D[m, 11] * y3
         m = q + 4
-        c = x[o + 4]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        s0 += D[m, 0] * y4; s1 += D[m, 1] * y4; s2 += D[m, 2] * y4; s3 += D[m, 3] * y4
+        s4 += D[m, 4] * y4; s5 += D[m, 5] * y4; s6 += D[m, 6] * y4; s7 += D[m, 7] * y4
+        s8 += D[m, 8] * y4; s9 += D[m, 9] * y4; s10 += D[m, 10] * y4; s11 += D[m, 11] * y4
         m = q + 5
-        c = x[o + 5]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        t0 += D[m, 0] * y5; t1 += D[m, 1] * y5; t2 += D[m, 2] * y5; t3 += D[m, 3] * y5
+        t4 += D[m, 4] * y5; t5 += D[m, 5] * y5; t6 += D[m, 6] * y5; t7 += D[m, 7] * y5
+        t8 += D[m, 8] * y5; t9 += D[m, 9] * y5; t10 += D[m, 10] * y5; t11 += D[m, 11] * y5
         m = q + 6
-        c = x[o + 6]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        s0 += D[m, 0] * y6; s1 += D[m, 1] * y6; s2 += D[m, 2] * y6; s3 += D[m, 3] * y6
+        s4 += D[m, 4] * y6; s5 += D[m, 5] * y6; s6 += D[m, 6] * y6; s7 += D[m, 7] * y6
+        s8 += D[m, 8] * y6; s9 += D[m, 9] * y6; s10 += D[m, 10] * y6; s11 += D[m, 11] * y6
         m = q + 7
-        c = x[o + 7]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        t0 += D[m, 0] * y7; t1 += D[m, 1] * y7; t2 += D[m, 2] * y7; t3 += D[m, 3] * y7
+        t4 += D[m, 4] * y7; t5 += D[m, 5] * y7; t6 += D[m, 6] * y7; t7 += D[m, 7] * y7
+        t8 += D[m, 8] * y7; t9 += D[m, 9] * y7; t10 += D[m, 10] * y7; t11 += D[m, 11] * y7
         m = q + 8
-        c = x[o + 8]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        s0 += D[m, 0] * y8; s1 += D[m, 1] * y8; s2 += D[m, 2] * y8; s3 += D[m, 3] * y8
+        s4 += D[m, 4] * y8; s5 += D[m, 5] * y8; s6 += D[m, 6] * y8; s7 += D[m, 7] * y8
+        s8 += D[m, 8] * y8; s9 += D[m, 9] * y8; s10 += D[m, 10] * y8; s11 += D[m, 11] * y8
         m = q + 9
-        c = x[o + 9]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        t0 += D[m, 0] * y9; t1 += D[m, 1] * y9; t2 += D[m, 2] * y9; t3 += D[m, 3] * y9
+        t4 += D[m, 4] * y9; t5 += D[m, 5] * y9; t6 += D[m, 6] * y9; t7 += D[m, 7] * y9
+        t8 += D[m, 8] * y9; t9 += D[m, 9] * y9; t10 += D[m, 10] * y9; t11 += D[m, 11] * y9
         m = q + 10
-        c = x[o + 10]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        s0 += D[m, 0] * y10; s1 += D[m, 1] * y10; s2 += D[m, 2] * y10; s3 += D[m, 3] * y10
+        s4 += D[m, 4] * y10; s5 += D[m, 5] * y10; s6 += D[m, 6] * y10; s7 += D[m, 7] * y10
+        s8 += D[m, 8] * y10; s9 += D[m, 9] * y10; s10 += D[m, 10] * y10; s11 += D[m, 11] * y10
         m = q + 11
-        c = x[o + 11]
-        s0 += D[m, 0] * c; s1 += D[m, 1] * c; s2 += D[m, 2] * c; s3 += D[m, 3] * c
-        s4 += D[m, 4] * c; s5 += D[m, 5] * c; s6 += D[m, 6] * c; s7 += D[m, 7] * c
-        s8 += D[m, 8] * c; s9 += D[m, 9] * c; s10 += D[m, 10] * c; s11 += D[m, 11] * c
+        t0 += D[m, 0] * y11; t1 += D[m, 1] * y11; t2 += D[m, 2] * y11; t3 += D[m, 3] * y11
+        t4 += D[m, 4] * y11; t5 += D[m, 5] * y11; t6 += D[m, 6] * y11; t7 += D[m, 7] * y11
+        t8 += D[m, 8] * y11; t9 += D[m, 9] * y11; t10 += D[m, 10] * y11; t11 += D[m, 11] * y11
+        x[o + 0] = s0 + t0; x[o + 1] = s1 + t1; x[o + 2] = s2 + t2; x[o + 3] = s3 + t3
+        x[o + 4] = s4 + t4; x[o + 5] = s5 + t5; x[o + 6] = s6 + t6; x[o + 7] = s7 + t7
+        x[o + 8] = s8 + t8; x[o + 9] = s9 + t9; x[o + 10] = s10 + t10; x[o + 11] = s11 + t11
+    y0 = 0.0; y1 = 0.0; y2 = 0.0; y3 = 0.0
+    y4 = 0.0; y5 = 0.0; y6 = 0.0; y7 = 0.0
+    y8 = 0.0; y9 = 0.0; y10 = 0.0; y11 = 0.0
+    for i in range(nb - 1, -1, -1):
+        o = 12 * i
+        q = 12 * brow[i]
+        s0 = x[o + 0]; s1 = x[o + 1]; s2 = x[o + 2]; s3 = x[o + 3]
+        s4 = x[o + 4]; s5 = x[o + 5]; s6 = x[o + 6]; s7 = x[o + 7]
+        s8 = x[o + 8]; s9 = x[o + 9]; s10 = x[o + 10]; s11 = x[o + 11]
+        t0 = 0.0; t1 = 0.0; t2 = 0.0; t3 = 0.0
+        t4 = 0.0; t5 = 0.0; t6 = 0.0; t7 = 0.0
+        t8 = 0.0; t9 = 0.0; t10 = 0.0; t11 = 0.0
         m = q + 0
         s0 -= Q[m, 0] * y0; s1 -= Q[m, 1] * y0; s2 -= Q[m, 2] * y0; s3 -= Q[m, 3] * y0
         s4 -= Q[m, 4] * y0; s5 -= Q[m, 5] * y0; s6 -= Q[m, 6] * y0; s7 -= Q[m, 7] * y0
@@ -375,11 +375,22 @@ def _irr(x, s_travel, x0g, dxg, zg, ramp):
 
 
 @numba.njit(cache=True)
-def _axpy(f, x, y):
-    """y += f x (contiguous views: a loop the compiler vectorises). Without fast-math: no
-    fused multiply-add, so the sums are those of the plain loop it replaced, to the bit."""
-    for k in range(x.size):
-        y[k] += f * x[k]
+def _add_columns(y, lo, hi, X, c, r0, r1, r2, r3, d0, d1, d2, d3, f0, f1, f2, f3):
+    """y[i] += f0 X[r0, c + i − d0] + … + f3 X[r3, c + i − d3] for lo ≤ i < hi, the terms
+    added in that order (the four columns of one wheel's rail element; the rows of X are
+    zero-padded, so that each column's window covers the rows of all four). One sweep
+    instead of four: y is read and written once (≈ 0.4 µs a step for one car). Unsigned
+    indices, no views (see :func:`_band_matvec2`): a loop the compiler vectorises. Without
+    fast-math: no fused multiply-add, the sums those of four sweeps in turn, to the bit."""
+    q0, q1 = np.uint64(r0), np.uint64(r1)
+    q2, q3 = np.uint64(r2), np.uint64(r3)
+    s0, s1 = np.uint64(c + lo - d0), np.uint64(c + lo - d1)
+    s2, s3 = np.uint64(c + lo - d2), np.uint64(c + lo - d3)
+    base = np.uint64(lo)
+    for t in range(np.uint64(hi - lo)):
+        i = base + t
+        y[i] = (((y[i] + f0 * X[q0, s0 + t]) + f1 * X[q1, s1 + t]) + f2 * X[q2, s2 + t]) \
+            + f3 * X[q3, s3 + t]
 
 
 @numba.njit(cache=True)
@@ -398,7 +409,7 @@ def _run_chunk(
     n_steps, t0, dt, alpha, beta, gamma,
     # track (permuted ordering)
     Kb, Cb, doff, cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ, brow, perm_inv, Xw,
-    Xrow, W,
+    Xrow, W, Xpad,
     rail_x0, L, phi,
     u, v, a,
     # vehicle
@@ -430,6 +441,7 @@ def _run_chunk(
     rhs = np.zeros(n_pad)
     tmp = np.empty(n)
     tmp2 = np.empty(n)
+    scratch = np.empty(n)
     a0 = np.zeros(n_pad)
     dofs = np.empty((nw, 4), dtype=np.int64)
     rdofs = np.empty((nw, 4), dtype=np.int64)
@@ -452,6 +464,15 @@ def _run_chunk(
     nf = fast_rail.size
     k_out = out_i0
     c1 = (1 + alpha) * beta * dt * dt
+    # the track predictor of the first step; each step's update forms the next one's in the
+    # same sweep (one pass over the track's state a step instead of two)
+    for i in range(n):
+        ut[i] = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
+        vt[i] = v[i] + dt * (1 - gamma) * a[i]
+        # −((1 + α) ũ − α u), so that the mat-vec gives −(K x + C y) (a − b = −(b − a)
+        # exactly: the same numbers as negating the product)
+        tmp[i] = alpha * u[i] - (1 + alpha) * ut[i]
+        tmp2[i] = alpha * v[i] - (1 + alpha) * vt[i]
     for step in range(n_steps):
         t1 = t0 + (step + 1) * dt
         s_travel = speed * t1
@@ -461,9 +482,10 @@ def _run_chunk(
         # in front starts at rest, the one behind is dropped
         # (`while`: a step is far shorter than a period, but none may leave the wheels behind)
         while x_rear0 + s_travel - win[0] >= win_trigger:
-            _shift(u, shift_src, tmp)
-            _shift(v, shift_src, tmp)
-            _shift(a, shift_src, tmp)
+            # (and the predictor, formed from them elementwise: its translate is the
+            # predictor of their translates, the entering DOFs' zeros included)
+            for arr in (u, v, a, ut, vt, tmp, tmp2):
+                _shift(arr, shift_src, scratch)
             for j in range(nw):
                 for q in range(4):
                     p_prev_dofs[j, q] = shift_dst[p_prev_dofs[j, q]]
@@ -471,15 +493,8 @@ def _run_chunk(
             win[1] += win_bays
         x_win = win[0]
         f_shift = int(win[1])
-        # ---- track predictor
-        for i in range(n):
-            ut[i] = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
-            vt[i] = v[i] + dt * (1 - gamma) * a[i]
-            tmp[i] = (1 + alpha) * ut[i] - alpha * u[i]
-            tmp2[i] = (1 + alpha) * vt[i] - alpha * v[i]
-        _band_matvec2(Kb, Cb, doff, tmp, tmp2, rhs)
-        for i in range(n):
-            rhs[i] = -rhs[i]
+        # ---- track predictor (ut, vt, tmp, tmp2: formed by the previous step's update)
+        _band_matvec2(Kb, Cb, doff, tmp, tmp2, rhs)  # −(K x + C y)
         # −α F_n (previous contact forces on the rail)
         for j in range(nw):
             for q in range(4):
@@ -542,7 +557,8 @@ def _run_chunk(
                                 # windowed column of rdofs[k, r]
                                 off = dofs[j, q] - dofs[k, r] + W
                                 if 0 <= off <= 2 * W:
-                                    fr += Ns[j, q] * Xw[Xrow[rdofs[k, r]], off] * Ns[k, r]
+                                    fr += Ns[j, q] * Xw[Xrow[rdofs[k, r]], Xpad + off] \
+                                        * Ns[k, r]
                     Phi[j, k] = c1 * (fr + Sv_inv[wd, wheel_dof[k]])
                     if Phi[j, k] != 0.0 and abs(j - k) > bw:
                         bw = abs(j - k)
@@ -607,20 +623,30 @@ def _run_chunk(
                 u_v[i] = uvt[i] + beta * dt * dt * s
                 v_v[i] = vvt[i] + gamma * dt * s
         # ---- track update with contact forces: a = a0 + (1+α) S⁻¹ B p, from the windowed
-        # influence columns of the rail DOFs (exact to the window tolerance)
+        # influence columns of the rail DOFs (exact to the window tolerance): a wheel's four
+        # columns in one sweep over the rows their windows cover
         for j in range(nw):
-            for q in range(4):
-                xr = Xrow[rdofs[j, q]]
-                f = (1 + alpha) * p[j] * Ns[j, q]
-                i0 = dofs[j, q] - W
-                k0 = max(0, -i0)
-                k1 = min(2 * W + 1, n - i0)
-                _axpy(f, Xw[xr, k0:k1], a0[i0 + k0:i0 + k1])
+            lo = max(0, dlo[j] - W)
+            hi = min(n, dhi[j] + W + 1)
+            _add_columns(a0, lo, hi, Xw, W + Xpad,
+                         Xrow[rdofs[j, 0]], Xrow[rdofs[j, 1]], Xrow[rdofs[j, 2]],
+                         Xrow[rdofs[j, 3]], dofs[j, 0], dofs[j, 1], dofs[j, 2], dofs[j, 3],
+                         (1 + alpha) * p[j] * Ns[j, 0], (1 + alpha) * p[j] * Ns[j, 1],
+                         (1 + alpha) * p[j] * Ns[j, 2], (1 + alpha) * p[j] * Ns[j, 3])
         for i in range(n):
             ai = a0[i]
             a[i] = ai
-            u[i] = ut[i] + beta * dt * dt * ai
-            v[i] = vt[i] + gamma * dt * ai
+            ui = ut[i] + beta * dt * dt * ai
+            vi = vt[i] + gamma * dt * ai
+            u[i] = ui
+            v[i] = vi
+            # the next step's predictor (the same expressions as before the loop)
+            uti = ui + dt * vi + dt * dt * (0.5 - beta) * ai
+            vti = vi + dt * (1 - gamma) * ai
+            ut[i] = uti
+            vt[i] = vti
+            tmp[i] = alpha * ui - (1 + alpha) * uti
+            tmp2[i] = alpha * vi - (1 + alpha) * vti
         for j in range(nw):
             for q in range(4):
                 p_prev_dofs[j, q] = dofs[j, q]
