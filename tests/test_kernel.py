@@ -339,3 +339,37 @@ def test_add_columns_is_four_column_updates_in_turn(n, W, dofs, rng):
     y = y0.copy()
     _add_columns(y, lo, hi, table, W + pad, 0, 1, 2, 3, *dofs, *f)  # compiled
     np.testing.assert_array_equal(y, expect)
+
+
+@pytest.mark.parametrize("n, dens", [(120, [1.0, 0.6, 0.1, 0.0, 0.05, 0.3, 0.19]),
+                                     (9, [1.0, 0.0, 0.5, 1.0])])
+def test_split_diagonals_dense_and_sparse_parts_make_the_product(n, dens, rng):
+    """K x + C y from the diagonals swept whole (_band_matvec2) plus the sparse diagonals'
+    entries (_coo_matvec2) against the dense product; the diagonals under SPARSE_DIAGONAL
+    full go to the entries, the empty ones to neither."""
+    from railseat.kernel.source import _band_matvec2, _coo_matvec2
+    from railseat.solver import SPARSE_DIAGONAL, split_diagonals
+
+    Kb, Cb = np.zeros((2, len(dens), n))
+    for d, f in enumerate(dens):
+        m = n - d
+        on = rng.random(m) < f if d else np.ones(m, bool)
+        Kb[d, :m] = np.where(on, rng.standard_normal(m), 0.0)
+        Cb[d, :m] = np.where(on & (rng.random(m) < 0.5), rng.standard_normal(m), 0.0)
+    K, C = np.zeros((n, n)), np.zeros((n, n))
+    for d in range(len(dens)):
+        i = np.arange(n - d)
+        for A, B in ((K, Kb), (C, Cb)):
+            A[i, i + d] = B[d, :n - d]
+            A[i + d, i] = B[d, :n - d]
+    doff, Kd, Cd, (ci, cj, kv, cv) = split_diagonals(Kb, Cb)
+    count = ((Kb != 0) | (Cb != 0)).sum(axis=1)
+    for d in range(1, len(dens)):
+        swept = count[d] >= SPARSE_DIAGONAL * (n - d)
+        assert (d in doff) == (swept and count[d] > 0)
+        assert (np.count_nonzero(cj - ci == d) == count[d]) == (not swept or count[d] == 0)
+    x, y = rng.standard_normal((2, n))
+    out = np.full(n, np.nan)
+    _band_matvec2(Kd, Cd, doff, x, y, out)
+    _coo_matvec2(ci, cj, kv, cv, x, y, out)
+    np.testing.assert_allclose(out, K @ x + C @ y, rtol=0, atol=1e-13 * n)

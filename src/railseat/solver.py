@@ -127,6 +127,34 @@ def padded_windows(Xw: np.ndarray, rail_perm: np.ndarray) -> tuple[int, np.ndarr
     return pad, table
 
 
+#: A diagonal of K and C with fewer than this fraction of its rows non-zero (in either) is
+#: multiplied entry by entry (the kernel's ``_coo_matvec2``), the others by a sweep over the
+#: whole diagonal (``_band_matvec2``). Measured on the slab, ballasted and floating-slab
+#: tracks: 0.12–0.25 alike, 0.35 slower.
+SPARSE_DIAGONAL = 0.2
+
+
+def split_diagonals(Kb: np.ndarray, Cb: np.ndarray):
+    """The kernel's storage of K and C from their diagonals Kb[d, i] = K[i, i + d]:
+    (doff, Kd, Cd, (ci, cj, kv, cv)) — the offsets, and rows of Kb and Cb, of the diagonals
+    swept whole (0 first, then those with at least :data:`SPARSE_DIAGONAL` of their rows
+    non-zero; the diagonals zero in both are dropped), and the entries of the others, row
+    by row: K[i, j] = kv[e], C[i, j] = cv[e], (i, j) = (ci[e], cj[e])."""
+    n = Kb.shape[1]
+    nz = (Kb != 0) | (Cb != 0)
+    count = nz.sum(axis=1)
+    d = np.arange(Kb.shape[0])
+    dense = (d == 0) | (count >= SPARSE_DIAGONAL * np.maximum(n - d, 1))
+    dense &= (d == 0) | (count > 0)
+    sparse = ~dense & (count > 0)
+    doff = np.flatnonzero(dense).astype(np.int64)
+    t, i = np.nonzero(nz & sparse[:, None])
+    order = np.lexsort((t, i))  # row by row, each row's diagonals in order
+    t, i = t[order], i[order]
+    entries = (i.astype(np.int64), (i + t).astype(np.int64), Kb[t, i].copy(), Cb[t, i].copy())
+    return doff, Kb[doff], Cb[doff], entries
+
+
 def _half_bandwidth(A, order_inv: np.ndarray) -> int:
     """The largest |i − j| of A's entries, old index k at new position order_inv[k]."""
     coo = A.tocoo()
@@ -587,10 +615,8 @@ class CoupledSystem:
         system._blocks = blocks
         system._Xpad, system._Xw_padded = padded_windows(Xw, perm_inv[:n_rail])
         Kb, Cb = band_diagonals(Kab), band_diagonals(Cab)
-        system._doff = np.r_[0, 1 + np.flatnonzero(np.any(Kb[1:] != 0, axis=1)
-                                                   | np.any(Cb[1:] != 0, axis=1))
-                             ].astype(np.int64)
-        system._Kb, system._Cb = Kb[system._doff], Cb[system._doff]
+        (system._doff, system._Kb, system._Cb,
+         system._sparse_diagonals) = split_diagonals(Kb, Cb)
         system._vehicle_rows = (*nonzero_rows((Kv != 0) | (Cv != 0)),
                                 *nonzero_rows(Sv_inv != 0),
                                 *nonzero_rows(Sv_inv[:, wheel_dof] != 0 if Sv_inv.size
@@ -645,7 +671,8 @@ class CoupledSystem:
         """Advance n_steps; write every out_every-th step into ``outputs`` from row i0."""
         k = kernel.entry_points().run_chunk(
             int(n_steps), self.t, self.dt, self.alpha, self.beta, self.gamma,
-            self._Kb, self._Cb, self._doff, *self._env, *self._blocks, self.perm_inv,
+            self._Kb, self._Cb, self._doff, *self._sparse_diagonals, *self._env, *self._blocks,
+            self.perm_inv,
             self._Xw_padded, self.Xrow, self.W, self._Xpad,
             self.rail_x0, self.L, self.phi,
             self.u, self.v, self.a,

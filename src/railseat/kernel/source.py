@@ -61,6 +61,24 @@ def _band_matvec2(Kb, Cb, doff, x, y, out):
 
 
 @numba.njit(cache=True, fastmath=_FAST)
+def _coo_matvec2(ci, cj, kv, cv, x, y, out):
+    """out += K x + C y for the entries K[i, j] = K[j, i] = kv[e], C[i, j] = C[j, i] =
+    cv[e], (i, j) = (ci[e], cj[e]), i < j: the diagonals of the band too sparse for
+    :func:`_band_matvec2` (under :data:`railseat.solver.SPARSE_DIAGONAL` of their rows
+    non-zero: a slab track's slab-to-slab and rail-to-next-bay diagonals, one or two
+    entries a bay). Entry by entry, with indirect indexing, but only over the non-zeros:
+    where a diagonal is one tenth full, its sweep costs more than its entries (one car's
+    mat-vec ≈ 5.0 → 4.0 µs, the floating slab's ≈ 12.8 → 9.4 µs, in isolation)."""
+    for e in range(ci.size):
+        i = ci[e]
+        j = cj[e]
+        k = kv[e]
+        c = cv[e]
+        out[i] += k * x[j] + c * y[j]
+        out[j] += k * x[i] + c * y[i]
+
+
+@numba.njit(cache=True, fastmath=_FAST)
 def _env_solve(cval, cptr, cfirst, rval, rptr, rlast, b, x):
     """Solve UᵀU x = b with U upper triangular in envelope (skyline) storage.
 
@@ -408,8 +426,8 @@ def _shift(x, src, tmp):
 def _run_chunk(
     n_steps, t0, dt, alpha, beta, gamma,
     # track (permuted ordering)
-    Kb, Cb, doff, cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ, brow, perm_inv, Xw,
-    Xrow, W, Xpad,
+    Kb, Cb, doff, sp_i, sp_j, sp_K, sp_C, cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ,
+    brow, perm_inv, Xw, Xrow, W, Xpad,
     rail_x0, L, phi,
     u, v, a,
     # vehicle
@@ -494,7 +512,8 @@ def _run_chunk(
         x_win = win[0]
         f_shift = int(win[1])
         # ---- track predictor (ut, vt, tmp, tmp2: formed by the previous step's update)
-        _band_matvec2(Kb, Cb, doff, tmp, tmp2, rhs)  # −(K x + C y)
+        _band_matvec2(Kb, Cb, doff, tmp, tmp2, rhs)  # −(K x + C y): the dense diagonals
+        _coo_matvec2(sp_i, sp_j, sp_K, sp_C, tmp, tmp2, rhs)  # and the sparse ones
         # −α F_n (previous contact forces on the rail)
         for j in range(nw):
             for q in range(4):
