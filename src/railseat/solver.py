@@ -40,6 +40,7 @@ integration algorithms in structural dynamics", Earthquake Eng. Struct. Dyn. 5:2
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -236,6 +237,14 @@ def block_tridiagonal_factor(ab: np.ndarray, share: bool = True,
         row[i] = r
     take = (b * np.asarray(keep)[:, None] + np.arange(b)).ravel()
     return P[take], D[take], Q[take], row
+
+
+def unused_envelope(n: int) -> tuple:
+    """The envelope arrays (:func:`envelope_arrays`) the kernel is given where S is solved
+    by blocks and has no envelope factor: empty, but for the column pointers that give the
+    kernel n."""
+    f, i = np.zeros(0), np.zeros(0, dtype=np.int64)
+    return f, np.zeros(n + 1, dtype=np.int64), i, f, i, i
 
 
 def envelope_arrays(ab: np.ndarray):
@@ -495,7 +504,7 @@ class CoupledSystem:
     K: object  # the track model's K, C, M (original DOF order; anything with tocoo())
     C: object
     M: object
-    ab: np.ndarray
+    S_band: np.ndarray  # S = M + (1+α)(γΔt C + βΔt² K), upper band storage, track order
     perm: np.ndarray
     perm_inv: np.ndarray
     Xw: np.ndarray
@@ -555,17 +564,20 @@ class CoupledSystem:
         Kab, Cab, Mab = (symmetric_band(A, u, perm) for A in (K, C, M))
         n = K.shape[0]
         Sab = Mab + (1 + alpha) * (gamma * dt * Cab + beta * dt * dt * Kab)
+        # S factorised once: by blocks of 12 where its band allows (the kernel's solve),
+        # else by the envelope of its Cholesky factor
         try:
-            ab = kernel.cholesky_banded(Sab)
+            blocks = block_tridiagonal_factor(Sab)
+            env = envelope_arrays(kernel.cholesky_banded(Sab)) if blocks[3].size == 0 \
+                else None
         except kernel.NotPositiveDefinite as exc:
             raise RuntimeFailure(
                 f"track {track_model.track.name!r}: the effective matrix M + (1+α)(γΔt C + "
                 f"βΔt² K) at dt = {dt:g} s is {exc.args[0]}: a mass, damping or stiffness "
                 "that is not positive; check the track's parameters") from None
         n_rail = 2 * track_model.rail_x.size
-        env = envelope_arrays(ab)
-        blocks = block_tridiagonal_factor(Sab)
-        Xw, Xrow, W = _influence_windows((*env, *blocks), perm_inv[:n_rail], n,
+        Xw, Xrow, W = _influence_windows((*(env or unused_envelope(n)), *blocks),
+                                         perm_inv[:n_rail], n,
                                          period=2 * track_model.elements_per_bay
                                          * track_model.period_bays,
                                          needed=_reachable_rail_dofs(track_model, x_wheel0,
@@ -598,7 +610,7 @@ class CoupledSystem:
         # a copy: the kernel takes writable arrays (a run's profile may be shared, read-only)
         prof_z = np.zeros(0) if profile is None else np.array(profile.z, dtype=float)
         system = cls(
-            dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=K, C=C, M=M, ab=ab, perm=perm,
+            dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=K, C=C, M=M, S_band=Sab, perm=perm,
             perm_inv=perm_inv, Xw=Xw, Xrow=Xrow, W=W, rail_x0=float(track_model.rail_x[0]),
             L=track_model.element_length, phi=track_model.phi, n_rail_dof=n_rail,
             Kv=Kv, Cv=Cv, Sv_inv=Sv_inv, gv=gv, wheel_dof=wheel_dof, moving_loads=moving,
@@ -622,6 +634,20 @@ class CoupledSystem:
                                 *nonzero_rows(Sv_inv[:, wheel_dof] != 0 if Sv_inv.size
                                               else np.zeros((0, 0), bool)))
         return system
+
+    def _solve_arrays(self) -> tuple:
+        """The kernel's arrays of S's factor: the envelope's, then the blocks' (the
+        envelope formed here, once, if the blocks are missing: a band wider than a block,
+        or a test that takes them away)."""
+        if self._blocks[3].size == 0 and self._env is None:
+            self._env = envelope_arrays(self.ab)
+        return (*(self._env or unused_envelope(self.u.size)), *self._blocks)
+
+    @functools.cached_property
+    def ab(self) -> np.ndarray:
+        """The upper Cholesky factor of S in band storage (the envelope solve's; formed on
+        demand where S is solved by blocks)."""
+        return kernel.cholesky_banded(self.S_band)
 
     # ------------------------------------------------------------------ state
     def set_state(self, u, v, a, u_v, v_v, a_v, p, p_dofs, p_N) -> None:
@@ -671,7 +697,7 @@ class CoupledSystem:
         """Advance n_steps; write every out_every-th step into ``outputs`` from row i0."""
         k = kernel.entry_points().run_chunk(
             int(n_steps), self.t, self.dt, self.alpha, self.beta, self.gamma,
-            self._Kb, self._Cb, self._doff, *self._sparse_diagonals, *self._env, *self._blocks,
+            self._Kb, self._Cb, self._doff, *self._sparse_diagonals, *self._solve_arrays(),
             self.perm_inv,
             self._Xw_padded, self.Xrow, self.W, self._Xpad,
             self.rail_x0, self.L, self.phi,
