@@ -141,3 +141,24 @@ def test_example_files_load():
     d, specs = design_specs(study.base, list(study.factors), study.center_runs)
     assert d.m == 3 and len(specs) == 8 + 6 + 2
     assert load_study(ex / "study-sensitivity.toml").change == 0.05
+
+
+def test_a_parameter_file_is_loaded_once_per_content(tmp_path):
+    """Loading the same file twice in a process gives the same (frozen) track, parsed and
+    validated once; an edited file, or an edited rail file it names, is loaded anew."""
+    rail = ('name = "r"\nmass_per_length = "60 kg/m"\nyoungs_modulus = "206 GPa"\n'
+            'second_moment = "3217 cm^4"\narea = "77 cm^2"\nshear_modulus = "79 GPa"\n'
+            'shear_coefficient = 0.4\n')
+    track = ('name = "x"\nrail = "rail.toml"\nbase = "rigid"\n[fastening]\n'
+             'stiffness = "40 MN/m"\ndamping = 0\nspacing = "0.6 m"\n')
+    (tmp_path / "rail.toml").write_text(rail, encoding="utf-8")
+    (tmp_path / "t.toml").write_text(track, encoding="utf-8")
+    first = load_track(tmp_path / "t.toml")
+    assert load_track(tmp_path / "t.toml") is first
+    (tmp_path / "t.toml").write_text(track.replace("0.6 m", "0.65 m"), encoding="utf-8")
+    edited = load_track(tmp_path / "t.toml")
+    assert edited.fastening.spacing == pytest.approx(0.65)
+    assert first.fastening.spacing == pytest.approx(0.6)  # what was loaded is unchanged
+    (tmp_path / "rail.toml").write_text(rail.replace("60 kg/m", "61 kg/m"), encoding="utf-8")
+    assert load_track(tmp_path / "t.toml").rail.mass_per_length == pytest.approx(61.0)
+    assert edited.rail.mass_per_length == pytest.approx(60.0)

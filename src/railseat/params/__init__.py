@@ -16,6 +16,8 @@ and which are assumed.
 
 from __future__ import annotations
 
+import functools
+import json
 import re
 import tomllib
 from importlib.resources import files
@@ -536,13 +538,43 @@ def _read(kind: str, name_or_path: str | Path) -> tuple[dict, str]:
                 f"of {available(kind)}"  # type: ignore[arg-type]
             )
         text, where = res.read_text(encoding="utf-8"), f"built-in {kind[:-1]} {name_or_path!r}"
-    return parse_toml(text, where), where
+    # a copy of the top level: the loaders replace keys (a track's rail, a consist's cars)
+    return dict(_parsed(text, where)), where
+
+
+@functools.lru_cache(maxsize=256)
+def _parsed(text: str, where: str) -> dict:
+    """:func:`parse_toml`, once per text in a process (the file is read each time, so an
+    edited file is parsed again): a study's runs load the same few parameter sets."""
+    return parse_toml(text, where)
+
+
+#: Validated parameter sets by (model, where, content as JSON): see :func:`_validated`.
+_VALIDATED: dict[tuple, BaseModel] = {}
+
+
+def _validated(model: type[BaseModel], data: dict, where: str):
+    """:func:`validate`, once per model and content in a process (the models are frozen,
+    so runs may share one): a study's runs load the same few parameter sets. The content is
+    keyed by its JSON text; what JSON cannot write is validated each time, and what fails
+    validation is not kept."""
+    try:
+        key = (model, where, json.dumps(data, sort_keys=True))
+    except (TypeError, ValueError):
+        return validate(model, data, where)
+    hit = _VALIDATED.get(key)
+    if hit is None:
+        hit = validate(model, data, where)
+        if len(_VALIDATED) >= 256:
+            _VALIDATED.clear()
+        _VALIDATED[key] = hit
+    return hit
 
 
 def load_vehicle(name_or_path: str | Path = "a-type-metro") -> Vehicle:
     """Load a vehicle parameter set by built-in name or from a TOML file."""
     data, where = _read("vehicles", name_or_path)
-    return validate(Vehicle, data, where)
+    return _validated(Vehicle, data, where)
 
 
 def load_consist(name_or_path: str | Path = "a-type-1car") -> Consist:
@@ -562,7 +594,7 @@ def load_consist(name_or_path: str | Path = "a-type-1car") -> Consist:
         return Consist(name=v.name, cars=[v], roles=[""])
     data, where = _read("consists", name_or_path)
     if "cars" not in data:  # a vehicle file
-        v = validate(Vehicle, data, where.replace("consist file", "vehicle file"))
+        v = _validated(Vehicle, data, where.replace("consist file", "vehicle file"))
         return Consist(name=v.name, cars=[v], roles=[""])
     base = p.parent if is_file else None
     cars = data.get("cars")
@@ -571,13 +603,13 @@ def load_consist(name_or_path: str | Path = "a-type-1car") -> Consist:
                              f"tables, got {cars!r}")
     data["cars"] = [load_vehicle(resolve_path(c, base)).model_dump() if isinstance(c, str)
                     else c for c in cars]
-    return validate(Consist, data, where)
+    return _validated(Consist, data, where)
 
 
 def load_rail(name_or_path: str | Path = "chn60") -> RailSection:
     """Load a rail section by built-in name or from a TOML file."""
     data, where = _read("rails", name_or_path)
-    return validate(RailSection, data, where)
+    return _validated(RailSection, data, where)
 
 
 def load_track(name_or_path: str | Path = "shijiazhuang-line1-monolithic", **overrides) -> Track:
@@ -592,6 +624,6 @@ def load_track(name_or_path: str | Path = "shijiazhuang-line1-monolithic", **ove
     rail = data.get("rail", "chn60")
     if isinstance(rail, str):
         data["rail"] = load_rail(resolve_path(rail, base)).model_dump()
-    track = validate(Track, data, where)
+    track = _validated(Track, data, where)
     return track.with_(**overrides) if overrides else track
 
