@@ -104,7 +104,8 @@ def sato(omega: ArrayLike, A: float) -> np.ndarray:
     wavelengths below about 1 m. With this reading the RMS over 0.1–1 m is 23 µm
     (A = 4.15e-8) to 79 µm (5e-7), a physically plausible roughness.
     """
-    return A / np.asarray(omega, dtype=float) ** 3
+    o = np.asarray(omega, dtype=float)
+    return A / (o * o * o)  # not o ** 3: numpy's power is ≈ 10× slower (a run's first draw)
 
 
 def fitted7(f: ArrayLike, coefficients: ArrayLike) -> np.ndarray:
@@ -270,10 +271,8 @@ class Spectrum:
 
     def variance(self) -> float:
         """∫ S_f df over the band [m²]: :meth:`integrals` on :data:`VARIANCE_PANELS`
-        log-spaced panels."""
-        edges = np.geomspace(1 / self.wavelength_max, 1 / self.wavelength_min,
-                             VARIANCE_PANELS + 1)
-        return float(np.sum(self.integrals(edges[:-1], edges[1:])))
+        log-spaced panels (once per spectrum: the spectrum is frozen)."""
+        return _variance_of(self)
 
     def bin_variances(self, f: np.ndarray, df: float) -> np.ndarray:
         """∫ S_f over [f_k − Δf/2, f_k + Δf/2] ∩ band for each line f_k [m²].
@@ -304,6 +303,13 @@ class Spectrum:
         else:
             raise ValueError("a measured (csv) profile has no spectrum")
         return cls(c.spectrum, fn, lo, hi, breaks)
+
+
+@functools.lru_cache(maxsize=64)
+def _variance_of(spec: Spectrum) -> float:
+    edges = np.geomspace(1 / spec.wavelength_max, 1 / spec.wavelength_min,
+                         VARIANCE_PANELS + 1)
+    return float(np.sum(spec.integrals(edges[:-1], edges[1:])))
 
 
 @functools.lru_cache(maxsize=64)

@@ -345,6 +345,7 @@ def _drawn_profile(components: tuple, period: float, dx: float, seed: int):
     random numbers; ≈ 20 ms a run). Its z is read-only, so that no run changes another's."""
     p = generate_profile(list(components), period, dx=dx, seed=np.random.SeedSequence(seed))
     p.z.flags.writeable = False
+    p.info["sample_rms_m"] = float(np.sqrt(np.mean(p.z ** 2)))
     return p
 
 
@@ -367,13 +368,17 @@ def run_profile(components, length: float, seed: int):
         drawn = _drawn_profile(tuple(components), period, dx, int(seed))
         profile = Profile(drawn.x0, drawn.dx, drawn.z, copy.deepcopy(drawn.info))
     band_var = sum(c.spectrum_object().variance() for c in spectral)
-    x = profile.x
-    inside = x <= length
+    # the grid points x ≤ length, a prefix of the grid: the grid's x only that far (a
+    # drawn profile's period is many model lengths)
+    m = min(profile.z.size, max(0, int((length - profile.x0) / profile.dx)) + 2)
+    x = profile.x0 + profile.dx * np.arange(m)
+    inside = int(np.count_nonzero(x <= length))
+    if "sample_rms_m" not in profile.info:  # a measured profile (a draw carries its own)
+        profile.info["sample_rms_m"] = float(np.sqrt(np.mean(profile.z ** 2)))
     profile.info.update({
         "period_m": None if has_csv else float(profile.z.size * profile.dx),
         "band_rms_m": float(np.sqrt(band_var)),
-        "sample_rms_m": float(np.sqrt(np.mean(profile.z ** 2))),
-        "model_rms_m": float(np.sqrt(np.mean(profile.z[inside] ** 2))),
+        "model_rms_m": float(np.sqrt(np.mean(profile.z[:inside] ** 2))),
     })
     return profile
 
