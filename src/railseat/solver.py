@@ -176,6 +176,30 @@ def nonzero_rows(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 BLOCK = 12
 
 
+@functools.lru_cache(maxsize=16)
+def _block_maps(n: int, u: int) -> tuple[np.ndarray, ...]:
+    """Where the entries of an upper band storage (half bandwidth u ≤ BLOCK, n rows) go in
+    the diagonal blocks A and sub-diagonal blocks B of :func:`block_tridiagonal_factor`, as
+    flat indices: (the entries S[i, j], i ≤ j, in ab.ravel(); their places in A and, mirrored,
+    in Aᵀ; which of them are in A — the others, j in the block after i's, in B; their places
+    in B; the padding's diagonal in A). Once per shape: the runs of a study share it."""
+    b = BLOCK
+    nb = -(-n // b)
+    d = np.repeat(np.arange(u + 1), n - np.arange(u + 1))
+    j = np.concatenate([np.arange(k, n) for k in range(u + 1)])
+    i = j - d
+    src = (u - d) * n + j  # ab[u - d, j]
+    same = i // b == j // b  # else j is in the next block (d ≤ u ≤ b)
+    to_a = ((i // b) * b + i % b) * b + j % b  # A[i // b, i % b, j % b]
+    to_a_t = ((i // b) * b + j % b) * b + i % b  # A[i // b, j % b, i % b]
+    to_b = ((j // b) * b + j % b) * b + i % b  # B[j // b, j % b, i % b]
+    p = np.arange(n, nb * b)
+    maps = (src, to_a[same], to_a_t[same], same, to_b[~same], ((p // b) * b + p % b) * b + p % b)
+    for m in maps:
+        m.flags.writeable = False
+    return maps
+
+
 def block_tridiagonal_factor(ab: np.ndarray, share: bool = True,
                              ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The kernel's block factor of a symmetric positive definite S given by its upper band
@@ -207,16 +231,12 @@ def block_tridiagonal_factor(ab: np.ndarray, share: bool = True,
     nb = -(-n // b)
     A = np.zeros((nb, b, b))
     B = np.zeros((nb, b, b))
-    for d in range(u + 1):
-        j = np.arange(d, n)
-        i = j - d
-        val = ab[u - d, d:]
-        same = i // b == j // b  # else j is in the next block (d ≤ u ≤ b)
-        A[i[same] // b, i[same] % b, j[same] % b] = val[same]
-        A[i[same] // b, j[same] % b, i[same] % b] = val[same]
-        B[j[~same] // b, j[~same] % b, i[~same] % b] = val[~same]
-    pad = np.arange(n, nb * b)
-    A[pad // b, pad % b, pad % b] = 1.0
+    src, to_a, to_a_t, in_a, to_b, pad = _block_maps(n, u)
+    val = ab.ravel()[src]
+    A.ravel()[to_a] = val[in_a]
+    A.ravel()[to_a_t] = val[in_a]
+    B.ravel()[to_b] = val[~in_a]
+    A.ravel()[pad] = 1.0
     P, D, Q = (np.zeros((nb * b, b)) for _ in range(3))
     bad = kernel.entry_points().block_factor(A.reshape(nb * b, b), B.reshape(nb * b, b),
                                              P, D, Q)
