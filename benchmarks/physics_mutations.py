@@ -95,8 +95,8 @@ MUTATIONS = {
         "the −αF_n term of the contact force dropped"),
     "matvec_lower_term": (
         "src/railseat/kernel/source.py",
-        "od[j] += (ku[j] * x2[j] + cu[j] * y2[j]) + (kd[j] * x[j] + cd[j] * y[j])",
-        "od[j] += (ku[j] * x2[j] + cu[j] * y2[j])",
+        "                Kb[tu, j] * x[j] + Cb[tu, j] * y[j])",
+        "                0.0)",
         "a diagonal's lower term left out of K·x + C·y"),
     "hertz_exponent": (
         "src/railseat/kernel/source.py", "Pj = r * sq", "Pj = r ** 1.4",
@@ -123,8 +123,9 @@ MUTATIONS = {
         "src/railseat/kernel/source.py", "z *= 0.5 * (1 - np.cos(np.pi * s_travel / ramp))",
         "z *= 1.0", "irregularity ramp-in removed in the kernel"),
     "window_velocity_shift": (
-        "src/railseat/kernel/source.py", "            _shift(v, shift_src, tmp)",
-        "            pass",
+        "src/railseat/kernel/source.py",
+        "            for arr in (u, v, a, ut, vt, tmp, tmp2):",
+        "            for arr in (u, a, ut, tmp):",
         "moving window: velocities not carried over at a shift"),
     "window_contact_dofs": (
         "src/railseat/kernel/source.py",
@@ -136,8 +137,8 @@ MUTATIONS = {
         "                    if dlo[j] - dhi[k] <= W // 8 and dlo[k] - dhi[j] <= W // 8:",
         "contact flexibility: wheel pairs skipped within the influence window"),
     "influence_update_part": (
-        "src/railseat/kernel/source.py", "                k0 = max(0, -i0)",
-        "                k0 = max(0, -i0) + W // 2",
+        "src/railseat/kernel/source.py", "            lo = max(0, dlo[j] - W)",
+        "            lo = max(0, dlo[j] - W) + W // 2",
         "influence update: the first quarter of each window left out"),
     "window_reach": (
         "src/railseat/simulation.py", "WINDOW_REACH_FACTOR = 2.0", "WINDOW_REACH_FACTOR = 1.0",

@@ -508,3 +508,21 @@ def test_block_and_envelope_solves_give_the_same_run(cfg):
         assert np.abs(outs[0][key] - outs[1][key]).max() < 1e-10 * scale
     assert np.abs(outs[0]["zv"] - outs[1]["zv"]).max() < 1e-12
     assert np.ptp(outs[0]["P"]) > 1e-3 * scale  # the contact was excited
+
+
+def test_runs_on_one_track_share_its_model_read_only():
+    """Two runs on the same track (a study's speed or seed variants) share one track model,
+    whose arrays no run can change; another fastening stiffness builds its own."""
+    from railseat.simulation import prepare_run
+
+    a = prepare_run(RunConfig(speed="60 km/h", irregularity=()))
+    b = prepare_run(RunConfig(speed="60 km/h", seed=7, irregularity=()))
+    assert a.model is b.model
+    with pytest.raises(ValueError, match="read-only"):
+        a.model.K.data[0] = 0.0
+    with pytest.raises(ValueError, match="read-only"):
+        a.model.rail_x[0] = 0.0
+    c = prepare_run(RunConfig(speed="60 km/h", irregularity=(),
+                              track_overrides={"fastening": {"stiffness": "30 MN/m"}}))
+    assert c.model is not a.model
+    assert c.model.track.fastening.stiffness == pytest.approx(30e6)

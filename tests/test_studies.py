@@ -183,8 +183,25 @@ def test_prediction_model_roundtrip_and_regression(tmp_path):
         assert np.allclose(back.coefficient(name, fastening_stiffness=kf, fastening_spacing=a),
                            res["surfaces"][name].predict(fastening_stiffness=kf,
                                                          fastening_spacing=a), atol=1e-12)
-    # the shipped file is what the code rebuilds from Table 5 (no drift)
-    assert liu2021.table5_prediction_model().to_dict() == m.to_dict()
+    # the shipped file is what the code rebuilds from Table 5 (no drift): the same text
+    # and structure, the same numbers to rounding (the least squares' last bits follow
+    # the LAPACK build: ≤ 3e-14 between numpy releases)
+    _assert_same_to_rounding(liu2021.table5_prediction_model().to_dict(), m.to_dict())
+
+
+def _assert_same_to_rounding(got, expected, path="model"):
+    if isinstance(expected, dict):
+        assert isinstance(got, dict) and set(got) == set(expected), path
+        for k in expected:
+            _assert_same_to_rounding(got[k], expected[k], f"{path}.{k}")
+    elif isinstance(expected, (list, tuple)):
+        assert isinstance(got, (list, tuple)) and len(got) == len(expected), path
+        for i, (g, e) in enumerate(zip(got, expected, strict=True)):
+            _assert_same_to_rounding(g, e, f"{path}[{i}]")
+    elif isinstance(expected, float):
+        assert got == pytest.approx(expected, rel=1e-12, abs=1e-15), path
+    else:
+        assert got == expected, path
 
 
 def test_prediction_outputs_and_domain_warning():

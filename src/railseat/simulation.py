@@ -56,7 +56,7 @@ from railseat.params import (
     validate,
 )
 from railseat.solver import ContactNotConverged, CoupledSystem, SimulationDiverged
-from railseat.track import build_track, static_reach, with_absorbing_ends
+from railseat.track import CooMatrix, build_track, static_reach, with_absorbing_ends
 from railseat.units import QUANTITIES, axle_load_mass, to_si
 from railseat.vehicle import MovingLoads, build_vehicle
 
@@ -402,6 +402,39 @@ class PreparedRun:
     state0: tuple
 
 
+#: Track models built in this process: see :func:`track_model`.
+_TRACK_MODELS: dict[tuple, Any] = {}
+_TRACK_MODELS_KEPT = 8
+
+
+def track_model(track, n_bays: int, elements_per_bay: int, rail_model: str,
+                absorbing_layer: float | None = None):
+    """The finite-element model of ``track`` over ``n_bays`` bays
+    (:func:`railseat.track.build_track`), with an absorbing layer of that length [m] at
+    each end if given (:func:`railseat.track.with_absorbing_ends`).
+
+    Built once per process for equal arguments (the runs of a study on one track share it,
+    and its factorised stiffness): the model is frozen and its arrays are made read-only,
+    so that no run can change another's."""
+    key = (track.model_dump_json(), int(n_bays), int(elements_per_bay), rail_model,
+           None if absorbing_layer is None else float(absorbing_layer))
+    model = _TRACK_MODELS.get(key)
+    if model is None:
+        model = build_track(track, n_bays=n_bays, elements_per_bay=elements_per_bay,
+                            rail_model=rail_model)
+        if absorbing_layer is not None:
+            model = with_absorbing_ends(model, absorbing_layer, ABSORBING_RATE)
+        for value in vars(model).values():
+            for arr in ((value.row, value.col, value.data) if isinstance(value, CooMatrix)
+                        else (value,)):
+                if isinstance(arr, np.ndarray):
+                    arr.flags.writeable = False
+        if len(_TRACK_MODELS) >= _TRACK_MODELS_KEPT:
+            _TRACK_MODELS.clear()
+        _TRACK_MODELS[key] = model
+    return model
+
+
 def prepare_run(cfg: RunConfig) -> PreparedRun:
     """Build the track, vehicle, irregularity and kernel system of a run, at equilibrium.
 
@@ -426,10 +459,8 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
     if tm.moving_window:
         extent = window_extent(track, sc.speed, tm.margin, tm.elements_per_bay, tm.rail_model)
         n_model, window = _moving_window(track, span, tm.margin, extent)
-    model = build_track(track, n_bays=n_model, elements_per_bay=tm.elements_per_bay,
-                        rail_model=tm.rail_model)
-    if window is not None:
-        model = with_absorbing_ends(model, window.absorbing_layer, ABSORBING_RATE)
+    model = track_model(track, n_model, tm.elements_per_bay, tm.rail_model,
+                        None if window is None else window.absorbing_layer)
     per = out.output_every
     n_steps = int(math.ceil(travel / sc.speed / so.time_step / per)) * per
     x_wheel0 = x_lead0 + offsets
