@@ -366,6 +366,7 @@ def test_a_wheel_reading_an_unsolved_column_makes_the_run_diverge(monkeypatch):
         return S._unread_row(Xw, row, np.ones(row.size, bool)), row, W
 
     monkeypatch.setattr(S, "_influence_windows", unsolved)
+    monkeypatch.setattr(S, "_LAYOUTS", {})  # not the layouts an earlier test prepared
     cfg = RunConfig(n_measured=2, irregularity=())
     pr = prepare_run(cfg)
     m, nw = pr.stored.size, pr.offsets.size
@@ -526,3 +527,25 @@ def test_runs_on_one_track_share_its_model_read_only():
                               track_overrides={"fastening": {"stiffness": "30 MN/m"}}))
     assert c.model is not a.model
     assert c.model.track.fastening.stiffness == pytest.approx(30e6)
+
+
+def test_runs_on_one_track_share_its_layouts_and_leave_them_as_they_were():
+    """The kernel's track arrays (S's blocks, the influence windows, K and C by diagonals)
+    are prepared once for a model and time step and shared by the runs on it; a run reads
+    them and leaves them unchanged; another time step prepares its own."""
+    from railseat import solver as S
+    from railseat.simulation import prepare_run, simulate_arrays
+
+    cfg = RunConfig(speed="60 km/h")
+    a, b = prepare_run(cfg).system, prepare_run(cfg.replace(seed=3)).system
+    assert a._blocks is b._blocks and a._Xw_padded is b._Xw_padded and a._Kb is b._Kb
+    before = [x.copy() for x in (*a._blocks, a._Xw_padded, a._Kb, a._Cb,
+                                 *a._sparse_diagonals)]
+    simulate_arrays(cfg)
+    after = (*a._blocks, a._Xw_padded, a._Kb, a._Cb, *a._sparse_diagonals)
+    assert all(np.array_equal(x, y, equal_nan=True)  # (the unread columns are NaN)
+               for x, y in zip(before, after, strict=True))
+    c = prepare_run(cfg.replace(dt="0.25 ms")).system
+    assert c._blocks is not a._blocks and c.dt == pytest.approx(2.5e-4)
+    lay = S.track_layouts(prepare_run(cfg).model, a.dt, a.alpha, None, None)
+    assert lay.Xw.shape[0] > a.Xw.shape[0]  # the whole model's columns: its own entry

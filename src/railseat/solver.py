@@ -510,6 +510,104 @@ def _reachable_rail_dofs(track_model, x_wheel0, window: MovingWindow | None):
     return np.repeat(node, 2)  # w and θ of each rail node
 
 
+@dataclass(frozen=True)
+class TrackLayouts:
+    """What the kernel reads of a track model at one time step, prepared once: the DOF
+    order, S = M + (1+α)(γΔt C + βΔt² K) and its factor, the influence windows of S⁻¹, K
+    and C by diagonals, the fastenings' DOFs and the moving window's DOF maps."""
+
+    perm: np.ndarray
+    perm_inv: np.ndarray
+    n_rail: int
+    S_band: np.ndarray
+    blocks: tuple
+    env: tuple | None
+    Xw: np.ndarray
+    Xrow: np.ndarray
+    W: int
+    Xpad: int
+    Xw_padded: np.ndarray
+    doff: np.ndarray
+    Kb: np.ndarray
+    Cb: np.ndarray
+    sparse_diagonals: tuple
+    fast_rail: np.ndarray
+    fast_base: np.ndarray
+    shift_src: np.ndarray | None
+    shift_dst: np.ndarray | None
+
+
+#: Track layouts prepared in this process: see :func:`track_layouts`.
+_LAYOUTS: dict[tuple, tuple] = {}
+_LAYOUTS_KEPT = 8
+
+
+def track_layouts(track_model, dt: float, alpha: float, needed: np.ndarray | None,
+                  window_bays: int | None) -> TrackLayouts:
+    """The :class:`TrackLayouts` of ``track_model`` at time step ``dt`` [s] and HHT ``alpha``;
+    ``needed``: the rail DOFs whose influence windows a run can read (None: all);
+    ``window_bays``: the bays a moving window moves by (None: no window).
+
+    Prepared once per process for the same model object and arguments (the runs of a study
+    on one track share its model, :func:`railseat.simulation.track_model`, and these: a
+    later run's set-up ≈ 3 ms less for one car). The cache holds the model, so that its
+    identity stays its own while it is kept; the kernel only reads these arrays."""
+    if needed is not None:
+        needed = np.asarray(needed, bool)
+    key = (id(track_model), float(dt), float(alpha),
+           None if needed is None else needed.tobytes(), window_bays)
+    hit = _LAYOUTS.get(key)
+    if hit is not None and hit[0] is track_model:
+        return hit[1]
+    lay = _track_layouts(track_model, dt, alpha, needed, window_bays)
+    if len(_LAYOUTS) >= _LAYOUTS_KEPT:
+        _LAYOUTS.clear()
+    _LAYOUTS[key] = (track_model, lay)
+    return lay
+
+
+def _track_layouts(track_model, dt, alpha, needed, window_bays) -> TrackLayouts:
+    beta, gamma = hht_parameters(alpha)
+    K, C, M = track_model.K, track_model.C, track_model.M
+    perm = track_dof_order(track_model)
+    perm_inv = np.empty_like(perm)
+    perm_inv[perm] = np.arange(perm.size)
+    # K, C, M in band storage (DOFs in track order, one bandwidth), each checked
+    # symmetric; S = M + (1+α)(γΔt C + βΔt² K) factorised; K and C kept in the
+    # kernel's diagonal storage
+    u = max(_half_bandwidth(A, perm_inv) for A in (K, C, M))
+    Kab, Cab, Mab = (symmetric_band(A, u, perm) for A in (K, C, M))
+    n = K.shape[0]
+    Sab = Mab + (1 + alpha) * (gamma * dt * Cab + beta * dt * dt * Kab)
+    # S factorised once: by blocks of 12 where its band allows (the kernel's solve),
+    # else by the envelope of its Cholesky factor
+    try:
+        blocks = block_tridiagonal_factor(Sab)
+        env = envelope_arrays(kernel.cholesky_banded(Sab)) if blocks[3].size == 0 else None
+    except kernel.NotPositiveDefinite as exc:
+        raise RuntimeFailure(
+            f"track {track_model.track.name!r}: the effective matrix M + (1+α)(γΔt C + "
+            f"βΔt² K) at dt = {dt:g} s is {exc.args[0]}: a mass, damping or stiffness "
+            "that is not positive; check the track's parameters") from None
+    n_rail = 2 * track_model.rail_x.size
+    Xw, Xrow, W = _influence_windows((*(env or unused_envelope(n)), *blocks),
+                                     perm_inv[:n_rail], n,
+                                     period=2 * track_model.elements_per_bay
+                                     * track_model.period_bays, needed=needed)
+    Xpad, Xw_padded = padded_windows(Xw, perm_inv[:n_rail])
+    doff, Kb, Cb, sparse = split_diagonals(band_diagonals(Kab), band_diagonals(Cab))
+    fast_rail = perm_inv[track_model.fastening_rail_dof].astype(np.int64)
+    if track_model.rigid_base:
+        fast_base = np.full(fast_rail.size, -1, dtype=np.int64)
+    else:
+        fast_base = perm_inv[track_model.fastening_base_dof].astype(np.int64)
+    src = dst = None
+    if window_bays is not None:
+        src, dst = shift_maps(track_model, perm_inv, window_bays)
+    return TrackLayouts(perm, perm_inv, n_rail, Sab, blocks, env, Xw, Xrow, W, Xpad, Xw_padded,
+                        doff, Kb, Cb, sparse, fast_rail, fast_base, src, dst)
+
+
 @dataclass
 class CoupledSystem:
     """Everything the kernel needs, prepared once from the track and vehicle models.
@@ -574,34 +672,10 @@ class CoupledSystem:
 
         beta, gamma = hht_parameters(alpha)
         K, C, M = track_model.K, track_model.C, track_model.M
-        perm = track_dof_order(track_model)
-        perm_inv = np.empty_like(perm)
-        perm_inv[perm] = np.arange(perm.size)
-        # K, C, M in band storage (DOFs in track order, one bandwidth), each checked
-        # symmetric; S = M + (1+α)(γΔt C + βΔt² K) factorised; K and C kept in the
-        # kernel's diagonal storage
-        u = max(_half_bandwidth(A, perm_inv) for A in (K, C, M))
-        Kab, Cab, Mab = (symmetric_band(A, u, perm) for A in (K, C, M))
-        n = K.shape[0]
-        Sab = Mab + (1 + alpha) * (gamma * dt * Cab + beta * dt * dt * Kab)
-        # S factorised once: by blocks of 12 where its band allows (the kernel's solve),
-        # else by the envelope of its Cholesky factor
-        try:
-            blocks = block_tridiagonal_factor(Sab)
-            env = envelope_arrays(kernel.cholesky_banded(Sab)) if blocks[3].size == 0 \
-                else None
-        except kernel.NotPositiveDefinite as exc:
-            raise RuntimeFailure(
-                f"track {track_model.track.name!r}: the effective matrix M + (1+α)(γΔt C + "
-                f"βΔt² K) at dt = {dt:g} s is {exc.args[0]}: a mass, damping or stiffness "
-                "that is not positive; check the track's parameters") from None
-        n_rail = 2 * track_model.rail_x.size
-        Xw, Xrow, W = _influence_windows((*(env or unused_envelope(n)), *blocks),
-                                         perm_inv[:n_rail], n,
-                                         period=2 * track_model.elements_per_bay
-                                         * track_model.period_bays,
-                                         needed=_reachable_rail_dofs(track_model, x_wheel0,
-                                                                     window))
+        lay = track_layouts(track_model, dt, alpha,
+                            _reachable_rail_dofs(track_model, x_wheel0, window),
+                            None if window is None else window.bays)
+        perm, perm_inv, n_rail = lay.perm, lay.perm_inv, lay.n_rail
         moving = isinstance(vehicle, MovingLoads)
         if moving:
             z0 = np.zeros((0, 0))
@@ -618,20 +692,15 @@ class CoupledSystem:
             G = np.array([hertz_constant(r, contact_profile) for r in vehicle.wheel_radius])
         if measured is None:
             measured = np.arange(track_model.fastening_x.size)
-        fast_rail = perm_inv[track_model.fastening_rail_dof]
-        if track_model.rigid_base:
-            fast_base = np.full(fast_rail.size, -1, dtype=np.int64)
-        else:
-            fast_base = perm_inv[track_model.fastening_base_dof]
-        src = dst = None
-        if window is not None:
-            src, dst = shift_maps(track_model, perm_inv, window.bays)
+        fast_rail, fast_base, src, dst = lay.fast_rail, lay.fast_base, lay.shift_src, \
+            lay.shift_dst
         f = track_model.track.fastening
         # a copy: the kernel takes writable arrays (a run's profile may be shared, read-only)
         prof_z = np.zeros(0) if profile is None else np.array(profile.z, dtype=float)
         system = cls(
-            dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=K, C=C, M=M, S_band=Sab, perm=perm,
-            perm_inv=perm_inv, Xw=Xw, Xrow=Xrow, W=W, rail_x0=float(track_model.rail_x[0]),
+            dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=K, C=C, M=M, S_band=lay.S_band,
+            perm=perm, perm_inv=perm_inv, Xw=lay.Xw, Xrow=lay.Xrow, W=lay.W,
+            rail_x0=float(track_model.rail_x[0]),
             L=track_model.element_length, phi=track_model.phi, n_rail_dof=n_rail,
             Kv=Kv, Cv=Cv, Sv_inv=Sv_inv, gv=gv, wheel_dof=wheel_dof, moving_loads=moving,
             G=G, x_wheel0=np.asarray(x_wheel0, float), speed=float(speed),
@@ -643,12 +712,11 @@ class CoupledSystem:
         )
         # the kernel's layouts, built once: the factor's envelope, K and C by diagonals, the
         # vehicle matrices' non-zero columns
-        system._env = env
-        system._blocks = blocks
-        system._Xpad, system._Xw_padded = padded_windows(Xw, perm_inv[:n_rail])
-        Kb, Cb = band_diagonals(Kab), band_diagonals(Cab)
-        (system._doff, system._Kb, system._Cb,
-         system._sparse_diagonals) = split_diagonals(Kb, Cb)
+        system._env = lay.env
+        system._blocks = lay.blocks
+        system._Xpad, system._Xw_padded = lay.Xpad, lay.Xw_padded
+        system._doff, system._Kb, system._Cb = lay.doff, lay.Kb, lay.Cb
+        system._sparse_diagonals = lay.sparse_diagonals
         system._vehicle_rows = (*nonzero_rows((Kv != 0) | (Cv != 0)),
                                 *nonzero_rows(Sv_inv != 0),
                                 *nonzero_rows(Sv_inv[:, wheel_dof] != 0 if Sv_inv.size
