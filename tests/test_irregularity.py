@@ -271,3 +271,19 @@ def test_gauss_legendre_nodes_are_numpys():
     assert np.sum(w * x ** 14) == pytest.approx(2 / 15, rel=1e-13)
     with pytest.raises(ValueError, match="read-only"):
         x[0] = 0.0
+
+
+def test_sato_bin_integrals_in_closed_form_equal_the_quadrature():
+    """The Sato spectrum's bins are integrated in closed form; the Gauss–Legendre rule the
+    other spectra use gives the same numbers on the same bins (to rounding)."""
+    import dataclasses
+
+    c = _comp(spectrum="sato", A=4.15e-8, wavelength_min=0.1, wavelength_max=1.0)
+    spec = c.spectrum_object()
+    assert spec.bin_integral is not None
+    quad = dataclasses.replace(spec, bin_integral=None)
+    L = 1219.2
+    f = np.arange(61440) / L
+    got, ref = spec.bin_variances(f, 1 / L), quad.bin_variances(f, 1 / L)
+    assert np.count_nonzero(ref) > 10_000
+    np.testing.assert_allclose(got, ref, rtol=1e-13, atol=0)

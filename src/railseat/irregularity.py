@@ -235,6 +235,9 @@ class Spectrum:
     wavelength_min: float
     wavelength_max: float
     breaks: tuple[float, ...] = ()
+    #: ∫ S_f df over [lo, hi] in closed form, for intervals already inside the band (None:
+    #: by Gauss–Legendre)
+    bin_integral: object = None
 
     def psd_f(self, f: ArrayLike) -> np.ndarray:
         """S_f(f) [m²/(cycle/m)], zero outside the band."""
@@ -247,7 +250,8 @@ class Spectrum:
     def integrals(self, lo: ArrayLike, hi: ArrayLike) -> np.ndarray:
         """∫ S_f df over [lo_k, hi_k] ∩ band for each k [m²] (f in cycle/m).
 
-        Gauss–Legendre with :data:`GAUSS_NODES` nodes on each interval, cut at the
+        In closed form where the spectrum has one (``bin_integral``: Sato's power law),
+        else by Gauss–Legendre with :data:`GAUSS_NODES` nodes on each interval, cut at the
         spectrum's breaks (written here rather than scipy.integrate.quad_vec because the
         intervals are thousands of tiny, smooth pieces: one vectorised evaluation of the
         PSD at 8 nodes each, ≈ 1 ms for a run's lines, where an adaptive scheme would
@@ -259,6 +263,9 @@ class Spectrum:
         lo, hi = np.broadcast_to(lo, out.shape).ravel(), np.broadcast_to(hi, out.shape).ravel()
         keep = np.flatnonzero(hi > lo)
         if keep.size == 0:
+            return out
+        if self.bin_integral is not None:
+            out.reshape(-1)[keep] = self.bin_integral(lo[keep], hi[keep])
             return out
         a, b, owner = _split_at(lo[keep], hi[keep], self.breaks)
         x, w = _gauss_legendre()
@@ -289,6 +296,7 @@ class Spectrum:
         lo, hi = c.band()
         s = c.scale
         breaks: tuple[float, ...] = ()
+        integral = None
         if c.spectrum == "fra":
             fn = lambda f: s * TWO_PI * 1e-4 * fra_vertical(TWO_PI * f, c.track_class)  # noqa: E731
         elif c.spectrum == "german":
@@ -298,11 +306,15 @@ class Spectrum:
             breaks = _CHINA_V[0]
         elif c.spectrum == "sato":
             fn = lambda f: s * TWO_PI * sato(TWO_PI * f, c.A)  # noqa: E731
+            # S_f = s A / (4π² f³): ∫ = s A/(4π²) · (1/lo² − 1/hi²)/2, written without the
+            # difference of two large terms (a bin is a thousandth of its frequency)
+            integral = lambda lo, hi: s * c.A / (4 * np.pi ** 2) * (  # noqa: E731
+                (hi - lo) * (hi + lo) / (2 * lo * lo * hi * hi))
         elif c.spectrum == "fitted7":
             fn = lambda f: s * 1e-6 * fitted7(f, c.coefficients)  # noqa: E731
         else:
             raise ValueError("a measured (csv) profile has no spectrum")
-        return cls(c.spectrum, fn, lo, hi, breaks)
+        return cls(c.spectrum, fn, lo, hi, breaks, integral)
 
 
 @functools.lru_cache(maxsize=64)
