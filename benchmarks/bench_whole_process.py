@@ -12,7 +12,9 @@ result, not the absolute times (this machine is shared and noisy). Figures:
 - ``railseat simulate`` of the reference case, whole process, with a warm cache (after one
   unmeasured run) and with a cold one (empty ``NUMBA_CACHE_DIR`` and ``RAILSEAT_CACHE_DIR``:
   numba's JIT cache and, from 0.5, the compiled kernel are built in that run);
-- in-process figures of ``railseat bench --json`` (one car, 6-car train: real-time factor);
+- in-process figures of ``railseat bench --json`` (one car, 6-car train, …: the real-time
+  factor of a process's first run, and from 0.9 of a later run of the same case, as a
+  study's runs on one track);
 - ``railseat reproduce liu2021`` on 1 and 2 workers, each from an empty folder.
 
 Each figure is the best over ``--repeats`` interleaved passes (this tree, the baseline, this
@@ -73,6 +75,9 @@ def measure(src: str | None, repeats: int) -> dict:
         bench = json.loads(r.stdout[r.stdout.index("{"):])
         for name, fig in bench.items():
             out[f"in-process real-time factor: {name}"] = fig["real_time_factor"]
+            later = fig.get("real_time_factor_later_run")  # railseat ≥ 0.9
+            if later is not None:
+                out[f"in-process real-time factor, a later run: {name}"] = later
         for w in (1, 2):
             times = []
             for k in range(repeats):
