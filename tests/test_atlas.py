@@ -7,7 +7,13 @@ import pandas as pd
 import pytest
 from typer.testing import CliRunner
 
-from railseat.atlas import atlas_entries, build_atlas, compare_with_shipped, shipped_model_names
+from railseat.atlas import (
+    REBUILD_RTOL,
+    atlas_entries,
+    build_atlas,
+    compare_with_shipped,
+    shipped_model_names,
+)
 from railseat.cli import app
 from railseat.lsr.fit import lsr_function, sharing_count
 from railseat.prediction import BUILTIN_MODELS, PredictionModel
@@ -69,7 +75,7 @@ def test_atlas_rebuild_matches_the_shipped_models(tmp_path):
     shipped model's coefficients."""
     table, builds = build_atlas(tmp_path, workers=2)
     diff = compare_with_shipped(builds)
-    assert all(d is not None and d <= 1e-6 for d in diff.values()), diff
+    assert all(d is not None and d <= REBUILD_RTOL for d in diff.values()), diff
     assert (tmp_path / "atlas.md").read_text().count("](") >= len(builds)
 
 

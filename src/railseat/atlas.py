@@ -27,7 +27,7 @@ from railseat.lsr.fit import sharing_count
 from railseat.model_builder import ModelBuild, build_models
 from railseat.simulation import RunConfig
 
-__all__ = ["AtlasEntry", "atlas_entries", "build_atlas", "compare_with_shipped",
+__all__ = ["REBUILD_RTOL", "AtlasEntry", "atlas_entries", "build_atlas", "compare_with_shipped",
            "comparison_table", "shipped_model_names", "write_atlas"]
 
 _DATA = files("railseat") / "data" / "atlas"
@@ -174,9 +174,18 @@ def atlas_markdown(table: pd.DataFrame, figure: str | None = None,
     return "\n".join(lines) + "\n"
 
 
-def compare_with_shipped(builds: dict[str, ModelBuild], rtol: float = 1e-6) -> dict:
+#: A rebuilt model matches the shipped one where its coefficients are within this of them
+#: (relative; a small term against a thousandth of the constant). Rounding-level changes
+#: — a numpy or scipy release, the kernel's order of sums — move the floating slab's
+#: coefficients by up to 7e-6 (its LSR is the least Gaussian of the atlas, R² 0.43), the
+#: others' by up to 1e-6; a change of the physics moves them by 1e-4 and more.
+REBUILD_RTOL = 2e-5
+
+
+def compare_with_shipped(builds: dict[str, ModelBuild]) -> dict:
     """Largest relative difference of each rebuilt model's coefficients from the shipped
-    one (``None`` where no model is shipped); the rebuild matches where it is ≤ rtol."""
+    one (``None`` where no model is shipped); the rebuild matches where it is ≤
+    :data:`REBUILD_RTOL`."""
     out = {}
     for name, b in builds.items():
         if name not in shipped_model_names():
