@@ -13,7 +13,9 @@ average acceleration). In acceleration form,
 so S is factorised once, with the DOFs ordered along the track: by blocks of 12 DOFs
 (block LDLᵀ, :func:`block_tridiagonal_factor`; each step's solve is then a chain of small
 dense mat-vecs that vectorise) where S's half bandwidth is at most 12, else as an envelope
-(skyline) Cholesky factor; with a
+(skyline) Cholesky factor. S, its factor, the influence columns and K and C in the
+kernel's storage depend on the track model, Δt and α only: :func:`track_layouts` prepares
+them once for the runs that share them. With a
 moving window of track (:class:`MovingWindow`) the state is shifted by one period of the
 track as the vehicle advances and S, its factor and the influence columns stay. The
 contact forces p_{n+1} enter F_{n+1} linearly through the shape functions B (rail) and the

@@ -22,12 +22,15 @@ _FAST = {"reassoc", "contract"}
 @numba.njit(cache=True, fastmath=_FAST)
 def _band_matvec2(Kb, Cb, doff, x, y, out):
     """out = K x + C y for two symmetric matrices in upper diagonal storage of their
-    diagonals doff (0 first; the others are zero in both), Kb[t, i] = K[i, i + doff[t]].
+    diagonals doff (0 first; the others are zero in both, or left to
+    :func:`_coo_matvec2`), Kb[t, i] = K[i, i + doff[t]].
 
     Diagonal by diagonal, so that every inner loop is a contiguous, branch-free sweep the
     compiler vectorises (about twice as fast as a CSR loop on these matrices, whose band is
-    about a quarter full: the zeros cost less than the indirect indexing); diagonals that
-    are zero in both matrices (a slab track's 6–8 of 11) are not stored. A diagonal's upper
+    about a quarter full: the zeros cost less than the indirect indexing — except on the
+    diagonals a tenth full, which :func:`railseat.solver.split_diagonals` hands to
+    :func:`_coo_matvec2`); diagonals that are zero in both matrices (a slab track's 6–8 of
+    11) are not stored. A diagonal's upper
     (K[i, i + d] x[i + d]) and lower (K[i − d, i] x[i − d]) terms are added to a row in one
     sweep: out is read and written once a diagonal instead of twice, and the diagonal's
     second read is d rows behind its first, in the first-level cache (one car ≈ 8.1 → 6.4 µs,
