@@ -14,7 +14,7 @@ result, not the absolute times (this machine is shared and noisy). Figures:
   numba's JIT cache and, from 0.5, the compiled kernel are built in that run);
 - in-process figures of ``railseat bench --json`` (one car, 6-car train, …: the real-time
   factor of a process's first run, and from 0.9 of a later run of the same case, as a
-  study's runs on one track);
+  study's runs on one track; from 0.10 the kernel's time a step alone);
 - ``railseat reproduce liu2021`` on 1 and 2 workers, each from an empty folder.
 
 Each figure is the best over ``--repeats`` interleaved passes (this tree, the baseline, this
@@ -55,6 +55,11 @@ def _timed(args: list[str], env: dict, cwd: str) -> float:
     return dt
 
 
+def _is_time(key: str) -> bool:
+    """A figure in seconds (the least is the best), not a real-time factor."""
+    return key.endswith("_s") or key.startswith("kernel step")
+
+
 def measure(src: str | None, repeats: int) -> dict:
     out: dict = {}
     with tempfile.TemporaryDirectory(prefix="railseat-bench-") as tmp:
@@ -78,6 +83,9 @@ def measure(src: str | None, repeats: int) -> dict:
             later = fig.get("real_time_factor_later_run")  # railseat ≥ 0.9
             if later is not None:
                 out[f"in-process real-time factor, a later run: {name}"] = later
+            step = fig.get("kernel_us_per_step")  # railseat ≥ 0.10
+            if step is not None:
+                out[f"kernel step [s]: {name}"] = 1e-6 * step
         for w in (1, 2):
             times = []
             for k in range(repeats):
@@ -104,11 +112,11 @@ def main() -> None:
         for name, src in trees.items():
             for k, v in measure(src, 1).items():
                 best = res[name].get(k)
-                res[name][k] = v if best is None else (min(best, v) if k.endswith("_s")
+                res[name][k] = v if best is None else (min(best, v) if _is_time(k)
                                                        else max(best, v))
     if args.baseline_src:
         res["ratio baseline / this tree (> 1: faster now)"] = {
-            k: (res["baseline"][k] / v if k.endswith("_s") else v / res["baseline"][k])
+            k: (res["baseline"][k] / v if _is_time(k) else v / res["baseline"][k])
             for k, v in res["this tree"].items() if k in res["baseline"]}
     print(json.dumps(res, indent=2))
 

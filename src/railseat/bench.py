@@ -3,8 +3,9 @@
 Each case runs in a fresh spawned process (so its peak resident memory is its own and the
 kernel's loading or first compile is excluded by a warm-up run inside that process). The
 real-time factor is that of the process's first run; ``real_time_factor_later_run`` that of
-the same run once more in the process (as a study's runs sharing a seed). Run on demand;
-targets live here and in the README, never in unit tests.
+the same run once more in the process (as a study's runs sharing a seed);
+``kernel_us_per_step`` the time stepping alone (best of three, set-up and result
+excluded). Run on demand; targets live here and in the README, never in unit tests.
 """
 
 from __future__ import annotations
@@ -25,6 +26,24 @@ CASES = {
 }
 
 
+def _kernel_time(cfg) -> float:
+    """Seconds the kernel takes for the whole run of ``cfg`` alone (its set-up and the
+    result excluded): one call for all the steps, from the run's equilibrium."""
+    import numpy as np
+
+    from railseat.simulation import prepare_run
+
+    run = prepare_run(cfg)
+    system = run.system
+    n_out = run.n_steps // cfg.output_every
+    nw, nv, m = run.offsets.size, system.u_v.size, run.stored.size
+    out = {"F": np.zeros((n_out, m)), "P": np.zeros((n_out, nw)), "wr": np.zeros((n_out, m)),
+           "zv": np.zeros((n_out, nv)), "eta": np.zeros((n_out, nw))}
+    t0 = time.perf_counter()
+    system.run(run.n_steps, cfg.output_every, out, 0)
+    return time.perf_counter() - t0
+
+
 def _child(overrides: dict, queue) -> None:
     from railseat.simulation import RunConfig, simulate, warm_up
 
@@ -39,10 +58,12 @@ def _child(overrides: dict, queue) -> None:
     simulate(cfg)
     wall_later = time.perf_counter() - t0
     sim_t = float(ds.time[-1])
+    kernel = min(_kernel_time(cfg) for _ in range(3))
     queue.put({
         "wall_time_s": wall, "simulated_time_s": sim_t, "real_time_factor": sim_t / wall,
         "real_time_factor_later_run": sim_t / wall_later,
         "steps": int(ds.attrs["n_steps"]), "steps_per_s": ds.attrs["n_steps"] / wall,
+        "kernel_us_per_step": 1e6 * kernel / int(ds.attrs["n_steps"]),
         "dt_s": cfg.time_step, "track_dofs": int(ds.attrs["n_dof_track"]),
         "vehicle_dofs": int(ds.attrs["n_dof_vehicle"]), "wheels": int(ds.sizes["wheel"]),
         "peak_memory_MiB": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
