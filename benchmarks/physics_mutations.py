@@ -123,9 +123,8 @@ MUTATIONS = {
         "src/railseat/kernel/source.py", "z *= 0.5 * (1 - np.cos(np.pi * s_travel / ramp))",
         "z *= 1.0", "irregularity ramp-in removed in the kernel"),
     "window_velocity_shift": (
-        "src/railseat/kernel/source.py",
-        "            for arr in (u, v, a, ut, vt, tmp, tmp2):",
-        "            for arr in (u, a, ut, tmp):",
+        "src/railseat/kernel/source.py", "            _shift(v, shift_src, tmp)",
+        "            pass",
         "moving window: velocities not carried over at a shift"),
     "window_contact_dofs": (
         "src/railseat/kernel/source.py",

@@ -462,7 +462,6 @@ def _run_chunk(
     rhs = np.zeros(n_pad)
     tmp = np.empty(n)
     tmp2 = np.empty(n)
-    scratch = np.empty(n)
     a0 = np.zeros(n_pad)
     dofs = np.empty((nw, 4), dtype=np.int64)
     rdofs = np.empty((nw, 4), dtype=np.int64)
@@ -485,15 +484,6 @@ def _run_chunk(
     nf = fast_rail.size
     k_out = out_i0
     c1 = (1 + alpha) * beta * dt * dt
-    # the track predictor of the first step; each step's update forms the next one's in the
-    # same sweep (one pass over the track's state a step instead of two)
-    for i in range(n):
-        ut[i] = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
-        vt[i] = v[i] + dt * (1 - gamma) * a[i]
-        # −((1 + α) ũ − α u), so that the mat-vec gives −(K x + C y) (a − b = −(b − a)
-        # exactly: the same numbers as negating the product)
-        tmp[i] = alpha * u[i] - (1 + alpha) * ut[i]
-        tmp2[i] = alpha * v[i] - (1 + alpha) * vt[i]
     for step in range(n_steps):
         t1 = t0 + (step + 1) * dt
         s_travel = speed * t1
@@ -503,10 +493,9 @@ def _run_chunk(
         # in front starts at rest, the one behind is dropped
         # (`while`: a step is far shorter than a period, but none may leave the wheels behind)
         while x_rear0 + s_travel - win[0] >= win_trigger:
-            # (and the predictor, formed from them elementwise: its translate is the
-            # predictor of their translates, the entering DOFs' zeros included)
-            for arr in (u, v, a, ut, vt, tmp, tmp2):
-                _shift(arr, shift_src, scratch)
+            _shift(u, shift_src, tmp)
+            _shift(v, shift_src, tmp)
+            _shift(a, shift_src, tmp)
             for j in range(nw):
                 for q in range(4):
                     p_prev_dofs[j, q] = shift_dst[p_prev_dofs[j, q]]
@@ -514,7 +503,14 @@ def _run_chunk(
             win[1] += win_bays
         x_win = win[0]
         f_shift = int(win[1])
-        # ---- track predictor (ut, vt, tmp, tmp2: formed by the previous step's update)
+        # ---- track predictor
+        for i in range(n):
+            ut[i] = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
+            vt[i] = v[i] + dt * (1 - gamma) * a[i]
+            # −((1 + α) ũ − α u), so that the mat-vec gives −(K x + C y) (a − b = −(b − a)
+            # exactly: the same numbers as negating the product)
+            tmp[i] = alpha * u[i] - (1 + alpha) * ut[i]
+            tmp2[i] = alpha * v[i] - (1 + alpha) * vt[i]
         _band_matvec2(Kb, Cb, doff, tmp, tmp2, rhs)  # −(K x + C y): the dense diagonals
         _coo_matvec2(sp_i, sp_j, sp_K, sp_C, tmp, tmp2, rhs)  # and the sparse ones
         # −α F_n (previous contact forces on the rail)
@@ -658,17 +654,8 @@ def _run_chunk(
         for i in range(n):
             ai = a0[i]
             a[i] = ai
-            ui = ut[i] + beta * dt * dt * ai
-            vi = vt[i] + gamma * dt * ai
-            u[i] = ui
-            v[i] = vi
-            # the next step's predictor (the same expressions as before the loop)
-            uti = ui + dt * vi + dt * dt * (0.5 - beta) * ai
-            vti = vi + dt * (1 - gamma) * ai
-            ut[i] = uti
-            vt[i] = vti
-            tmp[i] = alpha * ui - (1 + alpha) * uti
-            tmp2[i] = alpha * vi - (1 + alpha) * vti
+            u[i] = ut[i] + beta * dt * dt * ai
+            v[i] = vt[i] + gamma * dt * ai
         for j in range(nw):
             for q in range(4):
                 p_prev_dofs[j, q] = dofs[j, q]
