@@ -29,18 +29,12 @@ CASES = {
 def _kernel_time(cfg) -> float:
     """Seconds the kernel takes for the whole run of ``cfg`` alone (its set-up and the
     result excluded): one call for all the steps, from the run's equilibrium."""
-    import numpy as np
-
     from railseat.simulation import prepare_run
 
     run = prepare_run(cfg)
-    system = run.system
-    n_out = run.n_steps // cfg.output_every
-    nw, nv, m = run.offsets.size, system.u_v.size, run.stored.size
-    out = {"F": np.zeros((n_out, m)), "P": np.zeros((n_out, nw)), "wr": np.zeros((n_out, m)),
-           "zv": np.zeros((n_out, nv)), "eta": np.zeros((n_out, nw))}
+    out = run.output_arrays()
     t0 = time.perf_counter()
-    system.run(run.n_steps, cfg.output_every, out, 0)
+    run.system.run(run.n_steps, cfg.output_every, out, 0)
     return time.perf_counter() - t0
 
 

@@ -39,6 +39,7 @@ import numpy as np
 from pydantic import BeforeValidator, Field, model_validator
 
 from railseat import solver as S
+from railseat._memo import remember
 from railseat.io import RESULT_FORMAT_VERSION, RESULT_TITLE, ArrayDataset, write_netcdf
 from railseat.irregularity import (
     IrregularityComponent,
@@ -401,6 +402,20 @@ class PreparedRun:
     n_steps: int
     state0: tuple
 
+    def output_arrays(self) -> dict[str, np.ndarray]:
+        """The kernel's output arrays for the whole run, zeros, a row each
+        ``output_every`` steps (refused first if they would not fit: MAX_OUTPUT_BYTES):
+        F the stored fastenings' forces [N], wr the rail's displacement there [m], P the
+        contact forces [N], zv the vehicle's displacements [m or rad], eta the irregularity
+        at each wheel [m]."""
+        cfg = self.config
+        n_out, m = self.n_steps // cfg.output_every, self.stored.size
+        nw, nv = self.offsets.size, self.system.u_v.size
+        _check_output_size(n_out, m, nw, nv, cfg)
+        return {"F": np.zeros((n_out, m)), "P": np.zeros((n_out, nw)),
+                "wr": np.zeros((n_out, m)), "zv": np.zeros((n_out, nv)),
+                "eta": np.zeros((n_out, nw))}
+
 
 #: Track models built in this process: see :func:`track_model`.
 _TRACK_MODELS: dict[tuple, Any] = {}
@@ -418,20 +433,20 @@ def track_model(track, n_bays: int, elements_per_bay: int, rail_model: str,
     so that no run can change another's."""
     key = (track.model_dump_json(), int(n_bays), int(elements_per_bay), rail_model,
            None if absorbing_layer is None else float(absorbing_layer))
-    model = _TRACK_MODELS.get(key)
-    if model is None:
-        model = build_track(track, n_bays=n_bays, elements_per_bay=elements_per_bay,
-                            rail_model=rail_model)
-        if absorbing_layer is not None:
-            model = with_absorbing_ends(model, absorbing_layer, ABSORBING_RATE)
-        for value in vars(model).values():
-            for arr in ((value.row, value.col, value.data) if isinstance(value, CooMatrix)
-                        else (value,)):
-                if isinstance(arr, np.ndarray):
-                    arr.flags.writeable = False
-        if len(_TRACK_MODELS) >= _TRACK_MODELS_KEPT:
-            _TRACK_MODELS.clear()
-        _TRACK_MODELS[key] = model
+    return remember(_TRACK_MODELS, key, lambda: _frozen_track_model(
+        track, n_bays, elements_per_bay, rail_model, absorbing_layer), _TRACK_MODELS_KEPT)
+
+
+def _frozen_track_model(track, n_bays, elements_per_bay, rail_model, absorbing_layer):
+    model = build_track(track, n_bays=n_bays, elements_per_bay=elements_per_bay,
+                        rail_model=rail_model)
+    if absorbing_layer is not None:
+        model = with_absorbing_ends(model, absorbing_layer, ABSORBING_RATE)
+    for value in vars(model).values():
+        for arr in ((value.row, value.col, value.data) if isinstance(value, CooMatrix)
+                    else (value,)):
+            if isinstance(arr, np.ndarray):
+                arr.flags.writeable = False
     return model
 
 
@@ -573,13 +588,8 @@ def simulate_arrays(config: RunConfig | None = None,
     x_wheel0, offsets, p0, profile, track = run.x_wheel0, run.offsets, run.p0, run.profile, \
         run.track
     a = track.fastening.spacing
-    n_out = n_steps // cfg.output_every
-    nw = offsets.size
-    nv = system.u_v.size
-    _check_output_size(n_out, stored.size, nw, nv, cfg)
-    out = {"F": np.zeros((n_out, stored.size)), "P": np.zeros((n_out, nw)),
-           "wr": np.zeros((n_out, stored.size)), "zv": np.zeros((n_out, nv)),
-           "eta": np.zeros((n_out, nw))}
+    out = run.output_arrays()
+    nw, nv = offsets.size, system.u_v.size
     done = 0
     k = 0
     peak_static = float(np.max(p0))

@@ -48,6 +48,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from railseat import kernel
+from railseat._memo import remember
 from railseat.errors import RuntimeFailure
 from railseat.track import POSITION_GRID, CooMatrix, position_key, track_dof_order
 
@@ -558,14 +559,9 @@ def track_layouts(track_model, dt: float, alpha: float, needed: np.ndarray | Non
         needed = np.asarray(needed, bool)
     key = (id(track_model), float(dt), float(alpha),
            None if needed is None else needed.tobytes(), window_bays)
-    hit = _LAYOUTS.get(key)
-    if hit is not None and hit[0] is track_model:
-        return hit[1]
-    lay = _track_layouts(track_model, dt, alpha, needed, window_bays)
-    if len(_LAYOUTS) >= _LAYOUTS_KEPT:
-        _LAYOUTS.clear()
-    _LAYOUTS[key] = (track_model, lay)
-    return lay
+    # (the model is kept beside its layouts: while they are kept, its id is its own)
+    return remember(_LAYOUTS, key, lambda: (track_model, _track_layouts(
+        track_model, dt, alpha, needed, window_bays)), _LAYOUTS_KEPT)[1]
 
 
 def _track_layouts(track_model, dt, alpha, needed, window_bays) -> TrackLayouts:
@@ -709,8 +705,8 @@ class CoupledSystem:
             profile_x0=0.0 if profile is None else profile.x0,
             profile_dx=1.0 if profile is None else profile.dx, profile_z=prof_z,
             ramp=float(ramp), kf=f.stiffness, cf=f.damping,
-            measured=np.asarray(measured, np.int64), fast_rail=fast_rail.astype(np.int64),
-            fast_base=fast_base.astype(np.int64), window=window, shift_src=src, shift_dst=dst,
+            measured=np.asarray(measured, np.int64), fast_rail=fast_rail,
+            fast_base=fast_base, window=window, shift_src=src, shift_dst=dst,
         )
         # the kernel's layouts, built once: the factor's envelope, K and C by diagonals, the
         # vehicle matrices' non-zero columns

@@ -34,6 +34,7 @@ from pydantic import (
     model_validator,
 )
 
+from railseat._memo import remember
 from railseat.errors import InputError
 from railseat.units import QUANTITIES, to_si
 
@@ -551,6 +552,7 @@ def _parsed(text: str, where: str) -> dict:
 
 #: Validated parameter sets by (model, where, content as JSON): see :func:`_validated`.
 _VALIDATED: dict[tuple, BaseModel] = {}
+_VALIDATED_KEPT = 256
 
 
 def _validated(model: type[BaseModel], data: dict, where: str):
@@ -562,13 +564,7 @@ def _validated(model: type[BaseModel], data: dict, where: str):
         key = (model, where, json.dumps(data, sort_keys=True))
     except (TypeError, ValueError):
         return validate(model, data, where)
-    hit = _VALIDATED.get(key)
-    if hit is None:
-        hit = validate(model, data, where)
-        if len(_VALIDATED) >= 256:
-            _VALIDATED.clear()
-        _VALIDATED[key] = hit
-    return hit
+    return remember(_VALIDATED, key, lambda: validate(model, data, where), _VALIDATED_KEPT)
 
 
 def load_vehicle(name_or_path: str | Path = "a-type-metro") -> Vehicle:
