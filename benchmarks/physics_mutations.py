@@ -95,9 +95,14 @@ MUTATIONS = {
         "the −αF_n term of the contact force dropped"),
     "matvec_lower_term": (
         "src/railseat/kernel/source.py",
-        "                Kb[tu, j] * x[j] + Cb[tu, j] * y[j])",
-        "                0.0)",
+        "                    Kb[tu, j] * x[j] + Cb[tu, j] * y[j])",
+        "                    0.0)",
         "a diagonal's lower term left out of K·x + C·y"),
+    "matvec_k_only_lower_term": (
+        "src/railseat/kernel/source.py",
+        "                out[jd] += Kb[tu, jd] * x[jd + d] + Kb[tu, j] * x[j]",
+        "                out[jd] += Kb[tu, jd] * x[jd + d]",
+        "a K-only diagonal's lower term left out of K·x"),
     "hertz_exponent": (
         "src/railseat/kernel/source.py", "Pj = r * sq", "Pj = r ** 1.4",
         "Hertz exponent 1.4 in the kernel"),

@@ -289,20 +289,25 @@ def test_the_contact_jacobians_banded_solve_equals_a_dense_solve(n, bw, rng):
 
 @pytest.mark.parametrize("n, doff", [(200, [0, 1, 2, 3, 4, 5, 9, 10, 11]), (30, [0, 2, 12]),
                                      (13, [0, 1, 7, 12]), (5, [0, 3, 4]), (1, [0])])
-def test_band_matvec_is_the_dense_product(n, doff, rng):
+@pytest.mark.parametrize("c_rows", ["all", "first two", "main only"])
+def test_band_matvec_is_the_dense_product(n, doff, c_rows, rng):
     """The kernel's K x + C y over stored diagonals (each diagonal's upper and lower terms in
     one sweep, its rows split where one of them is missing) against the dense product, on
-    bands narrow and wide against the matrix — 2d > n included, where no row has both."""
+    bands narrow and wide against the matrix — 2d > n included, where no row has both; C
+    stored on all the diagonals or on the first few only (zero on the others)."""
     from railseat.kernel.source import _band_matvec2
 
     doff = np.array([d for d in doff if d < n], dtype=np.int64)
+    nc = {"all": doff.size, "first two": min(2, doff.size), "main only": 1}[c_rows]
     Kb, Cb = rng.standard_normal((2, doff.size, n))
+    Cb = Cb[:nc].copy()
     K, C = np.zeros((n, n)), np.zeros((n, n))
     for t, d in enumerate(doff):
         i = np.arange(n - d)
         for A, B in ((K, Kb), (C, Cb)):
-            A[i, i + d] = B[t, :n - d]
-            A[i + d, i] = B[t, :n - d]
+            if t < B.shape[0]:
+                A[i, i + d] = B[t, :n - d]
+                A[i + d, i] = B[t, :n - d]
     x, y = rng.standard_normal((2, n))
     out = np.full(n, np.nan)
     _band_matvec2(Kb, Cb, doff, x, y, out)
@@ -341,12 +346,16 @@ def test_add_columns_is_four_column_updates_in_turn(n, W, dofs, rng):
     np.testing.assert_array_equal(y, expect)
 
 
-@pytest.mark.parametrize("n, dens", [(120, [1.0, 0.6, 0.1, 0.0, 0.05, 0.3, 0.19]),
-                                     (9, [1.0, 0.0, 0.5, 1.0])])
-def test_split_diagonals_dense_and_sparse_parts_make_the_product(n, dens, rng):
+@pytest.mark.parametrize("n, dens, c_share", [
+    (120, [1.0, 0.6, 0.1, 0.0, 0.05, 0.3, 0.19], 0.5),
+    (120, [1.0, 0.6, 0.1, 0.0, 0.05, 0.3, 0.19], 0.1),  # C sparse on every swept diagonal
+    (9, [1.0, 0.0, 0.5, 1.0], 0.5)])
+def test_split_diagonals_dense_and_sparse_parts_make_the_product(n, dens, c_share, rng):
     """K x + C y from the diagonals swept whole (_band_matvec2) plus the sparse diagonals'
     entries (_coo_matvec2) against the dense product; the diagonals under SPARSE_DIAGONAL
-    full go to the entries, the empty ones to neither."""
+    full go to the entries, the empty ones to neither; of a swept diagonal, C is swept only
+    where C alone is SPARSE_DIAGONAL full (those diagonals first), else its entries join
+    the entries, with no K value."""
     from railseat.kernel.source import _band_matvec2, _coo_matvec2
     from railseat.solver import SPARSE_DIAGONAL, split_diagonals
 
@@ -355,7 +364,7 @@ def test_split_diagonals_dense_and_sparse_parts_make_the_product(n, dens, rng):
         m = n - d
         on = rng.random(m) < f if d else np.ones(m, bool)
         Kb[d, :m] = np.where(on, rng.standard_normal(m), 0.0)
-        Cb[d, :m] = np.where(on & (rng.random(m) < 0.5), rng.standard_normal(m), 0.0)
+        Cb[d, :m] = np.where(on & (rng.random(m) < c_share), rng.standard_normal(m), 0.0)
     K, C = np.zeros((n, n)), np.zeros((n, n))
     for d in range(len(dens)):
         i = np.arange(n - d)
@@ -367,7 +376,16 @@ def test_split_diagonals_dense_and_sparse_parts_make_the_product(n, dens, rng):
     for d in range(1, len(dens)):
         swept = count[d] >= SPARSE_DIAGONAL * (n - d)
         assert (d in doff) == (swept and count[d] > 0)
-        assert (np.count_nonzero(cj - ci == d) == count[d]) == (not swept or count[d] == 0)
+        c_count = np.count_nonzero(Cb[d])
+        c_swept = swept and c_count >= SPARSE_DIAGONAL * (n - d)
+        assert (d in doff[:Cd.shape[0]]) == (c_swept and count[d] > 0)
+        on_d = np.count_nonzero(cj - ci == d)
+        if not swept:  # K's and C's non-zeros, one entry each
+            assert on_d == count[d]
+        else:  # C's non-zeros where C is not swept, K's never
+            assert on_d == (0 if c_swept else c_count)
+            assert np.all(np.flatnonzero(cj - ci == d) >= kv.size)
+    assert doff[0] == 0 and Kd.shape[0] == doff.size and 1 <= Cd.shape[0] <= doff.size
     x, y = rng.standard_normal((2, n))
     out = np.full(n, np.nan)
     _band_matvec2(Kd, Cd, doff, x, y, out)

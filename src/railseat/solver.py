@@ -133,30 +133,45 @@ def padded_windows(Xw: np.ndarray, rail_perm: np.ndarray) -> tuple[int, np.ndarr
 
 #: A diagonal of K and C with fewer than this fraction of its rows non-zero (in either) is
 #: multiplied entry by entry (the kernel's ``_coo_matvec2``), the others by a sweep over the
-#: whole diagonal (``_band_matvec2``). Measured on the slab, ballasted and floating-slab
-#: tracks: 0.12–0.25 alike, 0.35 slower.
+#: whole diagonal (``_band_matvec2``); of a swept diagonal, C is swept too only where C alone
+#: reaches this fraction, else its entries are multiplied one by one. Measured on the slab,
+#: ballasted and floating-slab tracks: 0.12–0.25 alike, 0.35 slower.
 SPARSE_DIAGONAL = 0.2
 
 
 def split_diagonals(Kb: np.ndarray, Cb: np.ndarray):
     """The kernel's storage of K and C from their diagonals Kb[d, i] = K[i, i + d]:
     (doff, Kd, Cd, (ci, cj, kv, cv)) — the offsets, and rows of Kb and Cb, of the diagonals
-    swept whole (0 first, then those with at least :data:`SPARSE_DIAGONAL` of their rows
-    non-zero; the diagonals zero in both are dropped), and the entries of the others, row
-    by row: K[i, j] = kv[e], C[i, j] = cv[e], (i, j) = (ci[e], cj[e])."""
+    swept whole, and the entries of the others, row by row: K[i, j] = kv[e],
+    C[i, j] = cv[e], (i, j) = (ci[e], cj[e]).
+
+    A diagonal is swept where at least :data:`SPARSE_DIAGONAL` of its rows are non-zero in
+    K or C (diagonal 0 always; those zero in both are dropped). The swept diagonals where C
+    alone is that full come first (0 first), the others after them: Cd holds C's rows of
+    the first ones only (the kernel sweeps K alone on the others), and C's entries on the
+    others follow the sparse diagonals' entries, kv holding K's values of those only (one
+    car's C has 175 entries on three diagonals where K has 860: sweeping C there cost more
+    than its entries)."""
     n = Kb.shape[1]
+    d = np.arange(Kb.shape[0])
+    floor = SPARSE_DIAGONAL * np.maximum(n - d, 1)
     nz = (Kb != 0) | (Cb != 0)
     count = nz.sum(axis=1)
-    d = np.arange(Kb.shape[0])
-    dense = (d == 0) | (count >= SPARSE_DIAGONAL * np.maximum(n - d, 1))
-    dense &= (d == 0) | (count > 0)
+    dense = ((d == 0) | (count >= floor)) & ((d == 0) | (count > 0))
+    c_dense = dense & ((d == 0) | ((Cb != 0).sum(axis=1) >= floor))
     sparse = ~dense & (count > 0)
-    doff = np.flatnonzero(dense).astype(np.int64)
-    t, i = np.nonzero(nz & sparse[:, None])
-    order = np.lexsort((t, i))  # row by row, each row's diagonals in order
-    t, i = t[order], i[order]
-    entries = (i.astype(np.int64), (i + t).astype(np.int64), Kb[t, i].copy(), Cb[t, i].copy())
-    return doff, Kb[doff], Cb[doff], entries
+    doff = np.r_[np.flatnonzero(c_dense), np.flatnonzero(dense & ~c_dense)].astype(np.int64)
+    # entries: every non-zero of the sparse diagonals (K's and C's), then C's of the swept
+    # diagonals where C is not swept (kv holds the first group's K only)
+    groups = []
+    for take in (nz & sparse[:, None], (Cb != 0) & (dense & ~c_dense)[:, None]):
+        t, i = np.nonzero(take)
+        order = np.lexsort((t, i))  # row by row, each row's diagonals in order
+        groups.append((t[order], i[order]))
+    (t1, i1), (t2, i2) = groups
+    entries = (np.r_[i1, i2].astype(np.int64), np.r_[i1 + t1, i2 + t2].astype(np.int64),
+               Kb[t1, i1].copy(), np.r_[Cb[t1, i1], Cb[t2, i2]])
+    return doff, Kb[doff], Cb[doff[:int(c_dense.sum())]], entries
 
 
 def _half_bandwidth(A, order_inv: np.ndarray) -> int:

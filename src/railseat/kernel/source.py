@@ -23,7 +23,10 @@ _FAST = {"reassoc", "contract"}
 def _band_matvec2(Kb, Cb, doff, x, y, out):
     """out = K x + C y for two symmetric matrices in upper diagonal storage of their
     diagonals doff (0 first; the others are zero in both, or left to
-    :func:`_coo_matvec2`), Kb[t, i] = K[i, i + doff[t]].
+    :func:`_coo_matvec2`), Kb[t, i] = K[i, i + doff[t]], and Cb[t, i] = C[i, i + doff[t]]
+    for the first Cb.shape[0] diagonals only: on the later ones C is zero (or left to
+    :func:`_coo_matvec2`: :func:`railseat.solver.split_diagonals` sweeps C only where it
+    is not sparse; a track's damping sits on fewer diagonals than its stiffness).
 
     Diagonal by diagonal, so that every inner loop is a contiguous, branch-free sweep the
     compiler vectorises (about twice as fast as a CSR loop on these matrices, whose band is
@@ -39,6 +42,16 @@ def _band_matvec2(Kb, Cb, doff, x, y, out):
     n = Kb.shape[1]
     for i in range(n):
         out[i] = Kb[0, i] * x[i] + Cb[0, i] * y[i]
+    _band_matvec2_off(Kb, Cb, doff, x, y, out)
+
+
+@numba.njit(cache=True, fastmath=_FAST)
+def _band_matvec2_off(Kb, Cb, doff, x, y, out):
+    """out += the terms of :func:`_band_matvec2`'s diagonals after the first (the main
+    diagonal's, which the kernel forms in its predictor's sweep: x and y are not read
+    again for it)."""
+    n = Kb.shape[1]
+    nc = Cb.shape[0]
     for t in range(1, doff.size):
         # unsigned indices: an index i + d with d read from an array could be negative for
         # all the compiler knows, and the wrap-around check of a negative index would keep
@@ -48,37 +61,54 @@ def _band_matvec2(Kb, Cb, doff, x, y, out):
         tu = np.uint64(t)
         d = np.uint64(doff[t])
         m = np.uint64(n) - d
-        # rows 0 … d − 1: the upper term only
-        for i in range(min(d, m)):
-            out[i] += Kb[tu, i] * x[i + d] + Cb[tu, i] * y[i + d]
-        # rows d … n − d − 1: both terms (row j + d: upper from column j + 2d, lower from j)
         mid = m - d if m > d else np.uint64(0)
-        for j in range(mid):
-            jd = j + d
-            out[jd] += (Kb[tu, jd] * x[jd + d] + Cb[tu, jd] * y[jd + d]) + (
-                Kb[tu, j] * x[j] + Cb[tu, j] * y[j])
-        # rows n − d … n − 1 (and every row ≥ d where 2d > n): the lower term only
-        for j in range(mid, m):
-            out[j + d] += Kb[tu, j] * x[j] + Cb[tu, j] * y[j]
-
+        if t < nc:
+            # rows 0 … d − 1: the upper term only
+            for i in range(min(d, m)):
+                out[i] += Kb[tu, i] * x[i + d] + Cb[tu, i] * y[i + d]
+            # rows d … n − d − 1: both terms (row j + d: upper from column j + 2d, lower
+            # from j)
+            for j in range(mid):
+                jd = j + d
+                out[jd] += (Kb[tu, jd] * x[jd + d] + Cb[tu, jd] * y[jd + d]) + (
+                    Kb[tu, j] * x[j] + Cb[tu, j] * y[j])
+            # rows n − d … n − 1 (and every row ≥ d where 2d > n): the lower term only
+            for j in range(mid, m):
+                out[j + d] += Kb[tu, j] * x[j] + Cb[tu, j] * y[j]
+        else:  # the same, K alone
+            for i in range(min(d, m)):
+                out[i] += Kb[tu, i] * x[i + d]
+            for j in range(mid):
+                jd = j + d
+                out[jd] += Kb[tu, jd] * x[jd + d] + Kb[tu, j] * x[j]
+            for j in range(mid, m):
+                out[j + d] += Kb[tu, j] * x[j]
 
 
 @numba.njit(cache=True, fastmath=_FAST)
 def _coo_matvec2(ci, cj, kv, cv, x, y, out):
     """out += K x + C y for the entries K[i, j] = K[j, i] = kv[e], C[i, j] = C[j, i] =
-    cv[e], (i, j) = (ci[e], cj[e]), i < j: the diagonals of the band too sparse for
-    :func:`_band_matvec2` (under :data:`railseat.solver.SPARSE_DIAGONAL` of their rows
-    non-zero: a slab track's slab-to-slab and rail-to-next-bay diagonals, one or two
-    entries a bay). Entry by entry, with indirect indexing, but only over the non-zeros:
-    where a diagonal is one tenth full, its sweep costs more than its entries (one car's
-    mat-vec ≈ 5.0 → 4.0 µs, the floating slab's ≈ 12.8 → 9.4 µs, in isolation)."""
-    for e in range(ci.size):
+    cv[e], (i, j) = (ci[e], cj[e]), i < j, K's zero beyond the first kv.size entries (C's
+    entries on the diagonals where only K is swept, :func:`railseat.solver.split_diagonals`):
+    the diagonals of the band too sparse for :func:`_band_matvec2` (under
+    :data:`railseat.solver.SPARSE_DIAGONAL` of their rows non-zero: a slab track's
+    slab-to-slab and rail-to-next-bay diagonals, one or two entries a bay). Entry by entry,
+    with indirect indexing, but only over the non-zeros: where a diagonal is one tenth
+    full, its sweep costs more than its entries (one car's mat-vec ≈ 5.0 → 4.0 µs, the
+    floating slab's ≈ 12.8 → 9.4 µs, in isolation)."""
+    for e in range(kv.size):
         i = ci[e]
         j = cj[e]
         k = kv[e]
         c = cv[e]
         out[i] += k * x[j] + c * y[j]
         out[j] += k * x[i] + c * y[i]
+    for e in range(kv.size, ci.size):
+        i = ci[e]
+        j = cj[e]
+        c = cv[e]
+        out[i] += c * y[j]
+        out[j] += c * y[i]
 
 
 @numba.njit(cache=True, fastmath=_FAST)
@@ -457,8 +487,6 @@ def _run_chunk(
     # else (brow empty) by the envelope factor; the block solve's vectors are padded to
     # whole blocks, the padding zero
     n_pad = max(n, 12 * brow.size)
-    ut = np.empty(n)
-    vt = np.empty(n)
     rhs = np.zeros(n_pad)
     tmp = np.empty(n)
     tmp2 = np.empty(n)
@@ -503,15 +531,21 @@ def _run_chunk(
             win[1] += win_bays
         x_win = win[0]
         f_shift = int(win[1])
-        # ---- track predictor
+        # ---- track predictor ũ, ṽ: not stored, formed again where needed (the same
+        # expression, no fast-math here: the same numbers), which saves two arrays' writes
+        # and reads a step
         for i in range(n):
-            ut[i] = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
-            vt[i] = v[i] + dt * (1 - gamma) * a[i]
+            uti = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
+            vti = v[i] + dt * (1 - gamma) * a[i]
             # −((1 + α) ũ − α u), so that the mat-vec gives −(K x + C y) (a − b = −(b − a)
             # exactly: the same numbers as negating the product)
-            tmp[i] = alpha * u[i] - (1 + alpha) * ut[i]
-            tmp2[i] = alpha * v[i] - (1 + alpha) * vt[i]
-        _band_matvec2(Kb, Cb, doff, tmp, tmp2, rhs)  # −(K x + C y): the dense diagonals
+            xi = alpha * u[i] - (1 + alpha) * uti
+            yi = alpha * v[i] - (1 + alpha) * vti
+            tmp[i] = xi
+            tmp2[i] = yi
+            rhs[i] = Kb[0, i] * xi + Cb[0, i] * yi  # the main diagonal's terms
+        # −(K x + C y): the other dense diagonals
+        _band_matvec2_off(Kb, Cb, doff, tmp, tmp2, rhs)
         _coo_matvec2(sp_i, sp_j, sp_K, sp_C, tmp, tmp2, rhs)  # and the sparse ones
         # −α F_n (previous contact forces on the rail)
         for j in range(nw):
@@ -560,7 +594,8 @@ def _run_chunk(
                 wr = 0.0
                 for q in range(4):
                     d = dofs[j, q]
-                    wr += Ns[j, q] * (ut[d] + beta * dt * dt * a0[d])
+                    utd = u[d] + dt * v[d] + dt * dt * (0.5 - beta) * a[d]
+                    wr += Ns[j, q] * (utd + beta * dt * dt * a0[d])
                 wd = wheel_dof[j]
                 zw = uvt[wd] + beta * dt * dt * av0[wd]
                 dstar[j] = zw - wr - eta[j]
@@ -653,9 +688,11 @@ def _run_chunk(
                          (1 + alpha) * p[j] * Ns[j, 2], (1 + alpha) * p[j] * Ns[j, 3])
         for i in range(n):
             ai = a0[i]
+            uti = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
+            vti = v[i] + dt * (1 - gamma) * a[i]
             a[i] = ai
-            u[i] = ut[i] + beta * dt * dt * ai
-            v[i] = vt[i] + gamma * dt * ai
+            u[i] = uti + beta * dt * dt * ai
+            v[i] = vti + gamma * dt * ai
         for j in range(nw):
             for q in range(4):
                 p_prev_dofs[j, q] = dofs[j, q]
