@@ -93,6 +93,11 @@ MUTATIONS = {
         "src/railseat/kernel/source.py", "rhs[p_prev_dofs[j, q]] -= alpha * p[j] * p_prev_N[j, q]",
         "rhs[p_prev_dofs[j, q]] -= 0.0 * alpha * p[j] * p_prev_N[j, q]",
         "the −αF_n term of the contact force dropped"),
+    "newmark_predictor": (
+        "src/railseat/kernel/source.py",
+        "return u[i] + dt * vi + dt * dt * (0.5 - beta) * ai, vi + dt * (1 - gamma) * ai",
+        "return u[i] + dt * vi + dt * dt * (0.6 - beta) * ai, vi + dt * (1 - gamma) * ai",
+        "Newmark predictor's Δt²(½ − β) term as Δt²(0.6 − β) in the kernel"),
     "matvec_lower_term": (
         "src/railseat/kernel/source.py",
         "                    Kb[tu, j] * x[j] + Cb[tu, j] * y[j])",

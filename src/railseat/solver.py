@@ -79,7 +79,9 @@ N_STATS = 7
 
 
 def hht_parameters(alpha: float) -> tuple[float, float]:
-    """(β, γ) of the HHT-α method for −1/3 ≤ α ≤ 0."""
+    """(β, γ) of the HHT-α method for −1/3 ≤ α ≤ 0: β = (1 − α)²/4, γ = (1 − 2α)/2
+    (Hilber, Hughes & Taylor, *Earthq. Eng. Struct. Dyn.* 5, 1977, 283–292; α = 0 is
+    Newmark's average acceleration, β = 1/4, γ = 1/2)."""
     if not -1 / 3 <= alpha <= 0:
         raise ValueError(f"HHT alpha must be in [-1/3, 0], got {alpha}")
     return (1 - alpha) ** 2 / 4, (1 - 2 * alpha) / 2
@@ -155,16 +157,17 @@ def split_diagonals(Kb: np.ndarray, Cb: np.ndarray):
     n = Kb.shape[1]
     d = np.arange(Kb.shape[0])
     floor = SPARSE_DIAGONAL * np.maximum(n - d, 1)
-    nz = (Kb != 0) | (Cb != 0)
+    c_nz = Cb != 0
+    nz = (Kb != 0) | c_nz
     count = nz.sum(axis=1)
-    dense = ((d == 0) | (count >= floor)) & ((d == 0) | (count > 0))
-    c_dense = dense & ((d == 0) | ((Cb != 0).sum(axis=1) >= floor))
+    dense = (d == 0) | ((count >= floor) & (count > 0))
+    c_dense = dense & ((d == 0) | (c_nz.sum(axis=1) >= floor))
     sparse = ~dense & (count > 0)
     doff = np.r_[np.flatnonzero(c_dense), np.flatnonzero(dense & ~c_dense)].astype(np.int64)
     # entries: every non-zero of the sparse diagonals (K's and C's), then C's of the swept
     # diagonals where C is not swept (kv holds the first group's K only)
     groups = []
-    for take in (nz & sparse[:, None], (Cb != 0) & (dense & ~c_dense)[:, None]):
+    for take in (nz & sparse[:, None], c_nz & (dense & ~c_dense)[:, None]):
         t, i = np.nonzero(take)
         order = np.lexsort((t, i))  # row by row, each row's diagonals in order
         groups.append((t[order], i[order]))

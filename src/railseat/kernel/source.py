@@ -38,7 +38,9 @@ def _band_matvec2(Kb, Cb, doff, x, y, out):
     sweep: out is read and written once a diagonal instead of twice, and the diagonal's
     second read is d rows behind its first, in the first-level cache (one car ≈ 8.1 → 6.4 µs,
     the 6-car train ≈ 22 → 16 µs, in isolation). The memory traffic, not the arithmetic, is
-    what this costs."""
+    what this costs. The step itself forms the main diagonal's terms in its predictor's
+    sweep and calls :func:`_band_matvec2_off` for the rest; this whole product is theirs
+    together (tests/test_kernel.py checks it against the dense product)."""
     n = Kb.shape[1]
     for i in range(n):
         out[i] = Kb[0, i] * x[i] + Cb[0, i] * y[i]
@@ -444,6 +446,20 @@ def _add_columns(y, lo, hi, X, c, r0, r1, r2, r3, d0, d1, d2, d3, f0, f1, f2, f3
             + f3 * X[q3, s3 + t]
 
 
+@numba.njit(cache=True, inline="always")
+def _predictor(u, v, a, i, dt, beta, gamma):
+    """Newmark's predictor of DOF i, the HHT-α scheme's (Hilber, Hughes & Taylor, *Earthq.
+    Eng. Struct. Dyn.* 5, 1977, 283–292): (ũ, ṽ) = (u + Δt v + Δt² (½ − β) a,
+    v + Δt (1 − γ) a). The one statement of it in the kernel (the track's, formed again
+    where it is read rather than stored, and the vehicle's); without fast-math, so that it
+    gives the same numbers wherever it is formed. Inlined in numba's own representation
+    (``inline="always"``): as an ordinary call, returning its pair, it kept the track's
+    sweeps from being vectorised (one car's step 13 % slower)."""
+    ai = a[i]
+    vi = v[i]
+    return u[i] + dt * vi + dt * dt * (0.5 - beta) * ai, vi + dt * (1 - gamma) * ai
+
+
 @numba.njit(cache=True)
 def _shift(x, src, tmp):
     """x[i] ← x[src[i]] (0 where src[i] < 0), through tmp."""
@@ -531,12 +547,10 @@ def _run_chunk(
             win[1] += win_bays
         x_win = win[0]
         f_shift = int(win[1])
-        # ---- track predictor ũ, ṽ: not stored, formed again where needed (the same
-        # expression, no fast-math here: the same numbers), which saves two arrays' writes
-        # and reads a step
+        # ---- track predictor ũ, ṽ (_predictor): not stored, formed again where it is read
+        # (the same numbers), which saves two arrays' writes and reads a step
         for i in range(n):
-            uti = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
-            vti = v[i] + dt * (1 - gamma) * a[i]
+            uti, vti = _predictor(u, v, a, i, dt, beta, gamma)
             # −((1 + α) ũ − α u), so that the mat-vec gives −(K x + C y) (a − b = −(b − a)
             # exactly: the same numbers as negating the product)
             xi = alpha * u[i] - (1 + alpha) * uti
@@ -568,8 +582,7 @@ def _run_chunk(
         if not moving_loads:
             # vehicle predictor
             for i in range(nv):
-                uvt[i] = u_v[i] + dt * v_v[i] + dt * dt * (0.5 - beta) * a_v[i]
-                vvt[i] = v_v[i] + dt * (1 - gamma) * a_v[i]
+                uvt[i], vvt[i] = _predictor(u_v, v_v, a_v, i, dt, beta, gamma)
             for k in range(nv):
                 wu[k] = (1 + alpha) * uvt[k] - alpha * u_v[k]
                 wv[k] = (1 + alpha) * vvt[k] - alpha * v_v[k]
@@ -594,7 +607,7 @@ def _run_chunk(
                 wr = 0.0
                 for q in range(4):
                     d = dofs[j, q]
-                    utd = u[d] + dt * v[d] + dt * dt * (0.5 - beta) * a[d]
+                    utd = _predictor(u, v, a, d, dt, beta, gamma)[0]
                     wr += Ns[j, q] * (utd + beta * dt * dt * a0[d])
                 wd = wheel_dof[j]
                 zw = uvt[wd] + beta * dt * dt * av0[wd]
@@ -688,8 +701,7 @@ def _run_chunk(
                          (1 + alpha) * p[j] * Ns[j, 2], (1 + alpha) * p[j] * Ns[j, 3])
         for i in range(n):
             ai = a0[i]
-            uti = u[i] + dt * v[i] + dt * dt * (0.5 - beta) * a[i]
-            vti = v[i] + dt * (1 - gamma) * a[i]
+            uti, vti = _predictor(u, v, a, i, dt, beta, gamma)
             a[i] = ai
             u[i] = uti + beta * dt * dt * ai
             v[i] = vti + gamma * dt * ai
