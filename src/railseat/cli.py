@@ -1178,87 +1178,154 @@ def sweep_cmd(
 def design_load_cmd(
     track: TrackArg = "shijiazhuang-line1-monolithic",
     fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
-    vehicle: Annotated[str, typer.Option(help="consist or vehicle set")] = "a-type-1car",
+    vehicle: Annotated[str, typer.Option(help="consist or vehicle set (the whole consist "
+                                         "passes every measured fastening)")] = "a-type-1car",
     speed: Annotated[str, typer.Option(help="train speed: bare SI [m/s] or with unit")] =
     "80 km/h",
     axle_load: Annotated[str | None, typer.Option(
         "--axle-load", help="static axle load: a mass ('16 t') or its weight ('157 kN'); "
         "default: the vehicle's own")] = None,
-    fra_class: Annotated[int, typer.Option("--fra-class", help="irregularity: US FRA track "
-                                           "class 1–6 (plus Sato short waves)", min=1,
-                                           max=6)] = 6,
-    n_measured: Annotated[int, typer.Option(help="measured fastenings", min=2, max=400)] = 10,
+    track_condition: Annotated[str, typer.Option(
+        help="very good | good | poor: the irregularity simulated (FRA class 6 / 5 / 4 + "
+        "Sato) and Eisenmann's n (0.1 / 0.2 / 0.3)")] = "very good",
+    fra_class: Annotated[int | None, typer.Option(
+        "--fra-class", help="simulate this US FRA class 1–6 (+ Sato) instead of the track "
+        "condition's; the condition then sets Eisenmann's n only", min=1, max=6)] = None,
+    replicates: Annotated[int, typer.Option(help="independent irregularity samples (seeds "
+                                            "SEED…SEED+N−1)", min=2, max=1000)] = 20,
+    n_measured: Annotated[int, typer.Option(help="measured fastenings per sample", min=2,
+                                            max=400)] = 20,
+    seed: Annotated[int, typer.Option(help="first irregularity seed", min=0)] = 0,
+    probability: Annotated[float, typer.Option(
+        help="non-exceedance probability of the characteristic value (0.997: Eisenmann's "
+        "t = 3)")] = 0.997,
+    confidence: Annotated[float, typer.Option(help="level of the bootstrap confidence "
+                                              "intervals")] = 0.95,
     model: Annotated[str, typer.Option(help="prediction model for the model route: 'auto' "
                                        "(the built-in model for this track type and "
                                        "vehicle), 'none', a built-in name or a JSON "
                                        "file")] = "auto",
-    track_condition: Annotated[str, typer.Option(help="Eisenmann: very good | good | poor")]
-    = "good",
     dynamic_factor: Annotated[float | None, typer.Option(
-        help="a user-given dynamic wheel-load factor (e.g. a code's 1 + α + β), 1…5, applied "
-        "to the static and classical routes beside the others")] = None,
-    output: Annotated[Path | None, typer.Option("-o", "--output", help="the table as .csv "
-                                                "or .json")] = None,
+        help="a user-given dynamic wheel-load factor, 1…5, applied to the static and "
+        "classical routes beside the others")] = None,
+    traction: Annotated[str, typer.Option(help="Chinese factor 1 + α + β: electric | "
+                                          "diesel")] = "electric",
+    cant_deficiency: Annotated[str, typer.Option(
+        help="Chinese factor: cant deficiency Δh, bare SI [m] or with unit ('75 mm'); 0 on "
+        "tangent track")] = "0 m",
+    critical_margin: Annotated[float, typer.Option(
+        help="refuse when the speed exceeds this fraction of the track's critical "
+        "speed")] = 0.7,
+    runs: Annotated[Path, typer.Option("--runs", help="study folder of the replicate runs "
+                                       "(kept: a rerun resumes, a finished run is not "
+                                       "computed again)")] = Path("design-load-runs"),
+    workers: Workers = None, dask_local: DaskLocal = None, scheduler: Scheduler = None,
+    output: Annotated[Path | None, typer.Option(
+        "-o", "--output", help="the result as .json (everything) or .csv (the routes; the "
+        "convergence table beside it as NAME.convergence.csv)")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False,
 ) -> None:
-    """The design rail seat load of a track by every route, side by side, and the
-    recommended value with the rule that chose it."""
-    from railseat.design_load import design_load
+    """The design rail seat load of a track: the characteristic value at a stated
+    probability from replicate simulations (its confidence interval, the convergence in
+    the number of samples and the rule that chose it), and every other route beside it.
+    Refuses (exit 1) when a run lost contact, an LSR exceeds 100 % or the speed nears the
+    track's critical speed."""
+    from railseat.design_load import design_load, track_conditions
     from railseat.io import atomic_write_text
     from railseat.irregularity import IrregularityComponent
-    from railseat.simulation import DEFAULT_IRREGULARITY
+    from railseat.units import to_si
 
     if output is not None:
         check_output(output, (".csv", ".json"), "--output")
+    check_output_dir(runs, "--runs")
     over: dict = {}
     if fastening_stiffness is not None:
         over.setdefault("fastening", {})["stiffness"] = fastening_stiffness
     if fastening_spacing is not None:
         over.setdefault("fastening", {})["spacing"] = fastening_spacing
-    irr = (IrregularityComponent(spectrum="fra", track_class=fra_class),
-           DEFAULT_IRREGULARITY[1])
-    m = model if model == "auto" else None if model == "none" else _model_or_exit(model)
-    with _simulation_progress("design-load: simulating") as progress:
+    irr = None
+    if fra_class is not None:
+        sato = track_conditions()["very good"].irregularity[1]
+        irr = (IrregularityComponent(spectrum="fra", track_class=fra_class), sato)
+    dh = to_si(cant_deficiency, "length", name="--cant-deficiency")
+    with _Progress("design-load: replicate runs") as progress:
         res = design_load(track, track_overrides=over, vehicle=vehicle, speed=speed,
-                          axle_load=axle_load, irregularity=irr, n_measured=n_measured,
-                          model=m, eisenmann_condition=track_condition,
-                          user_factor=dynamic_factor, progress=progress)
+                          axle_load=axle_load, condition=track_condition, irregularity=irr,
+                          replicates=replicates, n_measured=n_measured, seed=seed,
+                          probability=probability, confidence=confidence,
+                          model=model, user_factor=dynamic_factor, traction=traction,
+                          cant_deficiency=dh, critical_margin=critical_margin,
+                          directory=runs, progress=progress,
+                          **_executor_options(workers, dask_local, scheduler))
     df = res.table()
+    st = res.statistics
+    doc = {"case": res.case, "recommended_rail_seat_load_N": res.recommended_N,
+           "recommended_ci_N": list(res.recommended_ci_N), "probability": res.probability,
+           "confidence": res.confidence, "rule": res.rule, "converged": res.converged,
+           "peak_distribution_N": {"mean": st.mean, "std": st.std, **st.percentiles,
+                                   "n_peaks": st.n_peaks, "n_samples": st.n_samples},
+           "estimators": {k: vars(e) for k, e in st.estimates.items()},
+           "chosen_estimator": st.chosen, "gev_deviance": st.deviance,
+           "convergence": res.convergence, "wheel_load": res.wheel_load,
+           "routes": json.loads(df.to_json(orient="records")),
+           "dynamic_factors": [vars(f) for f in res.factors],
+           "not_implemented": res.not_implemented, "warnings": res.warnings}
     if output is not None:
-        atomic_write_text(output, df.to_csv(index=False) if output.suffix.lower() == ".csv"
-                          else df.to_json(orient="records", indent=1))
+        if output.suffix.lower() == ".csv":
+            atomic_write_text(output, df.to_csv(index=False))
+            atomic_write_text(output.with_suffix(".convergence.csv"),
+                              res.convergence_frame().to_csv(index=False))
+        else:
+            atomic_write_text(output, json.dumps(_jsonable(doc), indent=1))
     for w in res.warnings:
         _warn(w)
     if as_json:
-        typer.echo(json.dumps(_jsonable({
-            "case": res.case, "routes": json.loads(df.to_json(orient="records")),
-            "recommended_rail_seat_load_N": res.recommended_N, "rule": res.rule,
-            "dynamic_factors": [vars(f) for f in res.factors],
-            "not_implemented": res.not_implemented}), indent=2))
+        typer.echo(json.dumps(_jsonable(doc), indent=2))
         return
     c = res.case
-    console.print(f"Design rail seat load — {c['track']}: k_f = "
+    lo, hi = res.recommended_ci_N
+    console.print(f"Design rail seat load — {c['track']} ({c['base']}): k_f = "
                   f"{c['fastening_stiffness_N_per_m'] / 1e6:g} MN/m, a = "
                   f"{c['fastening_spacing_m']:g} m; {c['vehicle']}, "
                   f"{c['speed_km_per_h']:.0f} km/h, axle load {c['axle_load_kg'] / 1e3:.2f} t "
-                  f"(static wheel load {c['static_wheel_load_N'] / 1e3:.2f} kN), FRA class "
-                  f"{fra_class} + Sato")
+                  f"(static wheel load {c['static_wheel_load_N'] / 1e3:.2f} kN); track "
+                  f"condition {c['track_condition']!r}, irregularity from "
+                  f"{c['irregularity_from']}")
+    console.print(f"RECOMMENDED: {res.recommended_N / 1e3:.2f} kN "
+                  f"({100 * res.confidence:g} % CI {lo / 1e3:.2f}–{hi / 1e3:.2f} kN), the "
+                  f"characteristic value at p = {res.probability:g} "
+                  f"({st.chosen}, {st.n_samples} samples × {c['n_measured']} fastenings"
+                  f"{'' if res.converged else '; NOT converged: give more --replicates'})")
+    console.print(f"rule: {res.rule}")
+    t = Table(title=f"convergence in the number of samples (x_p at p = {res.probability:g}; "
+                    f"change of the chosen {st.chosen})")
+    for col in ("samples", "peaks", "Gumbel [kN]", "Gumbel CI [kN]", "GEV [kN]",
+                "empirical [kN]", "change"):
+        t.add_column(col, justify="right")
+    for r in res.convergence:
+        t.add_row(str(r["n_samples"]), str(r["n_peaks"]), f"{r['gumbel'] / 1e3:.2f}",
+                  f"{r['gumbel_ci_low'] / 1e3:.2f}–{r['gumbel_ci_high'] / 1e3:.2f}",
+                  f"{r['gev'] / 1e3:.2f}", f"{r['empirical'] / 1e3:.2f}",
+                  "" if r["change"] is None else f"{100 * r['change']:+.1f} %")
+    console.print(t)
     t = Table(title="maximum rail seat load by route")
-    for col in ("route", "LSR [%]", "factor", "RSL [kN]", "assumptions"):
-        t.add_column(col, justify="right" if col in ("LSR [%]", "factor", "RSL [kN]")
-                     else "left")
+    for col in ("route", "LSR [%]", "factor", "RSL [kN]", "CI [kN]", "assumptions"):
+        t.add_column(col, justify="left" if col in ("route", "assumptions") else "right")
     for r in res.rows:
+        ci = "" if r["ci_low_N"] is None else \
+            f"{r['ci_low_N'] / 1e3:.2f}–{r['ci_high_N'] / 1e3:.2f}"
         t.add_row(r["route"], "" if r["lsr"] is None else f"{100 * r['lsr']:.1f}",
                   "" if r["factor"] is None else f"{r['factor']:.3f}",
                   "" if r["rail_seat_load_N"] is None else f"{r['rail_seat_load_N'] / 1e3:.2f}",
-                  r["assumptions"])
+                  ci, r["assumptions"])
     console.print(t)
     for f in res.factors:
-        console.print(f"{f.name}: φ = {f.value:.3f} = {f.formula} — {f.source}; {f.status}")
+        console.print(f"{f.name}: φ = {f.value:.3f} = {f.formula} — {f.source}; valid: "
+                      f"{f.validity}; {f.status}")
     for k, why in res.not_implemented.items():
         console.print(f"not implemented: {k} — {why}")
-    console.print(f"recommended design rail seat load: {res.recommended_N / 1e3:.2f} kN")
-    console.print(f"rule: {res.rule}")
+    if output is not None:
+        console.print(f"wrote {output}")
 
 
 @command(app, "info")

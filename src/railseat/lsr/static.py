@@ -18,7 +18,8 @@ import numpy as np
 from railseat.params import Track
 from railseat.track import TrackModel, build_track
 
-__all__ = ["StaticLSR", "static_lsr", "static_curve", "static_reactions"]
+__all__ = ["StaticLSR", "WorstPosition", "static_curve", "static_lsr", "static_reactions",
+           "static_worst_position"]
 
 
 def _model(track: Track | TrackModel, **build) -> TrackModel:
@@ -121,3 +122,73 @@ def static_reactions(track: Track | TrackModel, positions, loads, **build) -> np
     centre = model.fastening_x[model.n_bays // 2]
     F = model.load_vector(centre + np.asarray(positions, float), loads)
     return model.fastening_forces(model.solve_static(F))
+
+
+@dataclass(frozen=True)
+class WorstPosition:
+    """The largest static LSR over every load position on one period of the support.
+
+    Attributes
+    ----------
+    lsr : float
+        Largest R_i / P over load positions and fastenings [-].
+    load_position : float
+        Load position that gives it, from the fastening that carries it [m].
+    fastening_class : int
+        Position of that fastening on its period, 0-based (on a floating slab: 0 is the
+        first fastening of a segment, next to a joint); 0 on a track of period 1.
+    period_bays : int
+        Fastening bays per period of the support (1; a slab segment's fastenings).
+    over_fastening_lsr : float
+        The LSR of the fastening under a load directly above it, largest over the classes
+        (what "a load over a fastening" gives when the class is chosen well) [-].
+    """
+
+    lsr: float
+    load_position: float
+    fastening_class: int
+    period_bays: int
+    over_fastening_lsr: float
+
+    def describe(self) -> str:
+        """One line: where the load and the fastening are."""
+        if self.period_bays == 1:
+            where = "load over a fastening" if abs(self.load_position) < 1e-9 else \
+                f"load {self.load_position:+.3f} m from the fastening"
+            return f"{where} (every fastening alike: the support has period 1)"
+        where = "the load right above it" if abs(self.load_position) < 1e-9 else \
+            f"the load {self.load_position:+.3f} m from it"
+        return (f"worst of {self.period_bays} fastening positions on a segment: fastening "
+                f"{self.fastening_class + 1} of {self.period_bays} (1 = next to a joint), "
+                f"{where}")
+
+
+def static_worst_position(track: Track | TrackModel, points_per_spacing: int = 8,
+                          **build) -> WorstPosition:
+    """The static LSR at its worst load position over one period of the support.
+
+    On a support that repeats every fastening (trackbed, sleepers, rigid) every fastening
+    is alike and the worst position is a load right above one. On a support periodic over
+    several fastenings (floating slab segments with joints) the share depends on where the
+    fastening sits on its segment: a load is swept over one whole period, at
+    ``points_per_spacing`` positions a spacing (and exactly above every fastening), and
+    the largest reaction of any fastening is taken.
+    """
+    model = _model(track, **build)
+    a, period = model.spacing, int(model.period_bays)
+    n = max(1, int(points_per_spacing)) * period
+    positions = a * period * np.arange(n) / n  # fastening positions included (k·a)
+    s = static_lsr(model, positions)
+    j, i = np.unravel_index(int(np.argmax(s.ratio)), s.ratio.shape)
+    centre = model.n_bays // 2
+    index = centre + np.rint(s.fastening_offsets / a).astype(int)
+    cls = index % period
+    over = 0.0
+    for k in range(period):  # a load exactly above fastening centre + k
+        jk = int(np.argmin(np.abs(positions - k * a)))
+        ik = int(np.argmin(np.abs(s.fastening_offsets - k * a)))
+        over = max(over, float(s.ratio[jk, ik]))
+    return WorstPosition(lsr=float(s.ratio[j, i]),
+                         load_position=float(positions[j] - s.fastening_offsets[i]),
+                         fastening_class=int(cls[i]), period_bays=period,
+                         over_fastening_lsr=over)

@@ -1,0 +1,109 @@
+"""Extreme-value statistics of peak loads (railseat.extremes): fits and quantiles against
+scipy and against samples of known distributions, the estimator-choice rule, the bootstrap
+over samples (not over peaks), the convergence table and the input errors."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from railseat.errors import InputError
+from railseat.extremes import (
+    _fit_gev,
+    characteristic_value,
+    convergence_table,
+    peak_statistics,
+)
+
+P = 0.997
+
+
+def _groups(dist, n_groups, size, seed):
+    rng = np.random.default_rng(seed)
+    return [dist.rvs(size=size, random_state=rng) for _ in range(n_groups)]
+
+
+def test_gumbel_characteristic_value_of_a_known_gumbel_population():
+    true = stats.gumbel_r(30e3, 2e3)
+    groups = _groups(true, 20, 50, seed=1)
+    s = peak_statistics(groups, P)
+    assert s.chosen == "gumbel"  # the LR test does not reject ξ = 0 on Gumbel samples
+    g = s.estimates["gumbel"]
+    lo, hi = g.ci
+    assert lo < true.ppf(P) < hi  # the 95 % interval covers the true x_p
+    assert g.value == pytest.approx(true.ppf(P), rel=0.03)
+    # the same number as scipy's own maximum-likelihood fit and quantile
+    loc, scale = stats.gumbel_r.fit(np.concatenate(groups))
+    assert g.value == pytest.approx(stats.gumbel_r.ppf(P, loc, scale), rel=1e-12)
+    assert s.n_peaks == 1000 and s.n_samples == 20
+
+
+@pytest.mark.parametrize("c", [0.2, -0.2, 0.4])
+def test_gev_fit_matches_scipy_and_the_known_distribution(c):
+    true = stats.genextreme(c, 30e3, 2e3)
+    x = true.rvs(size=2000, random_state=np.random.default_rng(7))
+    ours = _fit_gev(x)
+    z = (x - x.mean()) / x.std()  # scipy's fit converges on standardised data
+    l0, s0 = stats.gumbel_r.fit(z)
+    cs, ls, ss = stats.genextreme.fit(z, 0.0, loc=l0, scale=s0)
+    ref = (cs, ls * x.std() + x.mean(), ss * x.std())
+    ll_ours = stats.genextreme.logpdf(x, *ours).sum()
+    ll_ref = stats.genextreme.logpdf(x, *ref).sum()
+    assert ll_ours >= ll_ref - 1e-4  # at least as likely as scipy's optimum
+    assert ours[0] == pytest.approx(ref[0], abs=2e-3)
+    assert ours[0] == pytest.approx(c, abs=0.06)  # the shape of the population
+    assert characteristic_value(x, P, "gev") == pytest.approx(true.ppf(P), rel=0.03)
+
+
+def test_rule_chooses_the_gev_for_a_bounded_population():
+    true = stats.genextreme(0.4, 30e3, 2e3)  # ξ = −0.4: a clearly bounded upper tail
+    s = peak_statistics(_groups(true, 10, 40, seed=3), P, n_resamples=99,
+                        n_resamples_gev=49)
+    assert s.deviance > stats.chi2.ppf(0.95, 1)
+    assert s.chosen == "gev"
+    assert s.characteristic.ci is not None
+    assert s.estimates["gev"].value == pytest.approx(true.ppf(P), rel=0.02)
+
+
+def test_empirical_quantile_by_the_weibull_plotting_position():
+    # x = 1 … 999: the quantile at p sits at rank p·(n + 1) = 997
+    x = np.arange(1.0, 1000.0)
+    assert characteristic_value(x, P, "empirical") == pytest.approx(997.0)
+    s = peak_statistics([x[:50], x[50:100]], P, n_resamples=49)
+    assert "no extrapolation" in s.estimates["empirical"].note  # 100 peaks < 332
+
+
+def test_bootstrap_is_over_samples_not_over_peaks():
+    # each sample's peaks are identical (perfectly correlated, as one irregularity makes
+    # them): 20 samples carry the information of 20 values, not of 400
+    rng = np.random.default_rng(5)
+    v = stats.gumbel_r.rvs(30e3, 2e3, size=20, random_state=rng)
+    clustered = [np.full(20, vi) for vi in v]
+    alone = [np.array([x]) for x in np.repeat(v, 20)]
+    w_c = np.diff(peak_statistics(clustered, P, n_resamples=299).characteristic.ci)[0]
+    w_a = np.diff(peak_statistics(alone, P, n_resamples=299).characteristic.ci)[0]
+    assert w_c > 2.5 * w_a  # √20 ≈ 4.5 in theory
+
+
+def test_convergence_table_rows():
+    groups = _groups(stats.gumbel_r(30e3, 2e3), 20, 10, seed=2)
+    rows = convergence_table(groups, P)
+    assert [r["n_samples"] for r in rows] == [2, 4, 8, 16, 20]
+    assert rows[0]["change"] is None
+    for a, b in zip(rows, rows[1:], strict=False):
+        assert b["change"] == pytest.approx(b["gumbel"] / a["gumbel"] - 1)
+    last = rows[-1]
+    assert last["gumbel"] == pytest.approx(characteristic_value(np.concatenate(groups), P,
+                                                                "gumbel"))
+    assert last["gumbel_ci_low"] < last["gumbel"] < last["gumbel_ci_high"]
+    assert last["n_peaks"] == 200
+
+
+@pytest.mark.parametrize("groups, probability, match", [
+    ([[1.0, 2.0]], P, "at least 2 independent samples"),
+    ([[1.0], [2.0]], 1.2, "non-exceedance probability"),
+    ([[1.0], [np.nan]], P, "finite"),
+    ([[1.0], []], P, "at least one"),
+])
+def test_bad_input_is_named(groups, probability, match):
+    with pytest.raises(InputError, match=match):
+        peak_statistics(groups, probability)
