@@ -159,7 +159,7 @@ def test_bad_prediction_models(files, name, match):
 
 def test_rsl_checks_dt_speed_and_wheel_loads(files, tmp_path):
     out = tmp_path / "r.csv"
-    _refused(["rsl", "liu2021", "--dt", "10", "-o", str(out)],
+    _refused(["rsl", "liu2021", "--static-wheel-loads", "--dt", "10", "-o", str(out)],
              "dt = 10 s: the history must sample the passage of a wheel over one fastening "
              "spacing")
     _refused(["rsl", "liu2021", "--speed", "-5 km/h", "-o", str(out)],

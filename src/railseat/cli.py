@@ -529,31 +529,107 @@ def predict_cmd(
 _MATCH_TOL = 1e-6
 
 
+def _rsl_wheel_load_route(static_wheel_loads: bool, wheel_loads: Path | None,
+                          dt: str | None, seed: int | None) -> str:
+    """Which wheel loads ``rsl`` uses — "simulated" (the default), "file" or "static" —
+    refusing options that contradict it."""
+    if static_wheel_loads and wheel_loads is not None:
+        raise InputError("give --static-wheel-loads or --wheel-loads FILE, not both")
+    route = "static" if static_wheel_loads else "file" if wheel_loads is not None \
+        else "simulated"
+    if dt is not None and route != "static":
+        raise InputError(
+            "--dt sets the time step of a history with static wheel loads "
+            "(--static-wheel-loads); " + (
+                "the simulated wheel loads keep their simulation's step (11 mm of travel, "
+                "at most 0.5 ms): add --static-wheel-loads or leave --dt out"
+                if route == "simulated" else
+                "the wheel loads of --wheel-loads keep that run's step: leave --dt out"))
+    if seed is not None and route != "simulated":
+        raise InputError(f"--seed is the irregularity seed of the simulated wheel loads; "
+                         f"--{'static-wheel-loads' if route == 'static' else 'wheel-loads'}"
+                         " uses none: leave --seed out")
+    return route
+
+
+def _rsl_simulated_loads(m, model: str, vals: dict, consist: str, track: str | None,
+                         speed: float, seed: int, n_fastenings: int):
+    """The wheel–rail forces of ``consist`` simulated at ``speed`` on the model's track
+    (``track``, else the one it was built for) with the model's factor values as track
+    overrides, over the passage of ``n_fastenings`` fastenings: (time, wheel offsets,
+    forces, start margin, spacing, statement for the ``wheel_loads`` attribute)."""
+    from railseat.rsl import wheel_loads_over_zone
+    from railseat.simulation import RunConfig, result_summary
+    from railseat.study.parameters import PARAMETERS, apply
+
+    track_set = track or m.built_for()["track"]
+    if track_set is None:
+        raise InputError(f"prediction model {model!r} does not say which track it was built "
+                         "on, so its wheel loads cannot be simulated: pass --track TRACK "
+                         "(the track set to simulate on), or --wheel-loads RESULT.nc (a "
+                         "simulation's wheel–rail forces), or --static-wheel-loads")
+    cfg = RunConfig(vehicle=consist, track=track_set, speed=speed, seed=seed,
+                    n_measured=n_fastenings)
+    for name, value in vals.items():  # the model's factors (k_f, a, …) are the track's
+        if name in PARAMETERS and name != "speed":
+            cfg = apply(cfg, name, value)
+    sim = _run_with_progress(cfg, f"simulating the wheel loads ({consist}, "
+                                  f"{speed * 3.6:g} km/h)")
+    for w in result_summary(sim)["warnings"]:
+        _warn(w)
+    t, off, P, start = wheel_loads_over_zone(sim, n_fastenings)
+    tr = cfg.track_set()
+    given = [f"{name} = {value:g}" for name, value in sorted(vals.items())
+             if name in PARAMETERS and name not in ("speed", "fastening_stiffness",
+                                                    "fastening_spacing")]
+    statement = ("dynamic: simulated wheel–rail forces ("
+                 + ", ".join([consist, f"{speed * 3.6:g} km/h", str(track_set),
+                              f"k_f {tr.fastening.stiffness / 1e6:g} MN/m",
+                              f"a {tr.fastening.spacing:g} m", *given, f"seed {seed}"]) + ")")
+    return t, off, P, start, tr.fastening.spacing, statement
+
+
 @command(app, "rsl")
 def rsl_cmd(
     model: ModelArg,
-    consist: Annotated[str, typer.Option(help="consist or vehicle set")] = "a-type-6car",
+    consist: Annotated[str | None, typer.Option(
+        help="consist or vehicle set; default a-type-6car, or the vehicle of the "
+        "--wheel-loads run")] = None,
     speed: Annotated[str | None, typer.Option(
         help="train speed: bare SI [m/s] or with unit ('80 km/h'); default 80 km/h, or the "
         "speed of the --wheel-loads run")] = None,
     fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
-    factor: FactorOpt = None, track: TrackOpt = None,
+    factor: FactorOpt = None,
+    track: Annotated[str | None, typer.Option(
+        "--track", help="track set giving defaults for missing factors and, by default, the "
+        "track the wheel loads are simulated on (default: the model's own track)")] = None,
+    static_wheel_loads: Annotated[bool, typer.Option(
+        "--static-wheel-loads", help="static wheel loads (half the axle load of every axle) "
+        "instead of simulated dynamic ones; the history's step is --dt")] = False,
     wheel_loads: Annotated[Path | None, typer.Option(
         "--wheel-loads", help="simulation result (netCDF) whose dynamic wheel–rail forces "
-        "are used instead of the static wheel loads")] = None,
+        "are used instead of simulating them")] = None,
+    seed: Annotated[int | None, typer.Option(
+        help="irregularity seed of the simulated wheel loads (default 0)", min=0)] = None,
     n_fastenings: Annotated[int, typer.Option(help="row of fastenings", min=1, max=1000)] = 1,
-    dt: Annotated[str, typer.Option(help="time step of the history: bare SI [s] or with "
-                                    "unit ('1 ms'); at least 10 steps per fastening "
-                                    "spacing travelled")] = "1 ms",
+    dt: Annotated[str | None, typer.Option(
+        help="time step of a history with --static-wheel-loads: bare SI [s] or with unit "
+        "('1 ms'; default); at least 10 steps per fastening spacing travelled (dynamic "
+        "wheel loads keep their simulation's step)")] = None,
     output: Annotated[Path, typer.Option("-o", "--output", help="rsl.nc or rsl.csv")] =
     Path("rsl.nc"),
     plot: Annotated[Path | None, typer.Option("--plot", help="PNG of the history")] = None,
     as_json: Annotated[bool, typer.Option("--json", help="Print a summary as JSON.")] = False,
 ) -> None:
-    """Rail seat load time history of a fastening (or a row) for a whole train."""
+    """Rail seat load time history of a fastening (or a row) for a whole train.
+
+    The wheel loads are the dynamic wheel–rail forces of the consist simulated at the speed
+    on the model's track (default irregularity, --seed), or those of a simulation result
+    (--wheel-loads), or static (--static-wheel-loads); the attribute (netCDF) or column
+    (CSV) wheel_loads says which."""
     from railseat.io import atomic_write_text, open_result
     from railseat.params import load_consist
-    from railseat.rsl import rsl_history, wheel_loads_from_simulation
+    from railseat.rsl import STATIC_WHEEL_LOADS, rsl_history, wheel_loads_from_simulation
     from railseat.simulation import write_netcdf
     from railseat.units import quantity, to_si
     from railseat.vehicle import build_vehicle
@@ -561,12 +637,13 @@ def rsl_cmd(
     check_output(output, (".nc", ".csv"), "--output")
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
+    route = _rsl_wheel_load_route(static_wheel_loads, wheel_loads, dt, seed)
     m = _model_or_exit(model)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
     p, _ = _domain_warnings(lambda: m.predict(**vals))
-    spacing = vals.get("fastening_spacing") or _track_spacing(track)
-    sim = open_result(wheel_loads, "--wheel-loads") if wheel_loads is not None else None
-    if sim is not None:
+    if route == "file":
+        sim = open_result(wheel_loads, "--wheel-loads")
+        spacing = vals.get("fastening_spacing") or _track_spacing(track)
         v_sim, a_sim = float(sim.attrs["speed"]), float(sim.attrs["fastening_spacing"])
         v = v_sim if speed is None else quantity("speed", speed, label="--speed")
         if abs(v - v_sim) > _MATCH_TOL * v_sim:
@@ -581,19 +658,39 @@ def rsl_cmd(
             raise InputError(f"fastening stiffness {k_opt / 1e6:g} MN/m differs from the "
                              f"track of the --wheel-loads run, {k_sim / 1e6:g} MN/m")
         t, off, P = wheel_loads_from_simulation(sim)
+        if consist is not None:  # the same wheels (a file's path may be written otherwise)
+            off_opt = np.asarray(build_vehicle(load_consist(consist)).wheel_offsets, float)
+            if off_opt.shape != off.shape or not np.allclose(off_opt, off, rtol=0,
+                                                             atol=1e-9):
+                raise InputError(f"--consist {consist} is not the vehicle of the "
+                                 f"--wheel-loads run ({sim.attrs.get('vehicle', '?')}): "
+                                 "its wheels are elsewhere; leave --consist out")
         ds = rsl_history(float(p.A), float(p.B), spacing, off, v, P, time=t,
                          n_fastenings=n_fastenings)
-    else:
+        ds.attrs["wheel_loads"] = f"dynamic: from {wheel_loads}"
+    elif route == "simulated":
         v = quantity("speed", speed if speed is not None else "80 km/h", label="--speed")
-        step = to_si(dt, "time", name="--dt")
-        veh = build_vehicle(load_consist(consist))
+        consist = consist or "a-type-6car"
+        t, off, P, start, spacing, statement = _rsl_simulated_loads(
+            m, model, vals, consist, track, v, 0 if seed is None else seed, n_fastenings)
+        ds = rsl_history(float(p.A), float(p.B), spacing, off, v, P, time=t,
+                         n_fastenings=n_fastenings, margin=start)
+        ds.attrs["wheel_loads"] = statement
+    else:
+        spacing = vals.get("fastening_spacing") or _track_spacing(track)
+        v = quantity("speed", speed if speed is not None else "80 km/h", label="--speed")
+        step = to_si(dt if dt is not None else "1 ms", "time", name="--dt")
+        veh = build_vehicle(load_consist(consist or "a-type-6car"))
         ds = rsl_history(float(p.A), float(p.B), spacing, veh.wheel_offsets, v,
                          veh.static_wheel_loads(), n_fastenings=n_fastenings, dt=step)
+        ds.attrs["wheel_loads"] = STATIC_WHEEL_LOADS
     if output.suffix.lower() == ".csv":
         df = ds.rail_seat_load.to_pandas()
         df.columns = [f"fastening_{c}_N" for c in df.columns]
         df.index.name = "time_s"
-        atomic_write_text(output, df.to_csv())
+        from railseat.export import with_wheel_loads
+
+        atomic_write_text(output, with_wheel_loads(df, ds.attrs["wheel_loads"]).to_csv())
     else:
         write_netcdf(ds, output)
     if plot is not None:

@@ -6,6 +6,13 @@ Column names carry the fastening (or wheel), its position and the unit, e.g.
 ``fastening_12_x7.200m_N``; the spectra are the one-sided PSD [N²/Hz] and the
 one-third-octave band levels (RMS [N] and dB re 1 N) of :mod:`railseat.spectra`, the forms a
 2.5D FE/BE tunnel model takes as input.
+
+What a rail seat load history's wheel loads were (its ``wheel_loads`` attribute, e.g.
+"dynamic: simulated wheel–rail forces (…)" or "static: half the axle load of every axle")
+goes with every export of it: the netCDF files carry the attribute, the CSV tables end with
+a text column ``wheel_loads`` holding it in every row (:func:`with_wheel_loads`): a CSV
+reader keeps working (``pandas.read_csv(f, index_col=0, comment="#")``; drop the column for
+the numbers alone).
 """
 
 from __future__ import annotations
@@ -17,7 +24,21 @@ import xarray as xr
 from railseat.errors import InputError
 from railseat.spectra import psd, third_octave_bands
 
-__all__ = ["QUANTITIES", "history_table", "select", "spectra"]
+__all__ = ["QUANTITIES", "WHEEL_LOADS_COLUMN", "history_table", "select", "spectra",
+           "with_wheel_loads"]
+
+#: The text column of a CSV table from a rail seat load history that says which wheel loads
+#: it was computed with.
+WHEEL_LOADS_COLUMN = "wheel_loads"
+
+
+def with_wheel_loads(df: pd.DataFrame, statement: str | None) -> pd.DataFrame:
+    """``df`` with a last text column :data:`WHEEL_LOADS_COLUMN` holding ``statement`` in
+    every row (``df`` itself where there is none). A "#" in it is written "%23", so that
+    ``pandas.read_csv(..., comment="#")`` reads the whole row."""
+    if statement is None:
+        return df
+    return df.assign(**{WHEEL_LOADS_COLUMN: str(statement).replace("#", "%23")})
 
 #: Exportable histories: name → (dimension of its channels, long name).
 QUANTITIES = {
@@ -50,6 +71,8 @@ def select(ds: xr.Dataset, quantity: str | None = None,
         da = da.sel({dim: channels})
     elif dim == "fastening" and "in_zone" in ds:
         da = da.where(ds.in_zone, drop=True)
+    if "wheel_loads" in ds.attrs:  # a rail seat load history says which wheel loads
+        da = da.assign_attrs(wheel_loads=str(ds.attrs["wheel_loads"]))
     return da
 
 
@@ -65,18 +88,21 @@ def _names(da: xr.DataArray) -> list[str]:
 
 
 def history_table(da: xr.DataArray) -> pd.DataFrame:
-    """One row per time step (index ``time_s``), one column per channel (unit in the name)."""
+    """One row per time step (index ``time_s``), one column per channel (unit in the name);
+    from a rail seat load history, a last column ``wheel_loads`` (:func:`with_wheel_loads`)."""
     df = pd.DataFrame(np.asarray(da.values, float), index=np.asarray(da.time.values, float),
                       columns=_names(da))
     df.index.name = "time_s"
-    return df
+    return with_wheel_loads(df, da.attrs.get("wheel_loads"))
 
 
 def spectra(da: xr.DataArray, segment_s: float | None = None, f_min: float = 1.0
             ) -> tuple[pd.DataFrame, pd.DataFrame, xr.Dataset]:
     """PSD and one-third-octave band levels of each channel.
 
-    Returns (psd table, band table, netCDF-ready dataset with CF-style attributes)."""
+    Returns (psd table, band table, netCDF-ready dataset with CF-style attributes); from a
+    rail seat load history, the tables end with the column ``wheel_loads`` and the dataset
+    has the attribute (:func:`with_wheel_loads`)."""
     names = _names(da)
     x = np.asarray(da.values, float).T  # (channel, time)
     f, S = psd(da.time.values, x, segment_s=segment_s)
@@ -84,12 +110,14 @@ def spectra(da: xr.DataArray, segment_s: float | None = None, f_min: float = 1.0
     p = pd.DataFrame(S.T, index=f, columns=[n.removesuffix("_N") + "_psd_N2_per_Hz"
                                             for n in names])
     p.index.name = "frequency_Hz"
+    p = with_wheel_loads(p, da.attrs.get("wheel_loads"))
     with np.errstate(divide="ignore"):
         db = 20 * np.log10(rms)
     b = pd.DataFrame(np.vstack([rms, db]).T, index=centres,
                      columns=[n.removesuffix("_N") + "_rms_N" for n in names]
                      + [n.removesuffix("_N") + "_level_dB_re_1N" for n in names])
     b.index.name = "band_centre_Hz"
+    b = with_wheel_loads(b, da.attrs.get("wheel_loads"))
     dim = da.dims[1]
     ds = xr.Dataset(
         {"psd": (("frequency", dim), S.T, {"units": "N2 Hz-1",
@@ -107,4 +135,7 @@ def spectra(da: xr.DataArray, segment_s: float | None = None, f_min: float = 1.0
                is None else f"Welch, Hann window, {segment_s:g} s segments, 50 % overlap",
                "mean_removed": 1,
                "resolution_Hz": float(f[1] - f[0])})
+    statement = da.attrs.get("wheel_loads")
+    if statement is not None:
+        ds.attrs["wheel_loads"] = str(statement)
     return p, b, ds

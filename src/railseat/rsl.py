@@ -20,7 +20,11 @@ from railseat.io import RESULT_FORMAT_VERSION, RSL_TITLE
 from railseat.lsr.fit import lsr_function
 from railseat.lsr.superpose import superpose_rsl
 
-__all__ = ["MIN_STEPS_PER_BAY", "rsl_history", "wheel_loads_from_simulation"]
+__all__ = ["MIN_STEPS_PER_BAY", "STATIC_WHEEL_LOADS", "rsl_history", "wheel_loads_from_simulation",
+           "wheel_loads_over_zone"]
+
+#: What the ``wheel_loads`` attribute of a history with static wheel loads says.
+STATIC_WHEEL_LOADS = "static: half the axle load of every axle"
 
 #: Fewest time steps of a history per fastening spacing travelled: the LSR peak
 #: (width ≈ a/√(2B) ≈ a) is then sampled to better than 1 % of its height.
@@ -33,6 +37,38 @@ def wheel_loads_from_simulation(result: xr.Dataset) -> tuple[np.ndarray, np.ndar
     off = np.asarray(result["wheel_offset"].values, float)
     P = np.asarray(result["wheel_rail_force"].values, float)
     return t - t[0], off, P
+
+
+def wheel_loads_over_zone(result: xr.Dataset, n_fastenings: int = 1, margin: float = 3.0
+                          ) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """The wheel–rail forces of a simulation while its wheels pass its measured zone.
+
+    As :func:`wheel_loads_from_simulation`, cut to the part of the run from the front wheel
+    ``margin``·a before the first measured fastening until the last wheel is ``margin``·a
+    past the ``n_fastenings``-th (after the irregularity's ramp-in, where the forces are the
+    run's own and not a transient), with the time from 0 at the cut's start. Returns
+    (time [s], wheel offsets [m], wheel–rail forces [N] (n_t, n_w), start): ``start`` is
+    how many spacings the front wheel is before the first measured fastening at time 0;
+    ``rsl_history(..., time=time, margin=start)`` puts every wheel where it was in the
+    simulation (fastening 0 of the history is the first measured fastening)."""
+    t, off, P = wheel_loads_from_simulation(result)
+    a = float(result.attrs["fastening_spacing"])
+    zone = [int(result.attrs["zone_first_fastening"]), int(result.attrs["zone_last_fastening"])]
+    if int(n_fastenings) != n_fastenings or not 1 <= n_fastenings <= zone[1] - zone[0] + 1:
+        raise InputError(f"n_fastenings must be 1…{zone[1] - zone[0] + 1} (the measured "
+                         f"fastenings of the simulation), got {n_fastenings}")
+    x_first = zone[0] * a
+    x_last = x_first + (n_fastenings - 1) * a
+    xw = np.asarray(result["wheel_position"].values, float)
+    front, rear = xw[:, int(np.argmax(off))], xw[:, int(np.argmin(off))]
+    i0 = int(np.searchsorted(front, x_first - margin * a))
+    i1 = int(np.searchsorted(rear, x_last + margin * a))
+    if i0 == 0 or i1 >= t.size:
+        raise InputError(f"the simulation does not cover the passage of its wheels over "
+                         f"fastenings {zone[0]}…{zone[0] + n_fastenings - 1} with {margin:g} "
+                         "spacings either side")
+    start = (x_first - front[i0]) / a
+    return t[i0:i1 + 1] - t[i0], off, P[i0:i1 + 1], float(start)
 
 
 def rsl_history(A: float, B: float, spacing: float, wheel_offsets, speed: float,
@@ -99,4 +135,4 @@ def rsl_history(A: float, B: float, spacing: float, wheel_offsets, speed: float,
                "result_format_version": RESULT_FORMAT_VERSION, "A": A, "B": B,
                "spacing": spacing, "speed": speed, "fastening_spacing": spacing,
                "lsr_function": "exp(A - B x^2) * 1 %",
-               "wheel_loads": "dynamic" if P.ndim == 2 else "static"})
+               "wheel_loads": "dynamic" if P.ndim == 2 else STATIC_WHEEL_LOADS})
