@@ -40,29 +40,34 @@ def _routes(r):
     return {row["route"]: row for row in json.loads(r.stdout)["routes"]}
 
 
-def test_design_load_model_route_per_track_type():
+QUICK = ["--n-measured", "3", "--replicates", "2", "--json"]
+
+
+def test_design_load_model_route_per_track_type(tmp_path):
     # floating slab with B-type cars: the atlas model built for exactly that is used
     routes = _routes(runner.invoke(app, ["design-load", "metro-floating-slab", "--vehicle",
-                                         "b-type-6car", "--n-measured", "3", "--json"]))
-    used = routes["prediction model × static factor"]
-    assert "b-type-floating-slab" in used["assumptions"]
+                                         "b-type-6car", *QUICK, "--runs", str(tmp_path)]))
+    used = routes["prediction model (b-type-floating-slab) × static factor"]
+    assert "model b-type-floating-slab, built for metro-floating-slab" in used["assumptions"]
     # a model built for another track type is refused, with the reason
     routes = _routes(runner.invoke(app, ["design-load", "zhai-ballasted-main-line",
                                          "--vehicle", "b-type-metro", "--model", "liu2021",
-                                         "--n-measured", "3", "--json"]))
-    assert "built for a trackbed track" in routes["prediction model"]["assumptions"]
-    assert "built for a-type-metro, not b-type-metro" in routes["prediction model"]["assumptions"]
+                                         *QUICK, "--runs", str(tmp_path)]))
+    row = routes["prediction model (liu2021)"]["assumptions"]
+    assert "built for a trackbed track" in row
+    assert "built for a-type-metro, not b-type-metro" in row
 
 
-def test_design_load_flags_a_model_built_at_another_speed():
+def test_design_load_flags_a_model_built_at_another_speed(tmp_path):
     """The paper's model (liu2021) was built at 80 km/h and has no speed factor: at
     100 km/h its route is still shown, with the speed mismatch said in the row and as a
     warning (not a silent answer for the wrong speed)."""
-    r = runner.invoke(app, ["design-load", "--speed", "100 km/h", "--n-measured", "3",
-                            "--json"])
+    r = runner.invoke(app, ["design-load", "--speed", "100 km/h", *QUICK, "--runs",
+                            str(tmp_path)])
     routes = _routes(r)
-    row = routes["prediction model × static factor"]
+    row = routes["prediction model (liu2021) × static factor"]
     assert "built at 80 km/h and has no speed factor" in row["assumptions"]
     assert "built at 80 km/h" in r.output.split("{", 1)[0] or "built at 80 km/h" in r.stderr
-    r80 = runner.invoke(app, ["design-load", "--n-measured", "3", "--json"])
-    assert "built at" not in _routes(r80)["prediction model × static factor"]["assumptions"]
+    r80 = runner.invoke(app, ["design-load", *QUICK, "--runs", str(tmp_path)])
+    assert "built at" not in \
+        _routes(r80)["prediction model (liu2021) × static factor"]["assumptions"]

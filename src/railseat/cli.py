@@ -1425,6 +1425,74 @@ def design_load_cmd(
         console.print(f"wrote {output}")
 
 
+@command(app, "dynamic-factors")
+def dynamic_factors_cmd(
+    track: TrackArg = "shijiazhuang-line1-monolithic",
+    vehicle: Annotated[str, typer.Option(help="consist or vehicle set")] = "a-type-1car",
+    conditions: Annotated[str, typer.Option(help="track conditions, comma-separated (very "
+                                            "good, good, poor)")] = "very good,good,poor",
+    speeds: Annotated[str, typer.Option(help="speeds, comma-separated, each bare SI [m/s] "
+                                        "or with unit; a unit at the end applies to all "
+                                        "('40,60,80,100,120 km/h')")] =
+    "40,60,80,100,120 km/h",
+    replicates: Annotated[int, typer.Option(help="independent irregularity samples per "
+                                            "case", min=2, max=1000)] = 10,
+    n_measured: Annotated[int, typer.Option(help="measured fastenings per sample", min=2,
+                                            max=400)] = 20,
+    seed: Annotated[int, typer.Option(help="first irregularity seed", min=0)] = 0,
+    probability: Annotated[float, typer.Option(help="non-exceedance probability")] = 0.997,
+    outdir: Annotated[Path, typer.Option("-o", "--outdir", help="output folder: "
+                                         "factors.csv, factors.json, factors.png, runs/")] =
+    Path("out/dynamic-factors"),
+    workers: Workers = None, dask_local: DaskLocal = None, scheduler: Scheduler = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False,
+) -> None:
+    """The dynamic factor the simulation implies at a stated probability, for each track
+    condition × speed, beside Eisenmann, German/Schramm, AREMA/Talbot and the Chinese
+    1 + α + β: a table (CSV, JSON) and a figure (factor against speed)."""
+    import pandas as pd
+
+    from railseat import plots
+    from railseat.design_load import implied_factor_table
+    from railseat.io import atomic_write_text
+
+    outdir = check_output_dir(outdir, "--outdir")
+    conds = [c.strip() for c in conditions.split(",") if c.strip()]
+    parts = [p.strip() for p in speeds.split(",") if p.strip()]
+    unit = parts[-1].split(maxsplit=1)[1] if parts and " " in parts[-1] else None
+    vs = [p if (" " in p or unit is None) else f"{p} {unit}" for p in parts]
+    if not conds or not vs:
+        raise InputError("give at least one --conditions and one --speeds value")
+    with _Progress("dynamic-factors runs") as progress:
+        rows = implied_factor_table(track, vehicle=vehicle, conditions=conds, speeds=vs,
+                                    replicates=replicates, n_measured=n_measured, seed=seed,
+                                    probability=probability, directory=outdir / "runs",
+                                    progress=progress,
+                                    **_executor_options(workers, dask_local, scheduler))
+    df = pd.DataFrame(rows)
+    atomic_write_text(outdir / "factors.csv", df.to_csv(index=False))
+    atomic_write_text(outdir / "factors.json", json.dumps(_jsonable(rows), indent=1))
+    plots.save(plots.dynamic_factor_figure(rows, f"{track}, {vehicle}: dynamic factors at "
+                                           f"p = {probability:g} ({replicates} samples a "
+                                           "case)"), outdir / "factors.png")
+    refused = [r for r in rows if r["refused"]]
+    for r in refused:
+        _warn(f"{r['condition']} at {r['speed_km_per_h']:.0f} km/h: {r['refused']}")
+    if as_json:
+        typer.echo(json.dumps(_jsonable({"rows": rows, "files": [
+            str(outdir / n) for n in ("factors.csv", "factors.json", "factors.png")]}),
+            indent=2))
+        return
+    cols = ["condition", "speed_km_per_h", "implied_wheel_factor", "implied_eisenmann_n",
+            "eisenmann_n", "implied_rail_seat_factor", "Eisenmann", "German (Schramm)",
+            "AREMA (Talbot)", "Chinese quasi-static (1 + α + β)"]
+    console.print(_df_table(df[cols].set_index("condition"),
+                            f"dynamic factors at p = {probability:g}: simulation-implied "
+                            "beside the codes'"))
+    for n in ("factors.csv", "factors.json", "factors.png"):
+        console.print(f"wrote {outdir / n}")
+
+
 @command(app, "info")
 def info_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print as JSON.")] = False,

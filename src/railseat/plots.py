@@ -379,3 +379,39 @@ def prediction_figure(prediction, title: str, history=None, history_title: str =
     ax.legend(fontsize=8)
     return fig
 
+
+
+def dynamic_factor_figure(rows, title: str = ""):
+    """Dynamic factor against speed, one panel per track condition: the factors the
+    simulation implies (wheel load 1 + t·σ_Q/Q, rail seat load at p over the static one)
+    beside the codes' (rows of :func:`railseat.design_load.implied_factor_table`)."""
+    plt = _plt()
+    conds = list(dict.fromkeys(r["condition"] for r in rows))
+    fig, axes = plt.subplots(1, len(conds), figsize=(4.2 * len(conds), 4.0), sharey=True,
+                             squeeze=False)
+    curves = [("implied_wheel_factor", "simulation: wheel load 1 + t·σ/Q", "k", "-", "o"),
+              ("implied_rail_seat_factor", "simulation: rail seat load / static", "k", "--",
+               "s"),
+              ("Eisenmann", "Eisenmann (this condition's n)", "C0", "-", None),
+              ("German (Schramm)", "German (Schramm)", "C1", "-", None),
+              ("AREMA (Talbot)", "AREMA (Talbot; given < 80 km/h)", "C2", "-", None),
+              ("Chinese quasi-static (1 + α + β)", "Chinese 1 + α + β (locomotive)", "C3",
+               "-", None)]
+    for ax, c in zip(axes[0], conds, strict=True):
+        sel = sorted((r for r in rows if r["condition"] == c), key=lambda r: r["speed_km_per_h"])
+        v = np.array([r["speed_km_per_h"] for r in sel])
+        for key, label, color, ls, marker in curves:
+            y = np.array([np.nan if r.get(key) is None else r[key] for r in sel], float)
+            if np.isfinite(y).any():
+                ax.plot(v, y, color=color, ls=ls, marker=marker, ms=4, label=label)
+        n_imp = np.mean([r["implied_eisenmann_n"] for r in sel])
+        ax.set_title(f"track condition: {c}\nEisenmann n = {sel[0]['eisenmann_n']:g}; "
+                     f"simulated n ≈ {n_imp:.3f}", fontsize=8)
+        ax.set_xlabel("speed [km/h]")
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel(f"dynamic factor at p = {rows[0]['probability']:g} [-]")
+    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    if title:
+        fig.suptitle(title, fontsize=9)
+    fig.tight_layout()
+    return fig
