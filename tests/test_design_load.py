@@ -9,8 +9,14 @@ import pytest
 from typer.testing import CliRunner
 
 from railseat.cli import app
-from railseat.design_load import Replicates, _refusals, eisenmann_t, track_conditions
-from railseat.extremes import peak_statistics
+from railseat.design_load import (
+    Replicates,
+    _recommended,
+    _refusals,
+    eisenmann_t,
+    track_conditions,
+)
+from railseat.extremes import Characteristic, PeakStatistics, peak_statistics
 from railseat.lsr.classical import winkler_rail_seat_lsr
 from railseat.lsr.dynamic_factors import arema_talbot, eisenmann, german_schramm
 from railseat.lsr.static import static_worst_position
@@ -92,9 +98,11 @@ def test_characteristic_value_equals_the_statistics_of_separate_runs(readme_case
     peaks, _, P0 = by_hand
     assert P0 == pytest.approx(16e3 * 9.81 / 2, rel=1e-9)  # half the weight of a 16 t axle
     ref = peak_statistics(peaks, 0.997, seed=0)
+    # 12 peaks cannot reach p = 0.997 empirically: the rule takes the chosen fit
+    assert ref.n_peaks < 1 / (1 - 0.997) - 1
+    assert doc["recommended_estimator"] == doc["chosen_estimator"] == ref.chosen
     assert doc["recommended_rail_seat_load_N"] == pytest.approx(ref.characteristic.value,
                                                                 rel=1e-6)
-    assert doc["chosen_estimator"] == ref.chosen
     assert doc["recommended_ci_N"] == pytest.approx(list(ref.characteristic.ci), rel=1e-6)
     assert doc["peak_distribution_N"]["mean"] == pytest.approx(np.concatenate(peaks).mean())
     assert doc["case"]["seeds"] == [0, 1, 2]
@@ -157,7 +165,7 @@ def test_csv_output_writes_the_routes_and_the_convergence_table(readme_case):
     assert routes["route"].tolist() == [r["route"] for r in doc["routes"]]
     conv = pd.read_csv(d / "dl.convergence.csv")
     assert conv["n_samples"].tolist() == [2, 3]
-    assert conv["gev" if doc["chosen_estimator"] == "gev" else "gumbel"].iloc[-1] == \
+    assert conv[doc["recommended_estimator"]].iloc[-1] == \
         pytest.approx(doc["recommended_rail_seat_load_N"], rel=1e-9)
 
 
@@ -254,3 +262,18 @@ def test_model_route_is_refused_outside_its_domain(tmp_path):
     assert row["rail_seat_load_N"] is None
     assert "not used" in row["assumptions"]
     assert "60 MN/m (domain 20…50)" in row["assumptions"]
+
+
+def _stats(fit, emp, note=""):
+    est = {"gumbel": Characteristic("gumbel", 0.997, fit, (fit - 1, fit + 1), 0.95),
+           "gev": Characteristic("gev", 0.997, fit - 5, None, 0.95),
+           "empirical": Characteristic("empirical", 0.997, emp, (emp - 2, emp + 2), 0.95,
+                                       note=note)}
+    return PeakStatistics(20, 400, 30.0, 1.0, {}, est, "gumbel", 0.1)
+
+
+def test_recommendation_rule_takes_the_empirical_quantile_where_the_fit_falls_short():
+    assert _recommended(_stats(35.0, 34.0)).estimator == "gumbel"
+    assert _recommended(_stats(35.0, 36.0)).estimator == "empirical"
+    # not where the peaks are too few to reach p (the quantile is then the largest peak)
+    assert _recommended(_stats(35.0, 36.0, note="fewer than …")).estimator == "gumbel"

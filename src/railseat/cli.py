@@ -1362,7 +1362,8 @@ def design_load_cmd(
            "peak_distribution_N": {"mean": st.mean, "std": st.std, **st.percentiles,
                                    "n_peaks": st.n_peaks, "n_samples": st.n_samples},
            "estimators": {k: vars(e) for k, e in st.estimates.items()},
-           "chosen_estimator": st.chosen, "gev_deviance": st.deviance,
+           "chosen_estimator": st.chosen, "recommended_estimator": res.estimator,
+           "gev_deviance": st.deviance,
            "convergence": res.convergence, "wheel_load": res.wheel_load,
            "routes": json.loads(df.to_json(orient="records")),
            "dynamic_factors": [vars(f) for f in res.factors],
@@ -1391,11 +1392,11 @@ def design_load_cmd(
     console.print(f"RECOMMENDED: {res.recommended_N / 1e3:.2f} kN "
                   f"({100 * res.confidence:g} % CI {lo / 1e3:.2f}–{hi / 1e3:.2f} kN), the "
                   f"characteristic value at p = {res.probability:g} "
-                  f"({st.chosen}, {st.n_samples} samples × {c['n_measured']} fastenings"
+                  f"({res.estimator}, {st.n_samples} samples × {c['n_measured']} fastenings"
                   f"{'' if res.converged else '; NOT converged: give more --replicates'})")
     console.print(f"rule: {res.rule}")
     t = Table(title=f"convergence in the number of samples (x_p at p = {res.probability:g}; "
-                    f"change of the chosen {st.chosen})")
+                    f"change of the recommended {res.estimator})")
     for col in ("samples", "peaks", "Gumbel [kN]", "Gumbel CI [kN]", "GEV [kN]",
                 "empirical [kN]", "change"):
         t.add_column(col, justify="right")

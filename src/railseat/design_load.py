@@ -69,8 +69,17 @@ __all__ = ["RULE", "DesignLoad", "DesignRefused", "Replicates", "TrackCondition"
 RULE = ("recommended = the characteristic peak rail seat load of one fastening passage at "
         "non-exceedance probability p, from the extreme-value fit chosen by the rule "
         f"[{CHOICE_RULE}], fitted to the per-fastening peaks of independent irregularity "
-        "samples, with its bootstrap confidence interval over samples; the other routes are "
-        "comparators")
+        "samples — or the empirical p-quantile of those peaks where it is larger and the "
+        "peaks are enough to reach p (≥ 1/(1 − p) − 1 of them: the fit's tail then falls "
+        "short of the data) — with its bootstrap confidence interval over samples; the "
+        "other routes are comparators")
+
+
+def _recommended(st: PeakStatistics):
+    """The estimate :data:`RULE` takes: the chosen fit's, or the empirical quantile where
+    it is larger and reached by the data (its note is empty then)."""
+    ch, emp = st.characteristic, st.estimates["empirical"]
+    return emp if (not emp.note and emp.value > ch.value) else ch
 
 #: The speed must stay below this fraction of the track's critical speed (railseat's
 #: default margin: the dynamic amplification of a moving load grows steeply from about
@@ -236,6 +245,8 @@ class DesignLoad:
         The characteristic value at ``probability`` [N].
     recommended_ci_N : tuple of float
         Its bootstrap confidence interval (level ``confidence``) [N].
+    estimator : str
+        The estimator :data:`RULE` took ("gumbel", "gev" or "empirical").
     probability, confidence : float
     rule : str
     statistics : PeakStatistics
@@ -255,6 +266,7 @@ class DesignLoad:
     rows: list[dict]
     recommended_N: float
     recommended_ci_N: tuple[float, float]
+    estimator: str
     probability: float
     confidence: float
     rule: str
@@ -411,8 +423,8 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
         raise DesignRefused("no design value: " + "; ".join(why))
     P0 = rep.static_wheel_load
     st = peak_statistics(rep.peaks, probability, confidence=confidence, seed=seed)
-    ch = st.characteristic
-    conv = convergence_table(rep.peaks, probability, estimator=st.chosen,
+    ch = _recommended(st)
+    conv = convergence_table(rep.peaks, probability, estimator=ch.estimator,
                              confidence=confidence, seed=seed)
     converged = _converged(conv, ch)
     wl = wheel_load_statistics(rep, probability, cfg.speed)
@@ -428,7 +440,7 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
                  "— RECOMMENDED", ch.value, ch.value / P0, None,
                  f"{pop}; {int(100 * confidence)} % CI by bootstrap over samples", ch.ci)]
     for name, e in st.estimates.items():
-        if name == st.chosen:
+        if name == ch.estimator:
             continue
         rows.append(_row(f"simulation: characteristic value at p = {probability:g} ({name})",
                          e.value, e.value / P0, None, e.note or "comparator estimator", e.ci))
@@ -479,7 +491,7 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
             "critical_speed_m_per_s": vcr.speed, "critical_margin": critical_margin,
             "support_stiffness_N_per_m": sup.value, "support_stiffness": sup.label,
             "static_worst_position": worst.describe()}
-    return DesignLoad(rows, ch.value, ch.ci, probability, confidence,
+    return DesignLoad(rows, ch.value, ch.ci, ch.estimator, probability, confidence,
                       f"{RULE}; p = {probability:g}, population: {pop}", case, st, conv,
                       converged, wl, factors=factors, not_implemented=dict(NOT_IMPLEMENTED),
                       warnings=warnings)
