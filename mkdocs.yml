@@ -16,6 +16,7 @@ nav:
       - Run files, study files, parameter sets: guide/files.md
       - Studies on one machine and on a cluster: guide/studies.md
       - Outputs and their formats: guide/outputs.md
+      - The design rail seat load: guide/design-load.md
   - Tutorials:
       - LSR and design load of my track: tutorials/01_my_track.md
       - Rail seat load histories for a tunnel model: tutorials/02_rsl_for_a_tunnel_model.md
@@ -38,6 +39,7 @@ plugins:
         - docs/gen_reference.py
         - docs/gen_tutorials.py
         - docs/gen_atlas.py
+        - docs/gen_design_load.py
   - mkdocstrings:
       handlers:
         python:

@@ -9,6 +9,7 @@ from scipy import stats
 from railseat.errors import InputError
 from railseat.extremes import (
     _fit_gev,
+    _fit_gumbel,
     characteristic_value,
     convergence_table,
     peak_statistics,
@@ -35,6 +36,13 @@ def test_gumbel_characteristic_value_of_a_known_gumbel_population():
     loc, scale = stats.gumbel_r.fit(np.concatenate(groups))
     assert g.value == pytest.approx(stats.gumbel_r.ppf(P, loc, scale), rel=1e-12)
     assert s.n_peaks == 1000 and s.n_samples == 20
+
+
+@pytest.mark.parametrize("dist", [stats.gumbel_r(30e3, 2e3), stats.genextreme(0.3, 30e3, 2e3),
+                                  stats.norm(5.0, 1.0)])
+def test_gumbel_fit_equals_scipys(dist):
+    x = dist.rvs(size=400, random_state=np.random.default_rng(11))
+    assert _fit_gumbel(x) == pytest.approx(stats.gumbel_r.fit(x), rel=1e-10)
 
 
 @pytest.mark.parametrize("c", [0.2, -0.2, 0.4])

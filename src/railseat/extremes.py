@@ -107,7 +107,28 @@ def _check(groups, probability: float) -> list[np.ndarray]:
 
 
 def _fit_gumbel(x: np.ndarray) -> tuple[float, float]:
-    return tuple(float(v) for v in stats.gumbel_r.fit(x))
+    """Gumbel (gumbel_r) by maximum likelihood: the scale σ solves
+    g(σ) = σ − x̄ + Σxᵢe^(−xᵢ/σ) / Σe^(−xᵢ/σ) = 0 and the location is
+    μ = −σ·log(mean e^(−xᵢ/σ)) (Johnson, Kotz & Balakrishnan, *Continuous Univariate
+    Distributions* 2, 1995, §22.7). Solved here by Newton's method on standardised data
+    because ``scipy.stats.gumbel_r.fit`` solves the same equation at ≈ 1.7 ms a fit and a
+    bootstrap makes thousands (tested equal to it)."""
+    m, sd = float(x.mean()), float(x.std())
+    if sd == 0:
+        return m, 0.0
+    z = (x - m) / sd
+    sig = np.sqrt(6.0) / np.pi  # the moment estimate of a unit-variance sample
+    for _ in range(50):
+        w = np.exp(-(z - z.max()) / sig)  # shifted by max(z): no overflow, ratios unchanged
+        sw, swz, swz2 = w.sum(), (w * z).sum(), (w * z * z).sum()
+        g = sig + swz / sw  # z has mean 0
+        dg = 1.0 + (swz2 / sw - (swz / sw) ** 2) / sig**2
+        step = g / dg
+        sig = max(sig - step, 0.5 * sig)
+        if abs(step) < 1e-12 * sig:
+            break
+    loc = -sig * (np.log(np.mean(np.exp(-(z - z.max()) / sig))) - z.max() / sig)
+    return float(loc * sd + m), float(sig * sd)
 
 
 def _gev_nll(theta: np.ndarray, z: np.ndarray) -> float:
@@ -139,7 +160,7 @@ def _fit_gev(x: np.ndarray) -> tuple[float, float, float]:
     if s == 0:
         return 0.0, m, 0.0
     z = (x - m) / s
-    loc, scale = stats.gumbel_r.fit(z)
+    loc, scale = _fit_gumbel(z)
     with np.errstate(all="ignore"):  # trial points outside the support give inf
         best = minimize(_gev_nll, np.array([1e-3, loc, np.log(scale)]), args=(z,),
                         method="Nelder-Mead", options={"xatol": 1e-6, "fatol": 1e-8})
