@@ -277,3 +277,21 @@ def test_recommendation_rule_takes_the_empirical_quantile_where_the_fit_falls_sh
     assert _recommended(_stats(35.0, 36.0)).estimator == "empirical"
     # not where the peaks are too few to reach p (the quantile is then the largest peak)
     assert _recommended(_stats(35.0, 36.0, note="fewer than …")).estimator == "gumbel"
+
+
+@pytest.mark.slow
+def test_the_same_value_on_two_workers_and_on_a_dask_cluster(tmp_path):
+    """The replicates through every executor give the same design value, to the bit (the
+    samples are seeded; each run's result does not depend on where it ran)."""
+    out = {}
+    for name, ex in (("one", ["--workers", "1"]), ("two", ["--workers", "2"]),
+                     ("dask", ["--dask-local", "2"])):
+        r = runner.invoke(app, ["design-load", "--replicates", "3", "--n-measured", "3",
+                                "--model", "none", "--runs", str(tmp_path / name), *ex,
+                                "--json"])
+        assert r.exit_code == 0, r.output
+        out[name] = json.loads(r.stdout)
+    for name in ("two", "dask"):
+        assert out[name]["recommended_rail_seat_load_N"] == \
+            out["one"]["recommended_rail_seat_load_N"]
+        assert out[name]["recommended_ci_N"] == out["one"]["recommended_ci_N"]
