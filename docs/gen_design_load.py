@@ -32,6 +32,7 @@ cols = {"condition": "condition", "speed_km_per_h": "speed [km/h]",
         "AREMA (Talbot)": "AREMA (Talbot)",
         "Chinese quasi-static (1 + α + β)": "Chinese 1 + α + β"}
 table = df[list(cols)].rename(columns=cols)
+table["speed [km/h]"] = table["speed [km/h]"].round().astype(int)
 
 
 def _md(frame) -> str:

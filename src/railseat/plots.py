@@ -406,12 +406,13 @@ def dynamic_factor_figure(rows, title: str = ""):
                 ax.plot(v, y, color=color, ls=ls, marker=marker, ms=4, label=label)
         n_imp = np.mean([r["implied_eisenmann_n"] for r in sel])
         ax.set_title(f"track condition: {c}\nEisenmann n = {sel[0]['eisenmann_n']:g}; "
-                     f"simulated n ≈ {n_imp:.3f}", fontsize=8)
+                     f"simulated n ≈ {n_imp:.3f}", fontsize=10)
         ax.set_xlabel("speed [km/h]")
         ax.grid(alpha=0.3)
     axes[0][0].set_ylabel(f"dynamic factor at p = {rows[0]['probability']:g} [-]")
-    axes[0][-1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0))
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=9, frameon=False)
     if title:
-        fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout(rect=(0, 0.13, 1, 1))
     return fig
