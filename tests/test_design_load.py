@@ -177,12 +177,16 @@ def test_rerun_resumes_from_the_kept_runs(readme_case):
     assert "0/0 done" in r.stderr  # nothing to compute: every sample is read back
 
 
-def test_ballasted_classical_rows_take_the_series_support_stiffness(tmp_path):
-    r = runner.invoke(app, ["design-load", "zhai-ballasted-main-line", "--replicates", "2",
-                            "--n-measured", "2", "--model", "none", "--runs",
-                            str(tmp_path), "--json"])
+def _quick(tmp_path, *args) -> dict:
+    """design-load on two samples of two fastenings, its JSON."""
+    r = runner.invoke(app, ["design-load", *args, "--replicates", "2", "--n-measured", "2",
+                            "--runs", str(tmp_path), "--json"])
     assert r.exit_code == 0, r.output
-    doc = json.loads(r.stdout)
+    return json.loads(r.stdout)
+
+
+def test_ballasted_classical_rows_take_the_series_support_stiffness(tmp_path):
+    doc = _quick(tmp_path, "zhai-ballasted-main-line", "--model", "none")
     tr = load_track("zhai-ballasted-main-line")
     k = 1 / (1 / 65e6 + 1 / 137.75e6 + 1 / 77.5e6)  # pad, ballast, subgrade in series
     assert doc["case"]["support_stiffness_N_per_m"] == pytest.approx(k, rel=1e-9)
@@ -195,11 +199,7 @@ def test_ballasted_classical_rows_take_the_series_support_stiffness(tmp_path):
 
 
 def test_floating_slab_static_row_is_the_worst_position(tmp_path):
-    r = runner.invoke(app, ["design-load", "metro-floating-slab", "--vehicle", "b-type-6car",
-                            "--replicates", "2", "--n-measured", "2", "--runs",
-                            str(tmp_path), "--json"])
-    assert r.exit_code == 0, r.output
-    doc = json.loads(r.stdout)
+    doc = _quick(tmp_path, "metro-floating-slab", "--vehicle", "b-type-6car")
     rows = {x["route"]: x for x in doc["routes"]}
     st = rows["static loading method (FE) × simulation-implied"]
     w = static_worst_position(load_track("metro-floating-slab"))
@@ -214,6 +214,7 @@ def test_bare_speed_in_m_per_s_is_refused_not_recommended(tmp_path):
                             "--n-measured", "2", "--runs", str(tmp_path)])
     assert r.exit_code == 1, r.output
     assert "no design value" in r.stderr and "contact was lost" in r.stderr
+    assert "LSR > 100 %" in r.stderr  # a fastening carried more than the wheel load
     assert "RECOMMENDED" not in r.stdout
 
 
@@ -253,11 +254,8 @@ def test_bad_options_are_named(tmp_path, args, match):
 
 
 def test_model_route_is_refused_outside_its_domain(tmp_path):
-    r = runner.invoke(app, ["design-load", "--fastening-stiffness", "60 MN/m",
-                            "--replicates", "2", "--n-measured", "2", "--runs",
-                            str(tmp_path), "--json"])
-    assert r.exit_code == 0, r.output
-    rows = {x["route"]: x for x in json.loads(r.stdout)["routes"]}
+    rows = {x["route"]: x for x in _quick(tmp_path, "--fastening-stiffness",
+                                          "60 MN/m")["routes"]}
     row = rows["prediction model (liu2021)"]
     assert row["rail_seat_load_N"] is None
     assert "not used" in row["assumptions"]
