@@ -11,12 +11,12 @@ from typer.testing import CliRunner
 from railseat.cli import app
 from railseat.design_load import (
     Replicates,
-    _recommended,
+    _converged,
     _refusals,
     eisenmann_t,
     track_conditions,
 )
-from railseat.extremes import Characteristic, PeakStatistics, peak_statistics
+from railseat.extremes import peak_statistics
 from railseat.lsr.classical import winkler_rail_seat_lsr
 from railseat.lsr.dynamic_factors import arema_talbot, eisenmann, german_schramm
 from railseat.lsr.static import static_worst_position
@@ -150,7 +150,7 @@ def test_fitted_curve_and_model_rows_say_what_they_are(readme_case):
     mean = rows["simulation: mean of the per-fastening peaks"]["rail_seat_load_N"]
     below = 100 * (1 - fit["rail_seat_load_N"] / mean)
     assert below > 0 and f"{below:.1f} % below the mean simulated peak" in fit["assumptions"]
-    m = rows["prediction model (liu2021) × static factor"]
+    m = rows["prediction model (liu2021) × static factor (curve peak)"]
     diff = 100 * (m["lsr"] / fit["lsr"] - 1)
     assert f"{diff:+.1f} % against the fitted curve" in m["assumptions"]
     assert "the paper's own regression" in m["assumptions"]
@@ -165,7 +165,9 @@ def test_csv_output_writes_the_routes_and_the_convergence_table(readme_case):
     assert routes["route"].tolist() == [r["route"] for r in doc["routes"]]
     conv = pd.read_csv(d / "dl.convergence.csv")
     assert conv["n_samples"].tolist() == [2, 3]
-    assert conv[doc["recommended_estimator"]].iloc[-1] == \
+    assert (conv["track"] == "shijiazhuang-line1-monolithic").all()  # the case is recorded
+    assert (routes["speed_km_per_h"].round(6) == 100).all()
+    assert conv["value"].iloc[-1] == \
         pytest.approx(doc["recommended_rail_seat_load_N"], rel=1e-9)
 
 
@@ -174,7 +176,7 @@ def test_rerun_resumes_from_the_kept_runs(readme_case):
     r = runner.invoke(app, ["design-load", *README_CASE, "--replicates", "3",
                             "--n-measured", "4", "--runs", str(d / "runs"), "--json"])
     assert r.exit_code == 0, r.output
-    assert "0/0 done" in r.stderr  # nothing to compute: every sample is read back
+    assert "0 run(s) computed, 3 read back" in r.stderr  # every sample is read back
 
 
 def _quick(tmp_path, *args) -> dict:
@@ -262,19 +264,16 @@ def test_model_route_is_refused_outside_its_domain(tmp_path):
     assert "60 MN/m (domain 20…50)" in row["assumptions"]
 
 
-def _stats(fit, emp, note=""):
-    est = {"gumbel": Characteristic("gumbel", 0.997, fit, (fit - 1, fit + 1), 0.95),
-           "gev": Characteristic("gev", 0.997, fit - 5, None, 0.95),
-           "empirical": Characteristic("empirical", 0.997, emp, (emp - 2, emp + 2), 0.95,
-                                       note=note)}
-    return PeakStatistics(20, 400, 30.0, 1.0, {}, est, "gumbel", 0.1)
+def test_convergence_rule():
+    def row(n, value, est, change, half=0.02):
+        return {"n_samples": n, "value": value, "estimator": est, "change": change,
+                "ci_low": value * (1 - half), "ci_high": value * (1 + half)}
 
-
-def test_recommendation_rule_takes_the_empirical_quantile_where_the_fit_falls_short():
-    assert _recommended(_stats(35.0, 34.0)).estimator == "gumbel"
-    assert _recommended(_stats(35.0, 36.0)).estimator == "empirical"
-    # not where the peaks are too few to reach p (the quantile is then the largest peak)
-    assert _recommended(_stats(35.0, 36.0, note="fewer than …")).estimator == "gumbel"
+    assert not _converged([row(2, 30.0, "gev", None)])  # one row: nothing to compare
+    assert _converged([row(2, 30.0, "gev", None), row(4, 30.3, "gev", 0.01)])
+    assert not _converged([row(2, 30.0, "gev", None), row(4, 31.0, "gev", 0.033)])
+    # the same value but the rule's choice changed: not converged
+    assert not _converged([row(2, 30.0, "gumbel", None), row(4, 30.3, "gev", 0.01)])
 
 
 @pytest.mark.slow

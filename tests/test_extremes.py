@@ -13,6 +13,7 @@ from railseat.extremes import (
     characteristic_value,
     convergence_table,
     peak_statistics,
+    rule_value,
 )
 
 P = 0.997
@@ -65,7 +66,7 @@ def test_gev_fit_matches_scipy_and_the_known_distribution(c):
 def test_rule_chooses_the_gev_for_a_bounded_population():
     true = stats.genextreme(0.4, 30e3, 2e3)  # ξ = −0.4: a clearly bounded upper tail
     s = peak_statistics(_groups(true, 10, 40, seed=3), P, n_resamples=99,
-                        n_resamples_gev=49)
+                        n_resamples_rule=49)
     assert s.deviance > stats.chi2.ppf(0.95, 1)
     assert s.chosen == "gev"
     assert s.characteristic.ci is not None
@@ -92,18 +93,59 @@ def test_bootstrap_is_over_samples_not_over_peaks():
     assert w_c > 2.5 * w_a  # √20 ≈ 4.5 in theory
 
 
+def _rule_by_scipy(x, p):
+    """The choice rule written again on scipy's own fits: Gumbel unless the deviance of the
+    GEV (ξ free) against it exceeds χ²₁,0.95."""
+    z = (x - x.mean()) / x.std()
+    lg, sg = stats.gumbel_r.fit(z)
+    c, lc, sc = stats.genextreme.fit(z, 0.0, loc=lg, scale=sg)
+    dev = 2 * (stats.genextreme.logpdf(z, c, lc, sc).sum() - stats.gumbel_r.logpdf(z, lg, sg).sum())
+    if dev > stats.chi2.ppf(0.95, 1):
+        return stats.genextreme.ppf(p, c, lc, sc) * x.std() + x.mean(), "gev"
+    return stats.gumbel_r.ppf(p, lg, sg) * x.std() + x.mean(), "gumbel"
+
+
+@pytest.mark.parametrize("dist", [stats.gumbel_r(30e3, 2e3), stats.genextreme(0.3, 30e3, 2e3)])
+def test_rule_value_equals_the_rule_on_scipys_fits(dist):
+    x = dist.rvs(size=300, random_state=np.random.default_rng(4))
+    value, est = rule_value(x, P)
+    ref, ref_est = _rule_by_scipy(x, P)
+    assert est == ref_est
+    assert value == pytest.approx(ref, rel=2e-4)
+
+
+def test_characteristic_interval_bootstraps_the_whole_rule():
+    # a population where the choice flips between resamples: the rule's interval must
+    # be that of the rule (here by scipy, on the same resamples), not of one estimator
+    groups = _groups(stats.genextreme(0.12, 30e3, 2e3), 12, 20, seed=8)
+    s = peak_statistics(groups, P, n_resamples=49, n_resamples_rule=49)
+    x = np.concatenate(groups)
+    ref = stats.bootstrap((np.arange(12),), lambda sel: _rule_by_scipy(
+        np.concatenate([groups[int(i)] for i in sel]), P)[0], vectorized=False,
+        n_resamples=49, method="percentile", rng=np.random.default_rng(0))
+    lo, hi = ref.confidence_interval
+    assert s.characteristic.ci == pytest.approx((lo, hi), rel=2e-3)
+    assert s.characteristic.value == pytest.approx(_rule_by_scipy(x, P)[0], rel=2e-4)
+    assert "whole rule" in s.characteristic.note
+
+
 def test_convergence_table_rows():
     groups = _groups(stats.gumbel_r(30e3, 2e3), 20, 10, seed=2)
     rows = convergence_table(groups, P)
     assert [r["n_samples"] for r in rows] == [2, 4, 8, 16, 20]
     assert rows[0]["change"] is None
     for a, b in zip(rows, rows[1:], strict=False):
-        assert b["change"] == pytest.approx(b["gumbel"] / a["gumbel"] - 1)
-    last = rows[-1]
-    assert last["gumbel"] == pytest.approx(characteristic_value(np.concatenate(groups), P,
-                                                                "gumbel"))
-    assert last["gumbel_ci_low"] < last["gumbel"] < last["gumbel_ci_high"]
-    assert last["n_peaks"] == 200
+        assert b["change"] == pytest.approx(b["value"] / a["value"] - 1)
+    for r in rows:  # the rule applied to the first n samples
+        assert r["value"] == pytest.approx(rule_value(np.concatenate(groups[:r["n_samples"]]),
+                                                      P)[0])
+        assert r["ci_low"] < r["value"] < r["ci_high"]
+        assert (r["empirical"] is None) == (r["n_peaks"] < 1 / (1 - P) - 1)
+    assert rows[-1]["n_peaks"] == 200
+    # the last row states the interval of the result it ends at
+    st = peak_statistics(groups, P, n_resamples=49, n_resamples_rule=49)
+    last = convergence_table(groups, P, final=st)[-1]
+    assert (last["ci_low"], last["ci_high"]) == st.characteristic.ci
 
 
 @pytest.mark.parametrize("groups, probability, match", [

@@ -47,7 +47,7 @@ def test_design_load_model_route_per_track_type(tmp_path):
     # floating slab with B-type cars: the atlas model built for exactly that is used
     routes = _routes(runner.invoke(app, ["design-load", "metro-floating-slab", "--vehicle",
                                          "b-type-6car", *QUICK, "--runs", str(tmp_path)]))
-    used = routes["prediction model (b-type-floating-slab) × static factor"]
+    used = routes["prediction model (b-type-floating-slab) × static factor (curve peak)"]
     assert "model b-type-floating-slab, built for metro-floating-slab" in used["assumptions"]
     # a model built for another track type is refused, with the reason
     routes = _routes(runner.invoke(app, ["design-load", "zhai-ballasted-main-line",
@@ -65,9 +65,9 @@ def test_design_load_flags_a_model_built_at_another_speed(tmp_path):
     r = runner.invoke(app, ["design-load", "--speed", "100 km/h", *QUICK, "--runs",
                             str(tmp_path)])
     routes = _routes(r)
-    row = routes["prediction model (liu2021) × static factor"]
+    row = routes["prediction model (liu2021) × static factor (curve peak)"]
     assert "built at 80 km/h and has no speed factor" in row["assumptions"]
     assert "built at 80 km/h" in r.output.split("{", 1)[0] or "built at 80 km/h" in r.stderr
     r80 = runner.invoke(app, ["design-load", *QUICK, "--runs", str(tmp_path)])
     assert "built at" not in \
-        _routes(r80)["prediction model (liu2021) × static factor"]["assumptions"]
+        _routes(r80)["prediction model (liu2021) × static factor (curve peak)"]["assumptions"]

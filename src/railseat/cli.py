@@ -1345,7 +1345,7 @@ def design_load_cmd(
         sato = track_conditions()["very good"].irregularity[1]
         irr = (IrregularityComponent(spectrum="fra", track_class=fra_class), sato)
     dh = to_si(cant_deficiency, "length", name="--cant-deficiency")
-    with _Progress("design-load: replicate runs") as progress:
+    with _Progress("design-load: replicate runs to compute") as progress:
         res = design_load(track, track_overrides=over, vehicle=vehicle, speed=speed,
                           axle_load=axle_load, condition=track_condition, irregularity=irr,
                           replicates=replicates, n_measured=n_measured, seed=seed,
@@ -1370,11 +1370,20 @@ def design_load_cmd(
            "not_implemented": res.not_implemented, "warnings": res.warnings}
     if output is not None:
         if output.suffix.lower() == ".csv":
-            atomic_write_text(output, df.to_csv(index=False))
+            case = {"track": res.case["track"], "vehicle": res.case["vehicle"],
+                    "speed_km_per_h": res.case["speed_km_per_h"],
+                    "axle_load_kg": res.case["axle_load_kg"],
+                    "fastening_stiffness_N_per_m": res.case["fastening_stiffness_N_per_m"],
+                    "fastening_spacing_m": res.case["fastening_spacing_m"],
+                    "track_condition": res.case["track_condition"],
+                    "probability": res.probability, "replicates": res.case["replicates"]}
+            atomic_write_text(output, df.assign(**case).to_csv(index=False))
             atomic_write_text(output.with_suffix(".convergence.csv"),
-                              res.convergence_frame().to_csv(index=False))
+                              res.convergence_frame().assign(**case).to_csv(index=False))
         else:
             atomic_write_text(output, json.dumps(_jsonable(doc), indent=1))
+    typer.echo(f"design-load: {res.case['runs_computed']} run(s) computed, "
+               f"{res.case['runs_reused']} read back from {runs}", err=True)
     for w in res.warnings:
         _warn(w)
     if as_json:
@@ -1389,34 +1398,62 @@ def design_load_cmd(
                   f"(static wheel load {c['static_wheel_load_N'] / 1e3:.2f} kN); track "
                   f"condition {c['track_condition']!r}, irregularity from "
                   f"{c['irregularity_from']}")
+    if c["track_condition"] == "very good" and c["irregularity_from"] == "the track condition":
+        console.print("  (the track condition 'very good' is the default: the paper's "
+                      "irregularity, FRA class 6, the smoothest of the three; "
+                      "--track-condition good | poor for rougher track)")
+    gev = st.estimates["gev"].params
     console.print(f"RECOMMENDED: {res.recommended_N / 1e3:.2f} kN "
                   f"({100 * res.confidence:g} % CI {lo / 1e3:.2f}–{hi / 1e3:.2f} kN), the "
-                  f"characteristic value at p = {res.probability:g} "
-                  f"({res.estimator}, {st.n_samples} samples × {c['n_measured']} fastenings"
-                  f"{'' if res.converged else '; NOT converged: give more --replicates'})")
+                  f"characteristic value at p = {res.probability:g} by the {res.estimator} fit "
+                  f"({st.n_samples} samples × {c['n_measured']} fastenings; GEV ξ = "
+                  f"{gev['xi']:+.3f}, deviance {st.deviance:.2f} against 3.841); "
+                  + ("converged in the number of samples" if res.converged else
+                     "NOT converged: give more --replicates"))
     console.print(f"rule: {res.rule}")
-    t = Table(title=f"convergence in the number of samples (x_p at p = {res.probability:g}; "
-                    f"change of the recommended {res.estimator})")
-    for col in ("samples", "peaks", "Gumbel [kN]", "Gumbel CI [kN]", "GEV [kN]",
-                "empirical [kN]", "change"):
+    t = Table(title=f"convergence in the number of samples: x_p at p = {res.probability:g} "
+                    "by the rule, its interval, and every estimator")
+    for col in ("samples", "peaks", "x_p [kN]", "fit", "CI [kN]", "change", "Gumbel [kN]",
+                "GEV [kN]", "empirical [kN]"):
         t.add_column(col, justify="right")
     for r in res.convergence:
-        t.add_row(str(r["n_samples"]), str(r["n_peaks"]), f"{r['gumbel'] / 1e3:.2f}",
-                  f"{r['gumbel_ci_low'] / 1e3:.2f}–{r['gumbel_ci_high'] / 1e3:.2f}",
-                  f"{r['gev'] / 1e3:.2f}", f"{r['empirical'] / 1e3:.2f}",
-                  "" if r["change"] is None else f"{100 * r['change']:+.1f} %")
+        t.add_row(str(r["n_samples"]), str(r["n_peaks"]), f"{r['value'] / 1e3:.2f}",
+                  r["estimator"], f"{r['ci_low'] / 1e3:.2f}–{r['ci_high'] / 1e3:.2f}",
+                  "" if r["change"] is None else f"{100 * r['change']:+.1f} %",
+                  f"{r['gumbel'] / 1e3:.2f}", f"{r['gev'] / 1e3:.2f}",
+                  "—" if r["empirical"] is None else f"{r['empirical'] / 1e3:.2f}")
     console.print(t)
-    t = Table(title="maximum rail seat load by route")
-    for col in ("route", "LSR [%]", "factor", "RSL [kN]", "CI [kN]", "assumptions"):
+    console.print("empirical: — where the peaks do not reach p (fewer than 1/(1 − p) − 1)")
+    # the simulation's own routes, then each comparator once with a column a factor
+    t = Table(title="the simulation's routes")
+    for col in ("route", "LSR [%]", "RSL [kN]", "CI [kN]", "assumptions"):
         t.add_column(col, justify="left" if col in ("route", "assumptions") else "right")
+    comparators: dict[str, dict] = {}
     for r in res.rows:
+        if r["route"].startswith(("static loading", "classical:")) and " × " in r["route"]:
+            name, fname = r["route"].rsplit(" × ", 1)
+            comparators.setdefault(name, {"lsr": r["lsr"], "note": r["assumptions"],
+                                          "rsl": {}})["rsl"][fname] = r["rail_seat_load_N"]
+            continue
         ci = "" if r["ci_low_N"] is None else \
             f"{r['ci_low_N'] / 1e3:.2f}–{r['ci_high_N'] / 1e3:.2f}"
+        val = r["rail_seat_load_N"]
         t.add_row(r["route"], "" if r["lsr"] is None else f"{100 * r['lsr']:.1f}",
-                  "" if r["factor"] is None else f"{r['factor']:.3f}",
-                  "" if r["rail_seat_load_N"] is None else f"{r['rail_seat_load_N'] / 1e3:.2f}",
-                  ci, r["assumptions"])
+                  "" if val is None else f"{val / 1e3:.2f}", ci,
+                  r["assumptions"] + ("" if r["factor"] is None
+                                      else f" [factor {r['factor']:.3f}]"))
     console.print(t)
+    fnames = list(dict.fromkeys(f for v in comparators.values() for f in v["rsl"]))
+    t = Table(title="comparators: static LSR × dynamic factor → rail seat load [kN]")
+    for col in ("route", "LSR [%]", *fnames):
+        t.add_column(col, justify="left" if col == "route" else "right")
+    for name, v in comparators.items():
+        t.add_row(name, f"{100 * v['lsr']:.1f}",
+                  *("" if v["rsl"].get(f) is None else f"{v['rsl'][f] / 1e3:.2f}"
+                    for f in fnames))
+    console.print(t)
+    for name, v in comparators.items():
+        console.print(f"{name}: {v['note']}")
     for f in res.factors:
         console.print(f"{f.name}: φ = {f.value:.3f} = {f.formula} — {f.source}; valid: "
                       f"{f.validity}; {f.status}")

@@ -56,7 +56,7 @@ from railseat.lsr.dynamic_factors import (
     german_schramm,
 )
 from railseat.lsr.static import static_worst_position
-from railseat.params import load_consist, load_track
+from railseat.params import load_consist, load_track, validate
 from railseat.simulation import RunConfig
 from railseat.study.parameters import TRACK_KEYS
 from railseat.support import critical_speed, support_stiffness
@@ -69,17 +69,8 @@ __all__ = ["RULE", "DesignLoad", "DesignRefused", "Replicates", "TrackCondition"
 RULE = ("recommended = the characteristic peak rail seat load of one fastening passage at "
         "non-exceedance probability p, from the extreme-value fit chosen by the rule "
         f"[{CHOICE_RULE}], fitted to the per-fastening peaks of independent irregularity "
-        "samples — or the empirical p-quantile of those peaks where it is larger and the "
-        "peaks are enough to reach p (≥ 1/(1 − p) − 1 of them: the fit's tail then falls "
-        "short of the data) — with its bootstrap confidence interval over samples; the "
-        "other routes are comparators")
-
-
-def _recommended(st: PeakStatistics):
-    """The estimate :data:`RULE` takes: the chosen fit's, or the empirical quantile where
-    it is larger and reached by the data (its note is empty then)."""
-    ch, emp = st.characteristic, st.estimates["empirical"]
-    return emp if (not emp.note and emp.value > ch.value) else ch
+        "samples; its confidence interval bootstraps the whole rule over samples (the choice "
+        "of the fit included); the other routes are comparators")
 
 #: The speed must stay below this fraction of the track's critical speed (railseat's
 #: default margin: the dynamic amplification of a moving load grows steeply from about
@@ -152,6 +143,8 @@ class Replicates:
     fit_peaks: list[float]
     lost_contact: list[int]
     seeds: list[int]
+    computed: int = 0  # runs computed by this call (the others read back)
+    reused: int = 0
 
     @property
     def n(self) -> int:
@@ -214,7 +207,7 @@ def run_replicates(cases: dict[str, RunConfig], replicates: int, directory: str 
             lost.append(nl)
             fits.append(float(np.exp(rec["result"]["fit_A"]) / 100.0))
             seeds.append(cfg.seed + i)
-        out[key] = Replicates(peaks, loads, P0, fits, lost, seeds)
+        out[key] = Replicates(peaks, loads, P0, fits, lost, seeds, res.computed, res.reused)
     return out
 
 
@@ -334,13 +327,16 @@ def wheel_load_statistics(rep: Replicates, probability: float, speed: float) -> 
             "samples": int(Q.size)}
 
 
-def _converged(rows: list[dict], ch) -> bool:
-    """Converged: the last step of the table (doubling the samples, or up to N) moved the
-    chosen estimate by less than the relative half-width of its interval at N."""
-    change = rows[-1]["change"]
-    if change is None or ch.ci is None:
+def _converged(rows: list[dict]) -> bool:
+    """Converged: the last step of the convergence table (to N samples) moved the
+    characteristic value by less than the relative half-width of its interval at N, and
+    the rule chose the same estimator in the last two rows. One row (N = 2) is never
+    converged."""
+    if len(rows) < 2:
         return False
-    return abs(change) <= 0.5 * (ch.ci[1] - ch.ci[0]) / ch.value
+    last, prev = rows[-1], rows[-2]
+    half = 0.5 * (last["ci_high"] - last["ci_low"]) / last["value"]
+    return abs(last["change"]) <= half and last["estimator"] == prev["estimator"]
 
 
 def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides=None,
@@ -403,8 +399,9 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
     consist = load_consist(vehicle)
     ma = consist.cars[0].axle_load if axle_load is None else axle_load_mass(axle_load)
     irr = cond.irregularity if irregularity is None else tuple(irregularity)
-    cfg = RunConfig(vehicle=vehicle, track=track, track_overrides=overrides, speed=speed,
-                    axle_load=ma, n_measured=n_measured, seed=seed, irregularity=irr)
+    cfg = validate(RunConfig, {"vehicle": vehicle, "track": track, "track_overrides": overrides,
+                               "speed": speed, "axle_load": ma, "n_measured": n_measured,
+                               "seed": seed, "irregularity": irr}, "design-load")
     t = eisenmann_t(probability) if 0.5 <= probability < 1 else float("nan")
     # checked before any simulation: a bad option fails fast
     factors, skipped = code_factors(cfg.speed, 2 * consist.cars[0].wheel_radius, cond, t,
@@ -423,22 +420,29 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
         raise DesignRefused("no design value: " + "; ".join(why))
     P0 = rep.static_wheel_load
     st = peak_statistics(rep.peaks, probability, confidence=confidence, seed=seed)
-    ch = _recommended(st)
-    conv = convergence_table(rep.peaks, probability, estimator=ch.estimator,
-                             confidence=confidence, seed=seed)
-    converged = _converged(conv, ch)
+    ch = st.characteristic
+    conv = convergence_table(rep.peaks, probability, confidence=confidence, seed=seed,
+                             final=st)
+    converged = _converged(conv)
     wl = wheel_load_statistics(rep, probability, cfg.speed)
     warnings = [f"factor refused outside its range: {s}" for s in skipped]
     warnings += [f.warning for f in factors if f.warning]
     if not converged:
+        last = conv[-1]
+        why = ("one row only: 2 samples" if len(conv) < 2 else
+               f"the last step ({conv[-2]['n_samples']} → {last['n_samples']} samples) moved "
+               f"it {100 * abs(last['change']):.1f} % against an interval half-width of "
+               f"{50 * (last['ci_high'] - last['ci_low']) / last['value']:.1f} %"
+               + ("" if last["estimator"] == conv[-2]["estimator"] else
+                  f", and the rule's choice changed ({conv[-2]['estimator']} → "
+                  f"{last['estimator']})"))
         warnings.append(f"the characteristic value is not converged in the number of samples "
-                        f"(last doubling moved it {100 * abs(conv[-1]['change'] or 0):.1f} %, "
-                        "more than its interval's half-width): give more --replicates")
+                        f"({why}): give more --replicates")
     pop = (f"one fastening passage of {vehicle} (peak force of one fastening as the whole "
            f"consist passes); {st.n_peaks} peaks = {rep.n} samples × {n_measured} fastenings")
     rows = [_row(f"simulation: characteristic value at p = {probability:g} ({ch.estimator}) "
                  "— RECOMMENDED", ch.value, ch.value / P0, None,
-                 f"{pop}; {int(100 * confidence)} % CI by bootstrap over samples", ch.ci)]
+                 f"{pop}; {ch.note}", ch.ci)]
     for name, e in st.estimates.items():
         if name == ch.estimator:
             continue
@@ -471,11 +475,20 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
                     f"this track at rest, {worst.describe()}")]
     sup = support_stiffness(tr)
     for r in classical_table(tr.rail.bending_stiffness, sup.value, tr.fastening.spacing):
-        if r.max_lsr is not None:
-            note = f"{r.note} ({r.source})"
-            if r.method.startswith(("Winkler", "Chinese")):
-                note += f"; support k = {sup.label}"
-            comparators.append((f"classical: {r.method}", r.max_lsr, note))
+        name = ("Chinese quasi-static beam (its static part)"
+                if r.method.startswith("Chinese") else r.method)
+        if r.max_lsr is None:
+            rows.append(_row(f"classical: {name}", assumptions=f"not applicable: {r.note} "
+                             f"({r.source})"))
+            continue
+        note = f"{r.note} ({r.source})"
+        if r.method.startswith(("Winkler", "Chinese")):
+            note += f"; support k = {sup.label}"
+        elif r.method.startswith("Jiang"):
+            note += "; a fixed curve: the same on every track"
+        elif tr.base != "ballasted":
+            note += f"; a rule for sleepers on ballast, here on a {tr.base} track"
+        comparators.append((f"classical: {name}", r.max_lsr, note))
     for name, lsr, note in comparators:
         for fname, phi in [*((fc.name, fc.value) for fc in factors), implied]:
             rows.append(_row(f"{name} × {fname}", lsr * P0 * phi, lsr, phi, note))
@@ -488,6 +501,7 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
                                   else "given (the condition sets Eisenmann's n only)"),
             "irregularity": [c.model_dump(exclude_none=True) for c in irr],
             "replicates": rep.n, "seeds": rep.seeds, "n_measured": n_measured,
+            "runs_computed": rep.computed, "runs_reused": rep.reused,
             "critical_speed_m_per_s": vcr.speed, "critical_margin": critical_margin,
             "support_stiffness_N_per_m": sup.value, "support_stiffness": sup.label,
             "static_worst_position": worst.describe()}
@@ -558,7 +572,9 @@ def _model_rows(model, tr, consist, vehicle, cfg, ma, gamma0, P0, implied,
                 f"factor, this case runs at {cfg.speed * 3.6:.0f} km/h")
         notes.append(note)
         warnings.append(f"prediction model route: {note}")
-    return [_row(f"prediction model ({label}) × {fname} factor",
+    notes.append("the peak of a fitted curve, like the simulation's own fitted curve: a "
+                 "comparator, not a design value")
+    return [_row(f"prediction model ({label}) × {fname} factor (curve peak)",
                  float(p.peak_lsr) * P0 * phi, float(p.peak_lsr), phi, "; ".join(notes))
             for fname, phi in (("static", 1.0), implied)]
 
@@ -614,8 +630,10 @@ def implied_factor_table(track: str = "shijiazhuang-line1-monolithic", *,
     cases, meta = {}, {}
     for c in conds:
         for s in speeds:
-            cfg = RunConfig(vehicle=vehicle, track=track, track_overrides=overrides, speed=s,
-                            n_measured=n_measured, seed=seed, irregularity=c.irregularity)
+            cfg = validate(RunConfig, {"vehicle": vehicle, "track": track,
+                                       "track_overrides": overrides, "speed": s,
+                                       "n_measured": n_measured, "seed": seed,
+                                       "irregularity": c.irregularity}, "dynamic-factors")
             key = f"{c.name}@{cfg.speed * 3.6:.6g}kmh"
             cases[key], meta[key] = cfg, (c, cfg.speed)
     reps = run_replicates(cases, replicates, directory, kind=kind, workers=workers,
@@ -627,7 +645,8 @@ def implied_factor_table(track: str = "shijiazhuang-line1-monolithic", *,
         c, v = meta[key]
         why = _refusals(rep, key)
         wl = wheel_load_statistics(rep, probability, v)
-        st = peak_statistics(rep.peaks, probability, n_resamples=199, seed=seed)
+        st = peak_statistics(rep.peaks, probability, n_resamples=99, n_resamples_rule=49,
+                             seed=seed)
         factors, _ = code_factors(v, 2 * consist.cars[0].wheel_radius, c, t)
         row = {"condition": c.name, "speed_km_per_h": v * 3.6, "track": tr.name,
                "vehicle": vehicle, "replicates": rep.n, "probability": probability,

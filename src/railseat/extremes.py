@@ -17,7 +17,8 @@ measured fastenings). This module turns those groups into a design statement:
   Modeling of Extreme Values*, 2001, §2.6.6 and §3.3.3);
 - confidence intervals by the bootstrap **over samples** (the groups are resampled, not
   the peaks: the peaks of one sample share its irregularity and are not independent),
-  percentile intervals from :func:`scipy.stats.bootstrap`;
+  percentile intervals from :func:`scipy.stats.bootstrap`; the characteristic value's
+  interval bootstraps the whole rule, so that it covers the choice of the estimator;
 - a convergence table in the number of samples N.
 
 Note: the peaks within a sample are positively correlated, so the likelihood's own
@@ -35,13 +36,14 @@ from scipy import stats
 from railseat.errors import InputError
 
 __all__ = ["CHOICE_RULE", "Characteristic", "PeakStatistics", "characteristic_value",
-           "convergence_table", "peak_statistics"]
+           "convergence_table", "peak_statistics", "rule_value"]
 
 #: The rule that chooses the extreme-value estimator.
 CHOICE_RULE = ("Gumbel (ξ = 0) unless the likelihood-ratio test of ξ = 0 in the GEV rejects "
                "it at the 5 % level (deviance > 3.841, Coles 2001 §2.6.6), then the GEV")
 
 _ESTIMATORS = ("gumbel", "gev", "empirical")
+_CHI2_95 = float(stats.chi2.ppf(0.95, 1))  # 3.841
 
 
 @dataclass(frozen=True)
@@ -182,14 +184,33 @@ def characteristic_value(x, probability: float, estimator: str) -> float:
     raise InputError(f"estimator must be one of {list(_ESTIMATORS)}, got {estimator!r}")
 
 
-def _deviance(x: np.ndarray) -> float:
-    """D = 2(ℓ_GEV − ℓ_Gumbel) at the two maximum-likelihood fits (≥ 0 up to the
-    optimiser's tolerance)."""
+def _fits(x: np.ndarray) -> dict:
+    """Both maximum-likelihood fits, their log-likelihoods and the deviance
+    D = 2(ℓ_GEV − ℓ_Gumbel) (≥ 0 up to the optimiser's tolerance)."""
     loc, scale = _fit_gumbel(x)
     c, gl, gs = _fit_gev(x)
-    l0 = float(np.sum(stats.gumbel_r.logpdf(x, loc, scale)))
+    l0 = float(np.sum(stats.gumbel_r.logpdf(x, loc, scale))) if scale > 0 else 0.0
     l1 = float(np.sum(stats.genextreme.logpdf(x, c, gl, gs))) if gs > 0 else l0
-    return max(0.0, 2.0 * (l1 - l0))
+    return {"gumbel": (loc, scale), "gev": (c, gl, gs), "deviance": max(0.0, 2.0 * (l1 - l0))}
+
+
+def _choose(deviance: float) -> str:
+    """:data:`CHOICE_RULE`."""
+    return "gev" if deviance > _CHI2_95 else "gumbel"
+
+
+def rule_value(x, probability: float) -> tuple[float, str]:
+    """x_p of pooled peaks ``x`` by :data:`CHOICE_RULE` (the estimator chosen on these very
+    peaks), and the estimator it chose."""
+    x = np.asarray(x, dtype=float)
+    f = _fits(x)
+    est = _choose(f["deviance"])
+    if est == "gev":
+        c, loc, scale = f["gev"]
+        return (float(stats.genextreme.ppf(probability, c, loc, scale)) if scale > 0
+                else loc), est
+    loc, scale = f["gumbel"]
+    return float(stats.gumbel_r.ppf(probability, loc, scale)), est
 
 
 def _bootstrap_ci(groups: list[np.ndarray], fn, confidence: float, n_resamples: int,
@@ -207,10 +228,22 @@ def _bootstrap_ci(groups: list[np.ndarray], fn, confidence: float, n_resamples: 
     return float(lo), float(hi)
 
 
+def _empirical_reaches(n: int, probability: float) -> bool:
+    """Whether n peaks reach p: at least 1/(1 − p) − 1 of them (below, the Weibull
+    quantile is the largest peak)."""
+    return n >= 1 / (1 - probability) - 1
+
+
 def peak_statistics(groups: Sequence, probability: float = 0.997, *,
                     confidence: float = 0.95, n_resamples: int = 999,
-                    n_resamples_gev: int = 199, seed: int = 0) -> PeakStatistics:
+                    n_resamples_rule: int = 199, seed: int = 0) -> PeakStatistics:
     """Distribution and characteristic value of pooled peaks.
+
+    The characteristic value is :func:`rule_value`: the estimate of the estimator that
+    :data:`CHOICE_RULE` chooses; its interval bootstraps **the whole rule** (each resample
+    chooses Gumbel or GEV again), so that it covers the choice of the estimator too. The
+    Gumbel and empirical estimates carry their own intervals; the GEV's alone is not
+    computed (its fit is ≈ 40× the Gumbel's; the rule's interval holds it).
 
     Parameters
     ----------
@@ -221,9 +254,8 @@ def peak_statistics(groups: Sequence, probability: float = 0.997, *,
         Eisenmann's t = 3 covers).
     confidence
         Level of the bootstrap confidence intervals.
-    n_resamples, n_resamples_gev
-        Bootstrap resamples for the Gumbel and empirical estimates, and for the GEV (its
-        fit is ≈ 25× slower; its interval is computed only when the rule chooses it).
+    n_resamples, n_resamples_rule
+        Bootstrap resamples for the Gumbel and empirical estimates, and for the rule.
     seed
         Seed of the bootstrap.
     """
@@ -231,50 +263,57 @@ def peak_statistics(groups: Sequence, probability: float = 0.997, *,
     if not 0.5 <= confidence < 1:
         raise InputError(f"confidence must be in 0.5…1, got {confidence!r}")
     x = np.concatenate(gs)
-    deviance = _deviance(x)
-    chosen = "gev" if deviance > float(stats.chi2.ppf(0.95, 1)) else "gumbel"
-    loc, scale = _fit_gumbel(x)
-    c, gl, gsc = _fit_gev(x)
+    f = _fits(x)
+    chosen = _choose(f["deviance"])
+    (loc, scale), (c, gl, gsc) = f["gumbel"], f["gev"]
     params = {"gumbel": {"loc": loc, "scale": scale},
               "gev": {"c": c, "loc": gl, "scale": gsc, "xi": -c},
               "empirical": {"method": "weibull plotting position i/(n+1)"}}
+    rule_ci = _bootstrap_ci(gs, lambda v: rule_value(v, probability)[0], confidence,
+                            n_resamples_rule, seed)
     estimates = {}
     for est in _ESTIMATORS:
-        note = ""
-        if est == "empirical" and x.size < 1 / (1 - probability) - 1:
-            note = (f"{x.size} peaks: fewer than 1/(1 − p) − 1 = {1 / (1 - probability) - 1:.0f}"
-                    ", so the quantile is the largest peak (no extrapolation)")
-        ci = None
-        if est != "gev" or chosen == "gev":
-            ci = _bootstrap_ci(gs, lambda v, e=est: characteristic_value(v, probability, e),
-                               confidence, n_resamples_gev if est == "gev" else n_resamples,
-                               seed)
+        note, ci = "", None
+        if est == chosen:
+            ci = rule_ci
+            note = (f"chosen by the rule (deviance {f['deviance']:.2f} "
+                    f"{'>' if chosen == 'gev' else '≤'} 3.841); interval: bootstrap of the "
+                    "whole rule, the choice of Gumbel or GEV included")
+        elif est == "gev":
+            note = "not chosen by the rule (its interval is not computed)"
         else:
-            note = "interval not computed: not the estimator the rule chose"
+            ci = _bootstrap_ci(gs, lambda v, e=est: characteristic_value(v, probability, e),
+                               confidence, n_resamples, seed)
+        if est == "empirical":
+            expected = x.size * (1 - probability)
+            note = (f"{x.size} peaks: fewer than 1/(1 − p) − 1 = {1 / (1 - probability) - 1:.0f}"
+                    ", so the quantile is the largest peak (no extrapolation)"
+                    if not _empirical_reaches(x.size, probability) else
+                    f"{expected:.1f} peaks expected above it: a rough estimate; its interval "
+                    "cannot reach above the largest peak")
         estimates[est] = Characteristic(est, probability,
                                         characteristic_value(x, probability, est), ci,
                                         confidence, params[est], note)
     pct = {f"p{q:g}": float(np.percentile(x, q)) for q in (5, 50, 95, 99)}
     return PeakStatistics(len(gs), int(x.size), float(x.mean()),
                           float(x.std(ddof=1)) if x.size > 1 else 0.0, pct, estimates,
-                          chosen, deviance)
+                          chosen, f["deviance"])
 
 
 def convergence_table(groups: Sequence, probability: float = 0.997, *,
-                      counts: Sequence[int] | None = None, estimator: str = "gumbel",
-                      confidence: float = 0.95, n_resamples: int = 199,
-                      seed: int = 0) -> list[dict]:
-    """The characteristic value from the first n samples, for growing n.
+                      counts: Sequence[int] | None = None, confidence: float = 0.95,
+                      n_resamples: int = 99, seed: int = 0,
+                      final: PeakStatistics | None = None) -> list[dict]:
+    """The characteristic value (:func:`rule_value`) from the first n samples, for growing n.
 
-    Each row: ``n_samples``, ``n_peaks``, ``mean``, x_p by every estimator (``gumbel``,
-    ``gev``, ``empirical``), the Gumbel interval ``gumbel_ci_low``, ``gumbel_ci_high``
-    (bootstrap over the n samples; the GEV's costs ≈ 25× more and is given for all N by
-    :func:`peak_statistics`), and ``change`` — x_p of ``estimator`` relative to the
-    previous row. ``counts`` default: 2, 4, 8, … and N.
+    Each row: ``n_samples``, ``n_peaks``, ``mean``, ``value`` (x_p by the rule) and the
+    ``estimator`` it chose there, ``ci_low``, ``ci_high`` (bootstrap of the rule over the n
+    samples; the last row's from ``final`` when given: the interval the result states),
+    x_p by every estimator (``gumbel``, ``gev``, ``empirical`` — None where the n peaks do
+    not reach p), and ``change``: ``value`` relative to the previous row's. ``counts``
+    default: 2, 4, 8, … and N.
     """
     gs = _check(groups, probability)
-    if estimator not in _ESTIMATORS:
-        raise InputError(f"estimator must be one of {list(_ESTIMATORS)}, got {estimator!r}")
     n = len(gs)
     if counts is None:
         counts = sorted({*(2**k for k in range(1, int(np.log2(n)) + 1)), n})
@@ -284,14 +323,18 @@ def convergence_table(groups: Sequence, probability: float = 0.997, *,
             raise InputError(f"convergence_table: counts must lie in 2…{n}, got {m}")
         sub = gs[:m]
         x = np.concatenate(sub)
-        g = characteristic_value(x, probability, "gumbel")
-        lo, hi = _bootstrap_ci(sub, lambda v: characteristic_value(v, probability, "gumbel"),
-                               confidence, n_resamples, seed)
-        row = {"n_samples": m, "n_peaks": int(x.size), "mean": float(x.mean()),
-               "gumbel": g, "gumbel_ci_low": lo, "gumbel_ci_high": hi,
-               "gev": characteristic_value(x, probability, "gev"),
-               "empirical": characteristic_value(x, probability, "empirical")}
-        row["change"] = None if prev is None else row[estimator] / prev - 1.0
-        prev = row[estimator]
-        rows.append(row)
+        value, est = rule_value(x, probability)
+        if m == n and final is not None:
+            lo, hi = final.characteristic.ci
+        else:
+            lo, hi = _bootstrap_ci(sub, lambda v: rule_value(v, probability)[0], confidence,
+                                   n_resamples, seed)
+        rows.append({"n_samples": m, "n_peaks": int(x.size), "mean": float(x.mean()),
+                     "value": value, "estimator": est, "ci_low": lo, "ci_high": hi,
+                     "gumbel": characteristic_value(x, probability, "gumbel"),
+                     "gev": characteristic_value(x, probability, "gev"),
+                     "empirical": characteristic_value(x, probability, "empirical")
+                     if _empirical_reaches(x.size, probability) else None,
+                     "change": None if prev is None else value / prev - 1.0})
+        prev = value
     return rows

@@ -394,7 +394,8 @@ def dynamic_factor_figure(rows, title: str = ""):
                "s"),
               ("Eisenmann", "Eisenmann (this condition's n)", "C0", "-", None),
               ("German (Schramm)", "German (Schramm)", "C1", "-", None),
-              ("AREMA (Talbot)", "AREMA (Talbot; given < 80 km/h)", "C2", "-", None),
+              ("AREMA (Talbot)", "AREMA (Talbot; dotted above the 80 km/h of its source)",
+               "C2", "-", None),
               ("Chinese quasi-static (1 + α + β)", "Chinese 1 + α + β (locomotive)", "C3",
                "-", None)]
     for ax, c in zip(axes[0], conds, strict=True):
@@ -402,7 +403,12 @@ def dynamic_factor_figure(rows, title: str = ""):
         v = np.array([r["speed_km_per_h"] for r in sel])
         for key, label, color, ls, marker in curves:
             y = np.array([np.nan if r.get(key) is None else r[key] for r in sel], float)
-            if np.isfinite(y).any():
+            if not np.isfinite(y).any():
+                continue
+            if key == "AREMA (Talbot)":  # dotted beyond the 80 km/h its source gives
+                ax.plot(v[v <= 80], y[v <= 80], color=color, ls=ls, label=label)
+                ax.plot(v[v >= 80], y[v >= 80], color=color, ls=":")
+            else:
                 ax.plot(v, y, color=color, ls=ls, marker=marker, ms=4, label=label)
         n_imp = np.mean([r["implied_eisenmann_n"] for r in sel])
         ax.set_title(f"track condition: {c}\nEisenmann n = {sel[0]['eisenmann_n']:g}; "

@@ -115,7 +115,7 @@ def arema_talbot(speed: float, wheel_diameter: float) -> DynamicFactor:
         "AREMA Manual for Railway Engineering, Ch. 16 (Talbot 1918)",
         "statement as recalled in the project's reference notes (high confidence), its range "
         "from one secondary source; not checked against the Manual's text",
-        validity=f"heavy haul, V < {TALBOT_VALID_KMH:g} km/h", warning=warning)
+        validity=f"heavy haul, V ≤ {TALBOT_VALID_KMH:g} km/h", warning=warning)
 
 
 def chinese_quasi_static(speed: float, traction: str = "electric",
