@@ -302,7 +302,7 @@ def peak_statistics(groups: Sequence, probability: float = 0.997, *,
 
 def convergence_table(groups: Sequence, probability: float = 0.997, *,
                       counts: Sequence[int] | None = None, confidence: float = 0.95,
-                      n_resamples: int = 99, seed: int = 0,
+                      n_resamples: int = 49, seed: int = 0,
                       final: PeakStatistics | None = None) -> list[dict]:
     """The characteristic value (:func:`rule_value`) from the first n samples, for growing n.
 
