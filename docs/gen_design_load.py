@@ -73,11 +73,15 @@ reproducible), measure `--n-measured` fastenings each; their per-fastening peaks
 - **Rule of the estimator**: {CHOICE_RULE}.
 - **Interval**: a percentile bootstrap over samples (whole samples are resampled: the peaks
   of one sample share its irregularity and are not independent), level `--confidence`. The
-  empirical quantile's interval cannot reach above the largest simulated peak: where it is
-  the recommendation, more samples widen what it can see.
-- **Convergence**: the table of the value from the first 2, 4, 8, … and N samples; the value
-  is called converged when the last step moved it by less than its interval's relative
-  half-width, and the command warns otherwise.
+  characteristic value's interval bootstraps **the whole rule**: each resample chooses
+  Gumbel or GEV again, so the interval covers the choice of the fit, which can move the
+  value more than the fit's own scatter (README case: GEV 34.77 kN, Gumbel 36.90 kN). The
+  empirical quantile is a comparator: with 400 peaks, 1.2 are expected above x_0.997, and
+  its interval cannot reach above the largest peak.
+- **Convergence**: the table of the value (the rule applied to the first 2, 4, 8, … and N
+  samples), the fit the rule chose there and its interval; the value is called converged when
+  the last step moved it by less than its interval's relative half-width and the rule chose
+  the same fit in the last two rows — the command says whether it is, and warns otherwise.
 - **The rule of the recommendation**: {RULE}.
 
 The runs are a study (`--runs design-load-runs`): they run on local workers (`--workers`) or
