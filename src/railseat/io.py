@@ -23,8 +23,8 @@ from pathlib import Path
 from railseat.errors import InputError
 
 __all__ = ["RESULT_FORMAT_VERSION", "RESULT_TITLE", "RSL_TITLE", "ArrayDataset", "atomic_write",
-           "atomic_write_text", "check_output", "check_output_dir", "open_result",
-           "read_arrays", "write_netcdf"]
+           "atomic_write_text", "check_distinct_outputs", "check_output", "check_output_dir",
+           "open_result", "read_arrays", "write_netcdf"]
 
 #: Version of the layout of railseat's netCDF results; a reader refuses other versions.
 RESULT_FORMAT_VERSION = 2
@@ -74,6 +74,24 @@ def check_output(path: str | Path, suffixes: Iterable[str], what: str = "output"
     if not os.access(parent, os.W_OK | os.X_OK):
         raise InputError(f"{what} {p}: the folder {parent} is not writable")
     return p
+
+
+def check_distinct_outputs(outputs: dict, inputs: dict | None = None) -> None:
+    """Refuse, before any work, two outputs of one command that are the same file, or an
+    output that is one of its inputs (``{option: path or None}``; paths compared
+    resolved, so ``a.csv`` and ``./a.csv`` are one file)."""
+    seen: dict[Path, str] = {}
+    for opt, path in (inputs or {}).items():
+        if path is not None:
+            seen[Path(path).resolve()] = f"the input {opt}"
+    for opt, path in outputs.items():
+        if path is None:
+            continue
+        key = Path(path).resolve()
+        if key in seen:
+            raise InputError(f"{opt} {path} is the same file as {seen[key]}: one would replace "
+                             "the other; give each output its own name")
+        seen[key] = opt
 
 
 def check_output_dir(path: str | Path, what: str = "output folder") -> Path:

@@ -66,7 +66,8 @@ if TYPE_CHECKING:
 
 __all__ = ["DEFAULT_IRREGULARITY", "ArrayDataset", "OutputOptions", "PreparedRun", "RUN_PARTS",
            "RunConfig", "Scenario", "SolverOptions", "TrackModelOptions", "load_run",
-           "prepare_run", "simulate", "simulate_arrays", "warm_up", "write_netcdf"]
+           "prepare_run", "simulate", "simulate_arrays", "vehicle_of", "warm_up",
+           "write_netcdf"]
 
 
 
@@ -327,7 +328,9 @@ def resolve_run_paths(data: dict, base: Path) -> dict:
     return out
 
 
-def _vehicle(cfg: RunConfig):
+def vehicle_of(cfg: RunConfig):
+    """The vehicle model a run simulates: its consist with every rigid-body mass scaled to
+    the run's axle load (or mass factor), or its moving loads."""
     if cfg.vehicle == "moving-loads":
         return MovingLoads(tuple(cfg.moving_loads), tuple(cfg.moving_load_offsets))
     consist = cfg.consist()
@@ -458,7 +461,7 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
     sc, tm, so, out = cfg.scenario, cfg.track_model, cfg.solver, cfg.outputs
     track = cfg.track_set()
     a = track.fastening.spacing
-    veh = _vehicle(cfg)
+    veh = vehicle_of(cfg)
     offsets = np.asarray(veh.wheel_offsets, float)
     if np.any(offsets > 1e-12):
         raise ParameterError("moving_load_offsets must be ≤ 0 (behind the first load) [m]")

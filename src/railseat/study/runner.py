@@ -158,11 +158,13 @@ class StudyRunsFailed(RuntimeFailure):
 def _run_one(config_json: str, path: str, method: str) -> dict:
     """Worker task: simulate, write the result, extract and fit the LSR curve."""
     from railseat.lsr.extract import extract_lsr
+    from railseat.result_checks import check_simulation_result
     from railseat.simulation import RunConfig, simulate_arrays, write_netcdf
 
     t0 = time.perf_counter()
     cfg = RunConfig.model_validate_json(config_json)
     arrays = simulate_arrays(cfg)  # numpy arrays: the worker needs no xarray, nor pandas
+    check_simulation_result(arrays, f"run {Path(path).stem}")  # its physics, before use
     curve = extract_lsr(arrays, method=method)
     summary = curve.summary()
     summary["curve_x"] = curve.grid.tolist()
