@@ -92,8 +92,8 @@ instead of computing them again, and an interrupted one resumes.
 
 A design value is refused (exit status 1, with the reason) when any run it rests on
 
-- lost wheel–rail contact (the commonest cause: a bare `--speed 100`, which is 100 m/s =
-  360 km/h; give speeds with their unit),
+- lost wheel–rail contact (a metro car at `--speed "100 m/s"`, 360 km/h, does; a bare
+  `--speed 100` is refused before any run, with both of its readings),
 - had a fastening carry more than the static wheel load (LSR > 100 %), or
 - runs faster than {CRITICAL_MARGIN:g} of the track's critical speed (`--critical-margin`):
   the minimum phase velocity of the track's bending waves, layers smeared per metre

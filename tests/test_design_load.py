@@ -210,9 +210,16 @@ def test_floating_slab_static_row_is_the_worst_position(tmp_path):
     assert "of 6 (1 = next to a joint)" in st["assumptions"]
 
 
-def test_bare_speed_in_m_per_s_is_refused_not_recommended(tmp_path):
-    # --speed 100 is 100 m/s = 360 km/h for a metro car: contact is lost, LSR > 100 %
-    r = runner.invoke(app, ["design-load", "--speed", "100", "--replicates", "2",
+def test_bare_speed_is_refused_with_both_readings(tmp_path):
+    r = runner.invoke(app, ["design-load", "--speed", "100", "--runs", str(tmp_path)])
+    assert r.exit_code == 2, r.output
+    assert "'100 km/h' (27.78 m/s) or '100 m/s' (360 km/h)?" in r.stderr
+    assert not (tmp_path / "manifest.json").exists()  # before any run
+
+
+def test_a_speed_that_loses_contact_is_refused_not_recommended(tmp_path):
+    # 100 m/s = 360 km/h for a metro car: contact is lost, LSR > 100 %
+    r = runner.invoke(app, ["design-load", "--speed", "100 m/s", "--replicates", "2",
                             "--n-measured", "2", "--runs", str(tmp_path)])
     assert r.exit_code == 1, r.output
     assert "no design value" in r.stderr and "contact was lost" in r.stderr

@@ -199,7 +199,11 @@ def test_messages_are_plain_text(tmp_path):
 def test_static_and_reproduce_options(tmp_path):
     _refused(["static", "--position", "abc"], "cannot read a number")
     _refused(["static", "--position", "1e9"], "more than 10 fastening spacings")
+    # a bare speed on the command line: both readings, no guess
     _refused(["reproduce", "verification", "--speed", "200", "-o", str(tmp_path)],
+             "--speed 200: give the speed with its unit — '200 km/h' (55.56 m/s) or "
+             "'200 m/s' (720 km/h)?")
+    _refused(["reproduce", "verification", "--speed", "200 m/s", "-o", str(tmp_path)],
              "200 m/s is outside the plausible range 0.1–540 km/h; did you mean 200 km/h?")
 
 

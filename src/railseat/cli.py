@@ -77,6 +77,20 @@ def _warn(message: str) -> None:
     typer.echo(f"warning: {message}", err=True)
 
 
+def _cli_speed(text: str, label: str = "--speed") -> float:
+    """A speed option [m/s]. On the command line a bare number is refused with both of its
+    readings: "100" is 360 km/h as SI m/s but mostly meant as 100 km/h (the commonest slip;
+    in run files and Python a bare number stays SI, the units rule)."""
+    from railseat.units import quantity
+
+    try:
+        v = float(str(text).strip())
+    except ValueError:
+        return quantity("speed", text, label=label)
+    raise InputError(f"{label} {text}: give the speed with its unit — '{text} km/h' "
+                     f"({v / 3.6:.4g} m/s) or '{text} m/s' ({v * 3.6:.4g} km/h)?")
+
+
 def _handled(fn):
     """Run a command with railseat's error-to-exit mapping (errors.exit_code)."""
 
@@ -471,8 +485,8 @@ def predict_cmd(
     consist: Annotated[str | None, typer.Option(help="with --plot: a train whose rail seat "
                                                 "load history (static wheel loads) is "
                                                 "drawn")] = None,
-    speed: Annotated[str, typer.Option(help="with --consist: train speed (SI or with "
-                                       "unit)")] = "80 km/h",
+    speed: Annotated[str, typer.Option(help="with --consist: train speed with its "
+                                       "unit ('80 km/h'; a bare number is refused)")] = "80 km/h",
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
     """A, B, the LSR curve, the peak LSR and the maximum rail seat load from a model."""
@@ -493,10 +507,9 @@ def predict_cmd(
         if consist is not None:
             from railseat.params import load_consist
             from railseat.rsl import rsl_history
-            from railseat.units import quantity
             from railseat.vehicle import build_vehicle
 
-            v = quantity("speed", speed, label="--speed")
+            v = _cli_speed(speed)
             train = build_vehicle(load_consist(consist))
             a = vals.get("fastening_spacing") or _track_spacing(track)
             history = rsl_history(float(p.A), float(p.B), a, train.wheel_offsets, v,
@@ -596,7 +609,8 @@ def rsl_cmd(
         help="consist or vehicle set; default a-type-6car, or the vehicle of the "
         "--wheel-loads run")] = None,
     speed: Annotated[str | None, typer.Option(
-        help="train speed: bare SI [m/s] or with unit ('80 km/h'); default 80 km/h, or the "
+        help="train speed with its unit ('80 km/h'; a bare number is refused: m/s or km/h?); "
+        "default 80 km/h, or the "
         "speed of the --wheel-loads run")] = None,
     fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
     factor: FactorOpt = None,
@@ -629,23 +643,29 @@ def rsl_cmd(
     (CSV) wheel_loads says which."""
     from railseat.io import atomic_write_text, open_result
     from railseat.params import load_consist
+    from railseat.result_checks import check_simulation_result
     from railseat.rsl import STATIC_WHEEL_LOADS, rsl_history, wheel_loads_from_simulation
     from railseat.simulation import write_netcdf
-    from railseat.units import quantity, to_si
+    from railseat.units import to_si
     from railseat.vehicle import build_vehicle
 
     check_output(output, (".nc", ".csv"), "--output")
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
+    from railseat.io import check_distinct_outputs
+
+    check_distinct_outputs({"--output": output, "--plot": plot},
+                           {"--wheel-loads": wheel_loads})
     route = _rsl_wheel_load_route(static_wheel_loads, wheel_loads, dt, seed)
     m = _model_or_exit(model)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
     p, _ = _domain_warnings(lambda: m.predict(**vals))
     if route == "file":
         sim = open_result(wheel_loads, "--wheel-loads")
+        check_simulation_result(sim, f"--wheel-loads {wheel_loads}")
         spacing = vals.get("fastening_spacing") or _track_spacing(track)
         v_sim, a_sim = float(sim.attrs["speed"]), float(sim.attrs["fastening_spacing"])
-        v = v_sim if speed is None else quantity("speed", speed, label="--speed")
+        v = v_sim if speed is None else _cli_speed(speed)
         if abs(v - v_sim) > _MATCH_TOL * v_sim:
             raise InputError(f"--speed {v:g} m/s differs from the speed of the "
                              f"--wheel-loads run, {v_sim:g} m/s")
@@ -669,7 +689,7 @@ def rsl_cmd(
                          n_fastenings=n_fastenings)
         ds.attrs["wheel_loads"] = f"dynamic: from {wheel_loads}"
     elif route == "simulated":
-        v = quantity("speed", speed if speed is not None else "80 km/h", label="--speed")
+        v = _cli_speed(speed if speed is not None else "80 km/h")
         consist = consist or "a-type-6car"
         t, off, P, start, spacing, statement = _rsl_simulated_loads(
             m, model, vals, consist, track, v, 0 if seed is None else seed, n_fastenings)
@@ -678,7 +698,7 @@ def rsl_cmd(
         ds.attrs["wheel_loads"] = statement
     else:
         spacing = vals.get("fastening_spacing") or _track_spacing(track)
-        v = quantity("speed", speed if speed is not None else "80 km/h", label="--speed")
+        v = _cli_speed(speed if speed is not None else "80 km/h")
         step = to_si(dt if dt is not None else "1 ms", "time", name="--dt")
         veh = build_vehicle(load_consist(consist or "a-type-6car"))
         ds = rsl_history(float(p.A), float(p.B), spacing, veh.wheel_offsets, v,
@@ -950,6 +970,7 @@ def lsr_cmd(
     """LSR curve of a simulation by the moving loading method, fitted by eq. (1)."""
     from railseat.io import atomic_write_text, open_result
     from railseat.lsr.extract import extract_lsr
+    from railseat.result_checks import check_simulation_result
 
     if output is not None:
         check_output(output, (".csv",), "--output")
@@ -958,6 +979,7 @@ def lsr_cmd(
     if not 0.5 <= x_max <= 20:
         raise InputError(f"--x-max {x_max:g} must be in 0.5…20 fastening spacings")
     ds = open_result(result)
+    check_simulation_result(ds, str(result))
     curve = extract_lsr(ds, method=method, normalise=normalise, x_max=x_max)
     for w in curve.warnings:
         _warn(w)
@@ -986,16 +1008,15 @@ def lsr_cmd(
 def reproduce_verification(
     outdir: Annotated[Path, typer.Option("-o", "--outdir", help="Output directory.")] =
     Path("out/verification"),
-    speed: Annotated[str, typer.Option(help="train speed: bare SI [m/s] or with unit "
-                                       "('100 km/h')")] = "100 km/h",
+    speed: Annotated[str, typer.Option(help="train speed with its unit ('100 km/h'; a bare "
+                                       "number is refused: m/s or km/h?)")] = "100 km/h",
     irregularity: Annotated[bool, typer.Option(help="with the default irregularity")] = False,
     as_json: Annotated[bool, typer.Option("--json", help="Print results as JSON.")] = False,
 ) -> None:
     """Liu et al. 2021 §2.3 (Fig. 4): moving vs static loading method, Bian et al. track."""
     from railseat.cases import liu2021
-    from railseat.units import quantity
 
-    v = quantity("speed", speed, label="--speed")
+    v = _cli_speed(speed)
     check_output_dir(outdir)
     res = liu2021.verification(outdir, speed_kmh=v * 3.6, irregularity=irregularity)
     if as_json:
@@ -1047,7 +1068,14 @@ def export_cmd(
 ) -> None:
     """Force histories and their spectra (PSD, one-third-octave bands) for a tunnel model."""
     from railseat.export import history_table, select, spectra
-    from railseat.io import RESULT_TITLE, RSL_TITLE, atomic_write_text, open_result
+    from railseat.io import (
+        RESULT_TITLE,
+        RSL_TITLE,
+        atomic_write_text,
+        check_distinct_outputs,
+        open_result,
+    )
+    from railseat.result_checks import check_rsl_result, check_simulation_result
     from railseat.simulation import write_netcdf
     from railseat.units import to_si
 
@@ -1058,8 +1086,14 @@ def export_cmd(
                              (bands_out, "--bands", (".csv", ".nc"))):
         if path is not None:
             check_output(path, kinds, opt)
+    check_distinct_outputs({"--output": output, "--psd": psd_out, "--bands": bands_out},
+                           {"RESULT": result})
     seg = None if segment is None else to_si(segment, "time", name="--segment")
     ds = open_result(result, "result", kinds=(RESULT_TITLE, RSL_TITLE))
+    if ds.attrs.get("title") == RESULT_TITLE:
+        check_simulation_result(ds, str(result))
+    else:
+        check_rsl_result(ds, str(result))
     da = select(ds, quantity, channel)
     written = []
     if output is not None:
@@ -1277,8 +1311,8 @@ def design_load_cmd(
     fastening_stiffness: StiffOpt = None, fastening_spacing: SpacingOpt = None,
     vehicle: Annotated[str, typer.Option(help="consist or vehicle set (the whole consist "
                                          "passes every measured fastening)")] = "a-type-1car",
-    speed: Annotated[str, typer.Option(help="train speed: bare SI [m/s] or with unit")] =
-    "80 km/h",
+    speed: Annotated[str, typer.Option(help="train speed with its unit ('80 km/h'; a bare "
+                                       "number is refused: m/s or km/h?)")] = "80 km/h",
     axle_load: Annotated[str | None, typer.Option(
         "--axle-load", help="static axle load: a mass ('16 t') or its weight ('157 kN'); "
         "default: the vehicle's own")] = None,
@@ -1335,6 +1369,7 @@ def design_load_cmd(
     if output is not None:
         check_output(output, (".csv", ".json"), "--output")
     check_output_dir(runs, "--runs")
+    speed = _cli_speed(speed)
     over: dict = {}
     if fastening_stiffness is not None:
         over.setdefault("fastening", {})["stiffness"] = fastening_stiffness
@@ -1469,8 +1504,8 @@ def dynamic_factors_cmd(
     vehicle: Annotated[str, typer.Option(help="consist or vehicle set")] = "a-type-1car",
     conditions: Annotated[str, typer.Option(help="track conditions, comma-separated (very "
                                             "good, good, poor)")] = "very good,good,poor",
-    speeds: Annotated[str, typer.Option(help="speeds, comma-separated, each bare SI [m/s] "
-                                        "or with unit; a unit at the end applies to all "
+    speeds: Annotated[str, typer.Option(help="speeds, comma-separated, each with its unit; "
+                                        "a unit at the end applies to all "
                                         "('40,60,80,100,120 km/h')")] =
     "40,60,80,100,120 km/h",
     replicates: Annotated[int, typer.Option(help="independent irregularity samples per "
@@ -1501,6 +1536,7 @@ def dynamic_factors_cmd(
     vs = [p if (" " in p or unit is None) else f"{p} {unit}" for p in parts]
     if not conds or not vs:
         raise InputError("give at least one --conditions and one --speeds value")
+    vs = [_cli_speed(v, "--speeds") for v in vs]
     with _Progress("dynamic-factors runs") as progress:
         rows = implied_factor_table(track, vehicle=vehicle, conditions=conds, speeds=vs,
                                     replicates=replicates, n_measured=n_measured, seed=seed,

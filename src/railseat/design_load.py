@@ -217,9 +217,9 @@ def _refusals(rep: Replicates, what: str) -> list[str]:
     lost = [s for s, n in zip(rep.seeds, rep.lost_contact, strict=True) if n]
     if lost:
         why.append(f"{what}: wheel–rail contact was lost in {len(lost)} of {rep.n} samples "
-                   f"(seeds {lost[:5]}{'…' if len(lost) > 5 else ''}): the vehicle model's "
-                   "Hertz contact left its range (is the speed in m/s meant? give it with "
-                   "its unit, '100 km/h')")
+                   f"(seeds {lost[:5]}{'…' if len(lost) > 5 else ''}): a wheel left the rail "
+                   "(no Hertz force), beyond what a rail seat load design rests on (is the "
+                   "speed right?)")
     top = max(float(p.max()) for p in rep.peaks) / rep.static_wheel_load
     if top > 1.0:
         why.append(f"{what}: a fastening carried {100 * top:.0f} % of the static wheel load "

@@ -145,6 +145,13 @@ def build_model(base, outdir: str | Path, *, candidates: tuple[str, ...] | None 
         ``executor_override`` each study runs on that executor in turn.
     """
     outdir = Path(outdir)
+    for name in ranges or {}:  # a range for a parameter this track lacks: refused
+        try:
+            P.value(base, name)
+        except ValueError as exc:
+            from railseat.errors import InputError
+
+            raise InputError(f"--range {name}: {exc}") from None
     if set(runner) <= {"kind", "workers", "scheduler"}:  # its own pool: one for both steps
         return _build_together({"": (base, outdir, candidates, ranges)}, n_factors,
                                center_runs, method, progress, **runner)[""]

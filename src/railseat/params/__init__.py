@@ -262,6 +262,8 @@ class Isolator(_Model):
 
 
 BASES = ("trackbed", "rigid", "ballasted", "floating-slab")
+#: Every layer table below the fastenings.
+_LAYER_TABLES = ("trackbed", "subsoil", "sleeper", "ballast", "slab", "isolator")
 #: The tables each base needs.
 _BASE_TABLES = {"trackbed": ("trackbed", "subsoil"), "rigid": (),
                 "ballasted": ("sleeper", "ballast", "subsoil"),
@@ -302,6 +304,27 @@ class Track(ParameterSet):
         "springs; 'rigid': fastenings on a fixed base (the textbook static reference); "
         "'ballasted': sleepers on ballast on subgrade (the [subsoil] springs); "
         "'floating-slab': slab segments on isolators on a rigid invert")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _layers_used(cls, data: Any) -> Any:
+        """A layer table the base does not use is refused, naming the base that would use
+        it (an input is used or refused, never ignored)."""
+        if isinstance(data, dict):
+            base = data.get("base", "trackbed")
+            if base in _BASE_TABLES:
+                unused = [t for t in _LAYER_TABLES if data.get(t) is not None
+                          and t not in _BASE_TABLES[base]]
+                if unused:
+                    users = {t: [b for b, ts in _BASE_TABLES.items() if t in ts]
+                             for t in unused}
+                    raise ValueError(
+                        f"base = {base!r} does not use the table(s) "
+                        + ", ".join(f"[{t}] (used by base = "
+                                    f"{' or '.join(repr(b) for b in users[t])})"
+                                    for t in unused)
+                        + ": remove them, or set the base that uses them")
+        return data
 
     @model_validator(mode="after")
     def _layers_present(self) -> Track:
@@ -352,8 +375,8 @@ class Track(ParameterSet):
         return validate(Track, data, f"track {self.name!r}")
 
     def rigid(self) -> Track:
-        """The same track on a rigid base."""
-        return self.with_(base="rigid")
+        """The same rail and fastenings on a rigid base (the layers below dropped)."""
+        return self.with_(base="rigid", **{t: None for t in _LAYER_TABLES})
 
 
 class Vehicle(ParameterSet):

@@ -1,0 +1,53 @@
+"""Every input is used or refused: a layer table that the track's base does not use is an
+error naming the base that would use it — in a track file, in a run file's overrides and in
+a study range — through the real command (before this, each ran with exit 0 and the
+table silently dropped)."""
+
+import pytest
+from typer.testing import CliRunner
+
+from railseat.cli import app
+from railseat.params import load_track
+
+runner = CliRunner()
+
+
+def test_a_ballast_override_on_a_monolithic_track_is_refused(tmp_path):
+    run = tmp_path / "run.toml"
+    run.write_text('n_measured = 2\n[track_overrides.ballast]\nmass = "500 kg"\n'
+                   'stiffness = "140 MN/m"\ndamping = "60 kN*s/m"\n'
+                   'shear_stiffness = "78 MN/m"\nshear_damping = "80 kN*s/m"\n')
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "r.nc")])
+    assert r.exit_code == 2, r.output
+    assert "base = 'trackbed' does not use the table(s) [ballast]" in r.stderr
+    assert "used by base = 'ballasted'" in r.stderr
+    assert not (tmp_path / "r.nc").exists()
+
+
+def test_a_trackbed_table_under_a_rigid_base_is_refused(tmp_path):
+    f = tmp_path / "t.toml"
+    f.write_text('name = "x"\nrail = "chn60"\nbase = "rigid"\n[fastening]\n'
+                 'stiffness = "40 MN/m"\ndamping = "10 kN*s/m"\nspacing = "0.6 m"\n'
+                 '[trackbed]\nyoungs_modulus = "30 GPa"\ndensity = "2500 kg/m^3"\n'
+                 'damping_ratio = 0.05\nwidth = "1 m"\ndepth = "0.3 m"\n')
+    r = runner.invoke(app, ["static", str(f)])
+    assert r.exit_code == 2, r.output
+    assert "base = 'rigid' does not use the table(s) [trackbed]" in r.stderr
+
+
+def test_a_study_range_of_a_layer_the_track_lacks_is_refused(tmp_path):
+    r = runner.invoke(app, ["build-model", "--range", "isolator_stiffness=5 MN/m..8 MN/m",
+                            "-o", str(tmp_path / "m")])
+    assert r.exit_code == 2, r.output
+    assert "--range isolator_stiffness" in r.stderr and "has no [isolator]" in r.stderr
+    assert not list((tmp_path / "m").glob("**/*.nc"))  # refused before any run
+
+
+@pytest.mark.parametrize("name", ["shijiazhuang-line1-monolithic", "zhai-ballasted-main-line",
+                                  "metro-floating-slab"])
+def test_rigid_drops_the_layers_below(name):
+    t = load_track(name).rigid()
+    assert t.base == "rigid" and t.layers == ("fastening",)
+    assert all(getattr(t, k) is None for k in ("trackbed", "subsoil", "sleeper", "ballast",
+                                               "slab", "isolator"))
+    assert t.fastening == load_track(name).fastening
