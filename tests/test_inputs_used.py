@@ -51,3 +51,17 @@ def test_rigid_drops_the_layers_below(name):
     assert all(getattr(t, k) is None for k in ("trackbed", "subsoil", "sleeper", "ballast",
                                                "slab", "isolator"))
     assert t.fastening == load_track(name).fastening
+
+
+def test_a_time_step_too_coarse_for_the_speed_is_refused(tmp_path):
+    # 149 m/s with dt = 1 ms: 4 steps per 0.6 m spacing (a 3 % low peak, unflagged before)
+    run = tmp_path / "run.toml"
+    run.write_text("speed = 149\ndt = 0.001\nn_measured = 2\n")
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "r.nc")])
+    assert r.exit_code == 2, r.output
+    assert "4.0 time steps per fastening spacing" in r.stderr
+    assert "at least 20 are needed" in r.stderr and "use dt ≤ 0.201 ms" in r.stderr
+    # 20 steps a spacing is accepted
+    from railseat.simulation import RunConfig
+
+    assert RunConfig(speed=30.0, dt=0.6 / (20 * 30.0)).dt == pytest.approx(1e-3)

@@ -84,6 +84,10 @@ def __getattr__(name: str):
 #: 120 km/h with irregularities, halving this changes the peak fastening force by < 0.2 %,
 #: every fastening's peak by < 0.5 % and the fitted A and B by < 1e-4.
 DEFAULT_TRAVEL_PER_STEP = 0.011
+#: Fewest time steps per fastening spacing travelled that a run accepts: on the smooth
+#: reference case the mean peak fastening force moves 0.2 % from 108 to 27 steps a
+#: spacing (0.25 → 1 ms at 80 km/h), and 3 % at 4 steps (149 m/s with dt = 1 ms).
+MIN_STEPS_PER_SPACING = 20
 
 DEFAULT_IRREGULARITY = (
     IrregularityComponent(spectrum="fra", track_class=6),
@@ -141,7 +145,9 @@ class RunConfig(StrictModel):
     dt: Annotated[float | None, _q_or_none("dt", "dt")] = Field(
         None, gt=0, description="time step [s]; default "
                              "(None): the vehicle advances 11 mm a step, at most 0.5 ms "
-                             "(0.495 ms at 80 km/h), justified by the halving test")
+                             "(0.495 ms at 80 km/h), justified by the halving test; a given "
+                             f"dt must leave ≥ {MIN_STEPS_PER_SPACING} steps per fastening "
+                             "spacing travelled")
     alpha: float = Field(-0.05, ge=-1 / 3, le=0, description="HHT-α parameter [-]")
     irregularity: tuple[IrregularityComponent, ...] = Field(
         DEFAULT_IRREGULARITY, description="irregularity components; empty = smooth track")
@@ -183,6 +189,17 @@ class RunConfig(StrictModel):
         elif self.vehicle_overrides:
             raise ValueError("vehicle_overrides: the 'moving-loads' vehicle has no vehicle "
                              "parameters")
+        if self.dt is not None:
+            a = self.track_set().fastening.spacing
+            steps = a / (self.speed * self.dt)
+            if steps < MIN_STEPS_PER_SPACING:
+                raise ValueError(
+                    f"dt = {self.dt * 1e3:g} ms: {steps:.1f} time steps per fastening spacing "
+                    f"({a:g} m at {self.speed * 3.6:.4g} km/h); at least "
+                    f"{MIN_STEPS_PER_SPACING} are needed to resolve the passage of a wheel "
+                    f"over a fastening: use dt ≤ "
+                    f"{a / (MIN_STEPS_PER_SPACING * self.speed) * 1e3:.3g} ms, or leave dt out "
+                    "(the default: 11 mm of travel a step)")
         if self.vehicle == "moving-loads" and len(self.moving_loads) != len(
                 self.moving_load_offsets):
             raise ValueError(f"moving_loads ({len(self.moving_loads)}) and "
