@@ -65,3 +65,18 @@ def test_a_time_step_too_coarse_for_the_speed_is_refused(tmp_path):
     from railseat.simulation import RunConfig
 
     assert RunConfig(speed=30.0, dt=0.6 / (20 * 30.0)).dt == pytest.approx(1e-3)
+
+
+@pytest.mark.parametrize("change, match", [
+    ({"wheelbase": "20 m"}, "must be less than bogie_centre_distance = 15.7 m"),
+    ({"car_length": "10 m"}, "car_length = 10 m is shorter than its outermost wheels"),
+    ({"wheelbase": "0.8 m"}, "the wheels of a bogie would overlap"),
+])
+def test_vehicle_lengths_that_cannot_exist_together_are_refused(tmp_path, change, match):
+    # each length alone is in its range; together they are not a car
+    run = tmp_path / "run.toml"
+    run.write_text("n_measured = 2\n[vehicle_overrides]\n"
+                   + "".join(f'{k} = "{v}"\n' for k, v in change.items()))
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "r.nc")])
+    assert r.exit_code == 2, r.output
+    assert match in r.stderr

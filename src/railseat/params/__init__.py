@@ -400,6 +400,26 @@ class Vehicle(ParameterSet):
     car_length: Q("vehicle_length", "car length over couplers", gt=0)
     wheel_radius: Q("wheel_radius", "nominal wheel radius R", gt=0)
 
+    @model_validator(mode="after")
+    def _geometry(self) -> Vehicle:
+        """The lengths must fit together (each is checked alone by its range): the wheels
+        of a bogie apart (2R < 2l_t), the two bogies apart (2l_t < 2l_c), and every wheel
+        inside the car (2l_c + 2l_t + 2R ≤ car length), so that the cars of a consist,
+        coupled at their lengths, cannot overlap."""
+        d, lt, lc, L = 2 * self.wheel_radius, self.wheelbase, self.bogie_centre_distance, \
+            self.car_length
+        if not lt > d:
+            raise ValueError(f"wheelbase = {lt:g} m is not more than the wheel diameter "
+                             f"{d:g} m (2 × wheel_radius): the wheels of a bogie would overlap")
+        if not lc > lt:
+            raise ValueError(f"wheelbase = {lt:g} m must be less than bogie_centre_distance = "
+                             f"{lc:g} m: the two bogies of the car would overlap")
+        if lc + lt + d > L * (1 + 1e-12):
+            raise ValueError(f"car_length = {L:g} m is shorter than its outermost wheels: "
+                             f"bogie_centre_distance + wheelbase + wheel diameter = "
+                             f"{lc + lt + d:g} m; the cars of a consist would overlap")
+        return self
+
     @property
     def total_mass(self) -> float:
         """M_c + 2M_t + 4(M_w + 2M_b) [kg]."""
