@@ -110,9 +110,19 @@ def test_predict_json_units_and_warning():
     assert out["factors"]["fastening_stiffness"]["value"] == 40.0  # 40e6 N/m → 40 MN/m
     assert out["warnings"] == []
     assert 0.3 < out["peak_lsr"] < 0.45 and out["max_rail_seat_load_N"] > 20e3
+    # outside the model's domain: refused, unless asked for
     r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "80 MN/m", "--json"])
-    assert r.exit_code == 0
+    assert r.exit_code == 2
+    assert "outside the prediction model's domain: fastening_stiffness = 80…80 MN/m " \
+        "(domain 20…50 MN/m)" in r.stderr and "--extrapolate" in r.stderr
+    r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "80 MN/m",
+                            "--extrapolate", "--json"])
+    assert r.exit_code == 0, r.output
     assert "fastening_stiffness" in json.loads(r.stdout)["warnings"][0]
+    # even then, a model that gives no load sharing is refused (400 MN/m: LSR in millions)
+    r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "400 MN/m",
+                            "--extrapolate", "--json"])
+    assert r.exit_code == 2 and "not a load sharing" in r.stderr
 
 
 def test_rsl_csv(tmp_path):

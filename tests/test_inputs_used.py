@@ -80,3 +80,29 @@ def test_vehicle_lengths_that_cannot_exist_together_are_refused(tmp_path, change
     r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "r.nc")])
     assert r.exit_code == 2, r.output
     assert match in r.stderr
+
+
+def test_a_model_built_for_another_track_type_or_vehicle_is_refused(tmp_path):
+    # liu2021: the paper's A-type car on the monolithic trackbed
+    r = runner.invoke(app, ["predict", "liu2021", "--track", "zhai-ballasted-main-line"])
+    assert r.exit_code == 2, r.output
+    assert "does not answer for this case: built for a trackbed track" in r.stderr
+    r = runner.invoke(app, ["rsl", "liu2021", "--consist", "b-type-6car", "-o",
+                            str(tmp_path / "rsl.nc")])
+    assert r.exit_code == 2, r.output
+    assert "built for a-type-metro, not b-type-metro" in r.stderr
+    assert not (tmp_path / "rsl.nc").exists()
+    # the model built for exactly that answers
+    r = runner.invoke(app, ["predict", "b-type-floating-slab", "--track",
+                            "metro-floating-slab", "--json"])
+    assert r.exit_code == 0, r.output
+
+
+def test_rsl_outside_the_model_domain_needs_extrapolate(tmp_path):
+    args = ["rsl", "liu2021", "--consist", "a-type-1car", "--fastening-stiffness", "60 MN/m",
+            "--static-wheel-loads", "-o", str(tmp_path / "rsl.nc")]
+    r = runner.invoke(app, args)
+    assert r.exit_code == 2 and "outside the prediction model's domain" in r.stderr
+    r = runner.invoke(app, [*args, "--extrapolate"])
+    assert r.exit_code == 0, r.output
+    assert "extrapolated" in r.stderr

@@ -10,7 +10,7 @@ import pytest
 from railseat.cases import liu2021
 from railseat.irregularity import IrregularityComponent
 from railseat.lsr.fit import lsr_function
-from railseat.prediction import PredictionModel, builtin_model
+from railseat.prediction import ModelDomainError, PredictionModel, builtin_model
 from railseat.rsl import rsl_history
 from railseat.simulation import RunConfig
 from railseat.studies import design_specs, sensitivity_specs
@@ -212,8 +212,13 @@ def test_prediction_outputs_and_domain_warning():
     assert float(p.max_rail_seat_load) == pytest.approx(
         float(p.peak_lsr) * 14800 * 9.81 / 2 * 1.5)
     assert p.lsr(1.0) == pytest.approx(lsr_function(1.0, float(p.A), float(p.B)))
+    with pytest.raises(ModelDomainError, match="fastening_stiffness = 60…60 MN/m"):
+        m.predict(fastening_stiffness=60e6, fastening_spacing=0.6)  # refused unless asked
     with pytest.warns(DomainWarning, match="fastening_stiffness"):
-        m.predict(fastening_stiffness=60e6, fastening_spacing=0.6)
+        m.predict(fastening_stiffness=60e6, fastening_spacing=0.6, extrapolate=True)
+    with pytest.raises(ModelDomainError, match="not a load sharing"), \
+            pytest.warns(DomainWarning):
+        m.predict(fastening_stiffness=400e6, fastening_spacing=0.6, extrapolate=True)
     with pytest.raises(ValueError, match="dynamic_factor"):
         m.predict(fastening_stiffness=40e6, fastening_spacing=0.6, dynamic_factor=0.5)
     with pytest.raises(ValueError, match="format"):

@@ -30,9 +30,12 @@ def test_parse_range_units_and_errors():
 
 
 def test_model_sweep_matches_the_model_and_flags_the_domain(tmp_path):
-    r = runner.invoke(app, ["sweep", "--factor", "fastening_stiffness=20 MN/m..60 MN/m",
-                            "--points", "5", "--model", "liu2021", "-o", str(tmp_path),
-                            "--axle-load", "16 t", "--json"])
+    args = ["sweep", "--factor", "fastening_stiffness=20 MN/m..60 MN/m", "--points", "5",
+            "--model", "liu2021", "-o", str(tmp_path), "--axle-load", "16 t", "--json"]
+    r = runner.invoke(app, args)  # 60 MN/m is outside: refused unless asked for
+    assert r.exit_code == 2 and "outside the prediction model's domain" in r.stderr
+    assert not (tmp_path / "sweep.csv").exists()
+    r = runner.invoke(app, [*args, "--extrapolate"])
     assert r.exit_code == 0, r.output
     assert "outside the prediction model's domain" in r.stderr
     df = pd.read_csv(tmp_path / "sweep.csv")

@@ -450,6 +450,24 @@ SpacingOpt = Annotated[str | None, typer.Option("--fastening-spacing", help="a: 
                                                 "or with unit ('600 mm')")]
 FactorOpt = Annotated[list[str] | None, typer.Option("--factor", help="other factor of the "
                                                      "model, NAME=VALUE (SI or with unit)")]
+ExtrapolateOpt = Annotated[bool, typer.Option(
+    "--extrapolate", help="use the prediction model outside its domain (refused otherwise; "
+    "even then an LSR above 100 % or a curve that does not decay is refused)")]
+
+
+def _check_model_use(m, model: str, track: str | None = None,
+                     consist: str | None = None) -> None:
+    """Refuse a prediction model built for another track type or vehicle than the one
+    the command was given (``--track``, ``--consist``)."""
+    from railseat.params import load_consist, load_track
+
+    why = m.mismatch(load_track(track) if track else None,
+                     load_consist(consist) if consist else None)
+    if why:
+        raise InputError(f"prediction model {model!r} does not answer for this case: "
+                         + "; ".join(why) + " (build one for it: railseat build-model)")
+
+
 TrackOpt = Annotated[str | None, typer.Option("--track", help="track set giving defaults "
                                               "for missing factors (default: the model's "
                                               "own track, else the paper's)")]
@@ -478,7 +496,7 @@ def predict_cmd(
                                                   "SI [kg], a mass ('14.8 t') or a force "
                                                   "('145 kN')")] = None,
     dynamic_factor: Annotated[float, typer.Option(help="wheel load multiplier, 1…5")] = 1.0,
-    track: TrackOpt = None,
+    track: TrackOpt = None, extrapolate: ExtrapolateOpt = False,
     plot: Annotated[Path | None, typer.Option("--plot", help="figure of γ(x) (.png, .pdf, "
                                               ".svg); with --consist also the rail seat "
                                               "load history of one fastening")] = None,
@@ -495,9 +513,11 @@ def predict_cmd(
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
     m = _model_or_exit(model)
+    _check_model_use(m, model, track, consist)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
     p, caught = _domain_warnings(lambda: m.predict(**vals, axle_load=axle_load,
-                                                   dynamic_factor=dynamic_factor))
+                                                   dynamic_factor=dynamic_factor,
+                                                   extrapolate=extrapolate))
     out = m.summary(vals, p)
     out["warnings"] = caught
     if plot is not None:
@@ -626,6 +646,7 @@ def rsl_cmd(
     seed: Annotated[int | None, typer.Option(
         help="irregularity seed of the simulated wheel loads (default 0)", min=0)] = None,
     n_fastenings: Annotated[int, typer.Option(help="row of fastenings", min=1, max=1000)] = 1,
+    extrapolate: ExtrapolateOpt = False,
     dt: Annotated[str | None, typer.Option(
         help="time step of a history with --static-wheel-loads: bare SI [s] or with unit "
         "('1 ms'; default); at least 10 steps per fastening spacing travelled (dynamic "
@@ -658,8 +679,9 @@ def rsl_cmd(
                            {"--wheel-loads": wheel_loads})
     route = _rsl_wheel_load_route(static_wheel_loads, wheel_loads, dt, seed)
     m = _model_or_exit(model)
+    _check_model_use(m, model, track, consist)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
-    p, _ = _domain_warnings(lambda: m.predict(**vals))
+    p, _ = _domain_warnings(lambda: m.predict(**vals, extrapolate=extrapolate))
     if route == "file":
         sim = open_result(wheel_loads, "--wheel-loads")
         check_simulation_result(sim, f"--wheel-loads {wheel_loads}")
@@ -1251,6 +1273,7 @@ def sweep_cmd(
                                            "load (mass or force)")] = "14.8 t",
     dynamic_factor: Annotated[float, typer.Option(help="model route: wheel load "
                                                   "multiplier, 1…5")] = 1.0,
+    extrapolate: ExtrapolateOpt = False,
     outdir: Annotated[Path, typer.Option("-o", "--outdir", help="folder for the table "
                                          "(sweep.csv, sweep.json), the figure and the "
                                          "runs")] = Path("out/sweep"),
@@ -1272,15 +1295,16 @@ def sweep_cmd(
         m = _model_or_exit(model)
         fixed = _factor_values(m, None, None, None, None)
         df, caught = _domain_warnings(lambda: sweep_model(m, rs_, axle_load, dynamic_factor,
-                                                          fixed))
+                                                          fixed, extrapolate=extrapolate))
         title = f"prediction model {model}, axle load {axle_load}, dynamic factor " \
                 f"{dynamic_factor:g}"
     else:
         from railseat.simulation import load_run
 
-        if axle_load != "14.8 t" or dynamic_factor != 1.0:
-            raise InputError("--axle-load and --dynamic-factor belong to the --model route; "
-                             "a simulated sweep takes the axle load from the run file")
+        if axle_load != "14.8 t" or dynamic_factor != 1.0 or extrapolate:
+            raise InputError("--axle-load, --dynamic-factor and --extrapolate belong to the "
+                             "--model route; a simulated sweep takes the axle load from the "
+                             "run file")
         base = load_run(run_file)
         with _Progress("sweep runs") as prog:
             df = sweep_simulations(base, rs_, outdir / "runs", progress=prog,

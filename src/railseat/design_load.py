@@ -542,7 +542,12 @@ def _model_rows(model, tr, consist, vehicle, cfg, ma, gamma0, P0, implied,
     if missing or outside or other:
         return [_row(f"prediction model ({label})", assumptions="not used: " + "; ".join(
             ([f"needs {missing}"] if missing else []) + outside + other))]
-    p = model.predict(**{n: vals[n] for n in names}, check_domain=False)
+    from railseat.prediction import ModelDomainError
+
+    try:
+        p = model.predict(**{n: vals[n] for n in names}, check_domain=False)
+    except ModelDomainError as exc:
+        return [_row(f"prediction model ({label})", assumptions=f"not used: {exc}")]
     bf = model.built_for()
     diff = float(p.peak_lsr) / gamma0 - 1.0
     built = (f"built for {bf['track']} ({bf['base']}) with {', '.join(bf['cars'])}: this "
@@ -579,17 +584,9 @@ def _model_rows(model, tr, consist, vehicle, cfg, ma, gamma0, P0, implied,
             for fname, phi in (("static", 1.0), implied)]
 
 
-def _built_for_other(model, track, consist, bf: dict | None = None) -> list[str]:
-    """Why a model built for another track type or vehicle does not answer for this one
-    (``bf``: its :meth:`~railseat.prediction.PredictionModel.built_for`, if known)."""
-    bf = model.built_for() if bf is None else bf
-    out = []
-    if bf["base"] is not None and bf["base"] != track.base:
-        out.append(f"built for a {bf['base']} track ({bf['track']}), this is {track.base}")
-    cars = tuple(sorted({c.name for c in consist.cars}))
-    if bf["cars"] is not None and bf["cars"] != cars:
-        out.append(f"built for {', '.join(bf['cars'])}, not {', '.join(cars)}")
-    return out
+def _built_for_other(model, track, consist) -> list[str]:
+    """Why a model built for another track type or vehicle does not answer for this one."""
+    return model.mismatch(track, consist)
 
 
 def _matching_model(track, consist):
@@ -600,7 +597,7 @@ def _matching_model(track, consist):
 
     fits = [(n, m, m.built_for()) for n, m in ((n, PredictionModel.load(n))
                                                 for n in BUILTIN_MODELS)]
-    fits = [(n, m, bf) for n, m, bf in fits if not _built_for_other(m, track, consist, bf)]
+    fits = [(n, m, bf) for n, m, bf in fits if not _built_for_other(m, track, consist)]
     same = [(m, n) for n, m, bf in fits if bf["track"] == track.name]
     return (same or [(m, n) for n, m, _ in fits] or [(None, None)])[0]
 

@@ -9,8 +9,11 @@ study hash, railseat version). It predicts
 - the maximum rail seat load  RSL_max = γ(0) · P_wheel · φ  for a wheel load P_wheel
   (half the axle load) and a dynamic factor φ.
 
-It is saved as JSON. Outside the valid range a :class:`~railseat.study.regression.DomainWarning`
-names the factor.
+It is saved as JSON. **Used only where it holds**: outside its factors' ranges a prediction
+is refused (:class:`ModelDomainError`, naming the factor) unless ``extrapolate=True`` (then a
+:class:`~railseat.study.regression.DomainWarning` names it), and even then an LSR above 100 %
+or a curve that does not decay (B ≤ 0) is refused; :meth:`PredictionModel.mismatch` says
+why a model built for another track type or vehicle does not answer for a given one.
 """
 
 from __future__ import annotations
@@ -28,7 +31,23 @@ from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
 from railseat.study.regression import ResponseSurface, gather_values, warn_outside_domain
 from railseat.vehicle import GRAVITY
 
-__all__ = ["Prediction", "PredictionModel", "builtin_model"]
+__all__ = ["ModelDomainError", "Prediction", "PredictionModel", "builtin_model"]
+
+
+class ModelDomainError(InputError):
+    """A prediction asked of a model outside what it was built for."""
+
+
+def _outside(factors, vals: dict) -> list[str]:
+    """The factors whose values leave their ranges, as text."""
+    out = []
+    for f in factors:
+        v = np.asarray(vals[f.name], dtype=float)
+        tol = 1e-9 * (f.upper - f.lower)
+        if np.any(v < f.lower - tol) or np.any(v > f.upper + tol):
+            out.append(f"{f.name} = {np.min(v):g}…{np.max(v):g} {f.unit} (domain "
+                       f"{f.lower:g}…{f.upper:g} {f.unit})")
+    return out
 
 
 @dataclass(frozen=True)
@@ -190,6 +209,21 @@ class PredictionModel:
                 "cars": tuple(sorted({c.name for c in load_consist(vehicle).cars}))
                 if vehicle else None, "speed_m_per_s": speed}
 
+    def mismatch(self, track=None, consist=None) -> list[str]:
+        """Why this model does not answer for ``track`` (a Track) or ``consist`` (a
+        Consist): built for another track type, or other cars (empty: it does, or its
+        provenance does not say)."""
+        bf = self.built_for()
+        out = []
+        if track is not None and bf["base"] is not None and bf["base"] != track.base:
+            out.append(f"built for a {bf['base']} track ({bf['track']}), this is "
+                       f"{track.base}")
+        if consist is not None and bf["cars"] is not None:
+            cars = tuple(sorted({c.name for c in consist.cars}))
+            if bf["cars"] != cars:
+                out.append(f"built for {', '.join(bf['cars'])}, not {', '.join(cars)}")
+        return out
+
     def factor_values(self, given: dict, track=None) -> dict:
         """Values [SI] of every factor of the model: from ``given`` (name → bare SI number
         or "number unit", checked for unit and plausibility), else from the ``track`` set
@@ -223,11 +257,20 @@ class PredictionModel:
         return out
 
     # ------------------------------------------------------------------ predict
-    def coefficient(self, response: str, *args, check_domain: bool = True, **kwargs):
+    def coefficient(self, response: str, *args, check_domain: bool = True,
+                    extrapolate: bool = False, **kwargs):
         """A or B at actual factor values (keywords by factor name; a bare number is SI,
-        ``fastening_stiffness=40.73e6`` or ``"40.73 MN/m"``)."""
+        ``fastening_stiffness=40.73e6`` or ``"40.73 MN/m"``). Outside the domain: refused
+        (:class:`ModelDomainError`), or with ``extrapolate`` a DomainWarning; no check at
+        all with ``check_domain=False`` (a caller that checked it)."""
         vals = gather_values(self.factors, args, kwargs)
         if check_domain:
+            outside = _outside(self.factors, vals)
+            if outside and not extrapolate:
+                raise ModelDomainError(
+                    "outside the prediction model's domain: " + "; ".join(outside)
+                    + " — the regression would be extrapolated (check the unit; or ask for "
+                    "it: --extrapolate, extrapolate=True)")
             warn_outside_domain(self.factors, vals)
         d = self.design
         arrays = np.broadcast_arrays(*(vals[f.name] for f in self.factors))
@@ -237,7 +280,8 @@ class PredictionModel:
         return (X @ c).reshape(z.shape[:-1])
 
     def predict(self, *args, axle_load: float | None = None, dynamic_factor: float = 1.0,
-                check_domain: bool = True, **kwargs) -> Prediction:
+                check_domain: bool = True, extrapolate: bool = False,
+                **kwargs) -> Prediction:
         """A, B, peak LSR and (with ``axle_load``) the maximum rail seat load.
 
         Parameters
@@ -255,9 +299,15 @@ class PredictionModel:
         if isinstance(dynamic_factor, bool) or not isinstance(dynamic_factor, int | float) \
                 or not 1.0 <= dynamic_factor <= 5.0:
             raise InputError(f"dynamic_factor must be a number in 1…5, got {dynamic_factor!r}")
-        A = self.coefficient("A", *args, check_domain=check_domain, **kwargs)
+        A = self.coefficient("A", *args, check_domain=check_domain, extrapolate=extrapolate,
+                             **kwargs)
         B = self.coefficient("B", *args, check_domain=False, **kwargs)
         peak = lsr_function(0.0, A, 0.0)
+        if np.any(np.asarray(peak) > 1.0) or np.any(np.asarray(B) <= 0):
+            raise ModelDomainError(
+                f"the prediction model gives a peak LSR of {100 * float(np.max(peak)):.4g} % "
+                f"and B = {float(np.min(B)):.4g} here: not a load sharing (an LSR above "
+                "100 % of the wheel load, or a curve that does not decay); not used")
         if axle_load is not None:
             P = axle_load_mass(axle_load) * GRAVITY / 2
             rsl = peak * P * dynamic_factor

@@ -81,11 +81,13 @@ def _grid(ranges) -> list[dict]:
 
 
 def sweep_model(model, ranges, axle_load="14.8 t", dynamic_factor: float = 1.0,
-                fixed: dict | None = None) -> pd.DataFrame:
+                fixed: dict | None = None, extrapolate: bool = False) -> pd.DataFrame:
     """A, B, peak LSR and maximum rail seat load from a prediction model over the grid.
 
     Factors of the model not swept take ``fixed`` (SI or with units). Points outside the
-    model's domain are kept, flagged ``in_domain = False`` and warned about once.
+    model's domain are refused (:class:`~railseat.prediction.ModelDomainError`) unless
+    ``extrapolate``: then they are kept, flagged ``in_domain = False`` and warned about
+    once — and a point where the model gives an LSR above 100 % or B ≤ 0 is refused.
     """
     from railseat.study.regression import DomainWarning
 
@@ -106,7 +108,7 @@ def sweep_model(model, ranges, axle_load="14.8 t", dynamic_factor: float = 1.0,
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", DomainWarning)
             p = model.predict(**{n: vals[n] for n in names}, axle_load=axle_load,
-                              dynamic_factor=dynamic_factor)
+                              dynamic_factor=dynamic_factor, extrapolate=extrapolate)
         rows.append({**{f"{n}_SI": vals[n] for n in point}, "A": float(p.A),
                      "B": float(p.B), "peak_lsr_percent": 100 * float(p.peak_lsr),
                      "max_rail_seat_load_N": float(p.max_rail_seat_load),
