@@ -93,11 +93,26 @@ def rsl_history(A: float, B: float, spacing: float, wheel_offsets, speed: float,
         ``dt`` from the front wheel ``margin``·a before fastening 0 until the last wheel is
         ``margin``·a past the last fastening.
     """
+    from railseat.units import quantity, to_si
+
+    # the units rule and the CLI's checks hold for the Python call too
+    speed = quantity("speed", speed)
+    spacing = quantity("fastening_spacing", spacing)
+    if time is None:
+        dt = to_si(dt, "time", name="dt")
+    for name, v in (("A", A), ("B", B)):
+        if isinstance(v, bool) or not np.isfinite(float(v)):
+            raise InputError(f"rsl_history: {name} must be a finite number, got {v!r}")
+    if not float(B) > 0:
+        raise InputError(f"rsl_history: B = {B!r} must be > 0 (a curve that decays with "
+                         "distance; B ≤ 0 grows without bound)")
     off = np.asarray(wheel_offsets, float)
-    if not speed > 0:
-        raise InputError(f"speed must be > 0 m/s, got {speed}")
-    if not spacing > 0:
-        raise InputError(f"spacing must be > 0 m, got {spacing}")
+    if off.size == 0 or not np.all(np.isfinite(off)) or np.any(off > 0):
+        raise InputError("rsl_history: wheel_offsets must be finite and ≤ 0 m (0 for the "
+                         "front wheel, negative behind it)")
+    if not np.all(np.isfinite(np.asarray(wheel_loads, float))) or \
+            np.any(np.asarray(wheel_loads, float) < 0):
+        raise InputError("rsl_history: wheel_loads must be finite and ≥ 0 N")
     if int(n_fastenings) != n_fastenings or n_fastenings < 1:
         raise InputError(f"n_fastenings must be an integer ≥ 1, got {n_fastenings}")
     dt_max = spacing / (MIN_STEPS_PER_BAY * speed)

@@ -201,8 +201,8 @@ def fit_lsr(x: ArrayLike, lsr: ArrayLike, *, drop_nonpositive: bool = False) -> 
     Raises
     ------
     ValueError
-        Mismatched lengths, NaN/inf, negative LSR, percent-looking values, or fewer than
-        three positive points.
+        Mismatched lengths, NaN/inf, negative LSR, percent-looking values, fewer than
+        three positive points, or points that grow with distance (a fit with B ≤ 0).
     """
     x, y = _validate(x, lsr, drop_nonpositive)
     x2 = x * x
@@ -232,6 +232,10 @@ def fit_lsr(x: ArrayLike, lsr: ArrayLike, *, drop_nonpositive: bool = False) -> 
     if not sol.success:
         raise RuntimeError(f"fit_lsr: Levenberg–Marquardt did not converge: {sol.message}")
     A, B = (float(v) for v in sol.x)
+    if not B > 0:
+        raise ValueError(f"fit_lsr: the points grow with distance (B = {B:.4g} ≤ 0): not an "
+                         "LSR curve, which decays away from its fastening (check x is D/a "
+                         "and lsr the share of the fastening at x = 0)")
     r = sol.fun
     n = y.size
     ssr = float(r @ r)

@@ -75,13 +75,20 @@ def static_lsr(track: Track | TrackModel, positions, **build) -> StaticLSR:
     track : Track or TrackModel
         Parameter set (a model is built with ``build`` options) or an assembled model.
     positions : array_like
-        Load positions relative to the central fastening [m].
+        Load positions relative to the central fastening [m]: numbers (SI) or strings with
+        a unit (``"300 mm"``).
     **build
         Options of :func:`railseat.track.build_track` (``n_bays``, ``elements_per_bay``,
         ``rail_model``).
     """
+    from railseat.units import to_si
+
     model = _model(track, **build)
-    positions = np.atleast_1d(np.asarray(positions, dtype=float))
+    if isinstance(positions, str | int | float):
+        positions = [positions]
+    positions = np.atleast_1d(np.asarray(  # the units rule: "0.3 m", "300 mm" or bare SI
+        [to_si(p, "length", name="positions") if isinstance(p, str) else p
+         for p in np.asarray(positions, dtype=object).ravel()], dtype=float))
     if not np.all(np.isfinite(positions)):
         raise ValueError("static_lsr: positions must be finite numbers [m]")
     centre = model.fastening_x[model.n_bays // 2]
