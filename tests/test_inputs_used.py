@@ -106,3 +106,17 @@ def test_rsl_outside_the_model_domain_needs_extrapolate(tmp_path):
     r = runner.invoke(app, [*args, "--extrapolate"])
     assert r.exit_code == 0, r.output
     assert "extrapolated" in r.stderr
+
+
+@pytest.mark.parametrize("text, match", [
+    ('moving_loads = ["80 kN"]\n', "moving_loads: used only with vehicle = 'moving-loads', "
+     "not with 'a-type-1car'"),
+    ('vehicle = "moving-loads"\naxle_load = "16 t"\n',
+     "the 'moving-loads' vehicle has no masses"),
+])
+def test_run_keys_of_another_vehicle_are_refused(tmp_path, text, match):
+    run = tmp_path / "run.toml"
+    run.write_text("n_measured = 2\n" + text)
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "r.nc")])
+    assert r.exit_code == 2, r.output
+    assert match in r.stderr

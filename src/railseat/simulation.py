@@ -186,9 +186,18 @@ class RunConfig(StrictModel):
             self.consist()
             if self.axle_load is not None and self.mass_factor != 1.0:
                 raise ValueError("give axle_load or mass_factor, not both")
+            defaults = {n: type(self).model_fields[n].default
+                        for n in ("moving_loads", "moving_load_offsets")}
+            given = [n for n, d in defaults.items() if getattr(self, n) != d]
+            if given:  # used or refused: they belong to vehicle = 'moving-loads'
+                raise ValueError(f"{', '.join(given)}: used only with vehicle = "
+                                 f"'moving-loads', not with {self.vehicle!r}")
         elif self.vehicle_overrides:
             raise ValueError("vehicle_overrides: the 'moving-loads' vehicle has no vehicle "
                              "parameters")
+        elif self.axle_load is not None or self.mass_factor != 1.0:
+            raise ValueError("axle_load, mass_factor: the 'moving-loads' vehicle has no "
+                             "masses; give the forces in moving_loads")
         if self.dt is not None:
             a = self.track_set().fastening.spacing
             steps = a / (self.speed * self.dt)
