@@ -226,3 +226,24 @@ def test_superposition_of_several_load_sets_evaluates_the_curve_once(rng):
     assert np.array_equal(Rs, superpose_rsl(gamma, xw, xf, 0.6, P0))
     with pytest.raises(ValueError, match="load set 2 shape .* does not match positions"):
         superpose_rsl(gamma, xw, xf, 0.6, Pd, Pd[:3])
+
+
+def _unit_bump(x):
+    # shares summing to 1 over the fastenings: 0.36 cos² bumps sum to 0.36·3 = 1.08 at
+    # integers, so scale to 1
+    return _bump(x) / 1.08
+
+
+@pytest.mark.parametrize("scale, warned", [(1.0, False), (1.3, True), (0.8, True)])
+def test_a_curve_whose_shares_do_not_sum_to_one_says_so(scale, warned):
+    ds = _synthetic(lambda x: scale * _unit_bump(x), [0.0, -2.5])
+    c = extract_lsr(ds, method="single")
+    assert c(np.arange(-5, 6)).sum() == pytest.approx(scale, rel=0.02)
+    msgs = [w for w in c.warnings if "shares sum to" in w]
+    assert bool(msgs) == warned
+    if warned:
+        import re
+
+        assert float(re.search(r"sum to ([0-9.]+)", msgs[0]).group(1)) == \
+            pytest.approx(scale, rel=0.02)
+        assert "not 1" in msgs[0]

@@ -321,8 +321,38 @@ def extract_lsr(result, method: str = "bogie-half", normalise: str = "static",
     dx_samples = np.median(np.abs(np.diff(np.sort(np.unique(np.round(x, 9)))))) \
         if x.size > 2 else grid_step
     mean, p05, p95 = _bands(x, y, fsel, grid, max(5 * dx_samples, 2 * grid_step))
-    return LSRCurve(method, normalise, a, x, y, fsel, grid, mean, p05, p95, _fit(x, y, x_max),
-                    x_max, info=info)
+    curve = LSRCurve(method, normalise, a, x, y, fsel, grid, mean, p05, p95,
+                     _fit(x, y, x_max), x_max, info=info)
+    _check_sum(curve, Pd, P0)
+    return curve
+
+
+#: How far the shares of one wheel may sum from 1 over the fastenings before the curve
+#: says why (the reference cases: 0.99–1.08; a floating slab's bogie-half curve 1.17).
+SUM_TOLERANCE = 0.10
+
+
+def _check_sum(curve: LSRCurve, Pd: np.ndarray, P0: np.ndarray) -> None:
+    """An LSR curve's shares sum to about 1 over the fastenings of one rail (equilibrium of
+    a static load); where they do not, the curve's warnings say by how much and why."""
+    n = np.arange(-int(curve.grid.max()), int(curve.grid.max()) + 1)
+    total = float(np.sum(curve(n)))
+    if abs(total - 1) <= SUM_TOLERANCE:
+        return
+    reasons = []
+    amp = float(np.max(Pd) / np.max(P0)) if np.max(P0) > 0 else 1.0
+    if curve.normalise == "static" and amp > 1.05:
+        reasons.append(f"the forces are divided by the static wheel load while the wheel–rail "
+                       f"force reaches {amp:.2f} × it (normalise='dynamic' divides by the "
+                       "dynamic one)")
+    if curve.method == "bogie-half":
+        reasons.append("'bogie-half' assigns each fastening's force to the nearer wheel of a "
+                       "bogie, which a support periodic over several fastenings (slab "
+                       "segments) or a far-reaching influence line can tilt")
+    curve.info.setdefault("warnings", []).append(
+        f"the curve's shares sum to {total:.3f} over the fastenings, not 1 (± "
+        f"{SUM_TOLERANCE:g}): " + ("; ".join(reasons) if reasons else "the cause is not "
+                                   "known: check the result"))
 
 
 #: Half-extent of the deconvolution grid in x = D/a: g is taken as zero beyond it (the
