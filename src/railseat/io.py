@@ -10,6 +10,7 @@ failure or Ctrl-C leaves either the old file or the new one, never half of one.
 
 from __future__ import annotations
 
+import errno
 import os
 import re
 import stat
@@ -20,7 +21,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from railseat.errors import InputError
+from railseat.errors import InputError, RuntimeFailure
 
 __all__ = ["RESULT_FORMAT_VERSION", "RESULT_TITLE", "RSL_TITLE", "ArrayDataset", "atomic_write",
            "atomic_write_text", "check_distinct_outputs", "check_output", "check_output_dir",
@@ -127,16 +128,46 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
             os.close(fd)
         _refuse_special(path, "output")
         os.replace(tmp, path)
+    except (OSError, RuntimeError) as exc:
+        why = _storage_failure(exc)
+        if why is None:
+            raise
+        raise OutputWriteFailed(f"writing {path}: {why}; nothing was replaced (free space or "
+                                "raise the limit, then rerun: finished work is kept)") from None
     finally:
         if tmp.exists():
             tmp.unlink()
     return path
 
 
+class OutputWriteFailed(RuntimeFailure):
+    """An output could not be written: the disk is full or a file-size limit was hit."""
+
+
+#: errno of a full disk, a file-size limit, a disk quota.
+_STORAGE_ERRNOS = {errno.ENOSPC: "no space left on the device",
+                   errno.EFBIG: "the file-size limit of this process or file system",
+                   errno.EDQUOT: "the disk quota is exceeded"}
+
+
+def _storage_failure(exc: BaseException) -> str | None:
+    """The storage cause of a failed write (None: another failure). h5py reports it as a
+    RuntimeError whose text carries the errno."""
+    if isinstance(exc, OSError) and exc.errno in _STORAGE_ERRNOS:
+        return _STORAGE_ERRNOS[exc.errno]
+    m = re.search(r"errno = (\d+)", str(exc)) if isinstance(exc, RuntimeError) else None
+    if m and int(m.group(1)) in _STORAGE_ERRNOS:
+        return _STORAGE_ERRNOS[int(m.group(1))]
+    return None
+
+
 def _temporary_name(path: Path) -> Path:
     """The temporary file of :func:`atomic_write` for ``path``: hidden, in the same folder,
     named by the writing process's id (see :func:`remove_stale_temporaries`)."""
-    return path.with_name(f".{path.stem}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp{path.suffix}")
+    # the stem is cut to 100 characters: a file name the system allows (255 bytes) must
+    # not fail for its temporary, 23 characters longer
+    return path.with_name(f".{path.stem[:100]}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp"
+                          f"{path.suffix}")
 
 
 _TEMPORARY = re.compile(r"\..+\.(\d+)\.[0-9a-f]{8}\.tmp(\.[^.]+)?")
