@@ -282,3 +282,27 @@ def test_pool_workers_end_without_the_teardown(tmp_path):
     plain = ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"))
     seen, codes = probe(plain, "plain")
     assert seen == {"teardown": True, "handler": True} and codes == [0]
+
+
+def _sigint_disposition() -> bool:
+    return signal.getsignal(signal.SIGINT) == signal.SIG_IGN
+
+
+def test_workers_ignore_ctrl_c_and_the_runner_stops_them():
+    """A terminal's Ctrl-C signals the whole process group: a worker that died of it broke
+    the pool before the runner saw its KeyboardInterrupt ("unexpected BrokenProcessPool");
+    workers ignore SIGINT, and the runner terminates them itself."""
+    from railseat.study.runner import executor
+
+    with executor("local", 1) as ex:
+        assert ex.submit(_sigint_disposition).result(timeout=120) is True
+
+
+def test_own_temporaries_are_removed_once_the_writers_stopped(tmp_path):
+    from railseat.io import _temporary_name, remove_stale_temporaries
+
+    tmp = _temporary_name(tmp_path / "manifest.json")
+    tmp.write_text("{")
+    assert remove_stale_temporaries(tmp_path) == []  # this process is alive: left alone
+    assert remove_stale_temporaries(tmp_path, own=True) == [tmp]
+    assert not tmp.exists()

@@ -1652,6 +1652,11 @@ def entry_point() -> None:  # the console script `railseat`
     except SystemExit as e:
         code = e.code
     status = _exit_status(code)
+    # a study's background threads record what is left after Ctrl-C (their manifests):
+    # killed by the exit mid-write, they would leave a temporary file behind
+    for t in threading.enumerate():
+        if t.name.startswith("railseat-study-") and t.is_alive():
+            t.join(10.0)
     main_thread = threading.main_thread()
     if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not main_thread):
         sys.exit(status)

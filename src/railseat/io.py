@@ -183,15 +183,19 @@ def _process_alive(pid: int) -> bool:
     return True
 
 
-def remove_stale_temporaries(folder: str | Path) -> list[Path]:
+def remove_stale_temporaries(folder: str | Path, own: bool = False) -> list[Path]:
     """Remove the temporary files of :func:`atomic_write` in ``folder`` whose writing
     process no longer runs (it was killed mid-write: SIGKILL, a crash, a power cut), and
     return them. The file each was meant to replace is whole (written by rename only);
-    a temporary of a running process is left alone."""
+    a temporary of a running process is left alone — but with ``own``, those of this
+    process too (its writers in that folder are known to have stopped: a study's threads
+    after Ctrl-C)."""
     gone = []
+    me = os.getpid()
     for p in Path(folder).glob(".*.tmp*"):
         m = _TEMPORARY.fullmatch(p.name)
-        if m and p.is_file() and not _process_alive(int(m.group(1))):
+        if m and p.is_file() and ((own and int(m.group(1)) == me)
+                                  or not _process_alive(int(m.group(1)))):
             p.unlink(missing_ok=True)
             gone.append(p)
     return gone

@@ -195,9 +195,9 @@ def warm_worker() -> float:
 
 
 def _worker_init(parent: int) -> None:
-    """Worker processes run one BLAS thread (:mod:`railseat.threads`) and end when the
-    runner is gone (killed with SIGKILL, say): a daemon thread polls the parent's process
-    id.
+    """Worker processes run one BLAS thread (:mod:`railseat.threads`), ignore Ctrl-C (the
+    runner terminates them on its own), and end when the runner is gone (killed with
+    SIGKILL, say): a daemon thread polls the parent's process id.
 
     And a worker ends without the interpreter's teardown (≈ 0.4 s of a 2-worker pool's
     shutdown here, numpy, h5py and matplotlib loaded, which the runner waits for): a
@@ -210,6 +210,7 @@ def _worker_init(parent: int) -> None:
     before it — logging's shutdown, from the pool's own imports — do not run: a worker
     configures no log handler of its own, and the last-resort one writes at once."""
     import atexit
+    import signal
     import threading
 
     from railseat._exit import end_process
@@ -217,6 +218,10 @@ def _worker_init(parent: int) -> None:
 
     limit_blas_threads()
     atexit.register(end_process, 0)
+    # Ctrl-C on a terminal (or `timeout -s INT`) signals the whole process group: a worker
+    # that died of it broke the pool before the runner saw its own KeyboardInterrupt (an
+    # "unexpected BrokenProcessPool"); the runner stops its workers itself on Ctrl-C
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
     def watch():
         while True:
@@ -278,10 +283,11 @@ def executor(kind: str = "local", workers: int | None = None, scheduler: str | N
         raise ValueError(f"executor kind must be 'local' or 'dask', got {kind!r}")
 
 
-def _remove_stale_temporaries(directory: Path) -> None:
-    """A study directory's (and its ``runs/``) temporaries of writers no longer running."""
+def _remove_stale_temporaries(directory: Path, own: bool = False) -> None:
+    """A study directory's (and its ``runs/``) temporaries of writers no longer running
+    (with ``own``, this process's too: see :func:`railseat.io.remove_stale_temporaries`)."""
     for folder in (directory, directory / "runs"):
-        remove_stale_temporaries(folder)
+        remove_stale_temporaries(folder, own=own)
 
 
 def _load_manifest(path: Path) -> dict:
@@ -375,8 +381,11 @@ class BackgroundStudies:
         deadline = time.monotonic() + timeout
         for t in self._threads:
             t.join(max(0.0, deadline - time.monotonic()))
-        for directory in self._directories:  # what the stopped workers were writing
-            _remove_stale_temporaries(directory)
+        # what the stopped workers were writing, and — once the threads have ended — a
+        # manifest write of this process that an interrupt cut short
+        own = not any(t.is_alive() for t in self._threads)
+        for directory in self._directories:
+            _remove_stale_temporaries(directory, own=own)
 
     def wait(self, index: int | None = None):
         """The :class:`StudyResult` of study ``index`` once its runs are done (or of every
