@@ -113,7 +113,7 @@ def test_predict_json_units_and_warning():
     # outside the model's domain: refused, unless asked for
     r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "80 MN/m", "--json"])
     assert r.exit_code == 2
-    assert "outside the prediction model's domain: fastening_stiffness = 80…80 MN/m " \
+    assert "outside the prediction model's domain: fastening_stiffness = 80 MN/m " \
         "(domain 20…50 MN/m)" in r.stderr and "--extrapolate" in r.stderr
     r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "80 MN/m",
                             "--extrapolate", "--json"])

@@ -120,3 +120,22 @@ def test_run_keys_of_another_vehicle_are_refused(tmp_path, text, match):
     r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "r.nc")])
     assert r.exit_code == 2, r.output
     assert match in r.stderr
+
+
+def test_a_factor_given_twice_or_an_unused_speed_is_refused():
+    r = runner.invoke(app, ["predict", "liu2021", "--factor", "fastening_stiffness=40 MN/m",
+                            "--fastening-stiffness", "30 MN/m"])
+    assert r.exit_code == 2 and "fastening_stiffness is given twice" in r.stderr
+    r = runner.invoke(app, ["predict", "liu2021", "--speed", "100 km/h"])
+    assert r.exit_code == 2 and "does not use it" in r.stderr
+
+
+def test_wheel_loads_of_a_run_that_lost_contact_are_flagged(tmp_path):
+    run = tmp_path / "run.toml"
+    run.write_text("speed = 149\nn_measured = 2\n")  # 536 km/h: wheels leave the rail
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "r.nc")])
+    assert r.exit_code == 0, r.output
+    r = runner.invoke(app, ["rsl", "liu2021", "--consist", "a-type-1car", "--wheel-loads",
+                            str(tmp_path / "r.nc"), "-o", str(tmp_path / "o.nc")])
+    assert r.exit_code == 0, r.output
+    assert "lost wheel–rail contact" in r.stderr

@@ -35,6 +35,9 @@ EDITS = {
                      "integrated over the passage carry 0.001"),
     "forces 15 % high": (lambda ds: ds.assign(fastening_force=1.15 * ds.fastening_force),
                          "integrated over the passage carry 1.1"),
+    "wheel–rail forces in kN": (
+        lambda ds: ds.assign(wheel_rail_force=ds.wheel_rail_force / 1e3),
+        "wheel–rail forces average 0.001"),
     "doubled static wheel load": (
         lambda ds: ds.assign(static_wheel_load=2 * ds.static_wheel_load),
         "are not those of the vehicle"),

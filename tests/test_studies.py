@@ -212,7 +212,7 @@ def test_prediction_outputs_and_domain_warning():
     assert float(p.max_rail_seat_load) == pytest.approx(
         float(p.peak_lsr) * 14800 * 9.81 / 2 * 1.5)
     assert p.lsr(1.0) == pytest.approx(lsr_function(1.0, float(p.A), float(p.B)))
-    with pytest.raises(ModelDomainError, match="fastening_stiffness = 60…60 MN/m"):
+    with pytest.raises(ModelDomainError, match="fastening_stiffness = 60 MN/m"):
         m.predict(fastening_stiffness=60e6, fastening_spacing=0.6)  # refused unless asked
     with pytest.warns(DomainWarning, match="fastening_stiffness"):
         m.predict(fastening_stiffness=60e6, fastening_spacing=0.6, extrapolate=True)

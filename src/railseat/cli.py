@@ -428,7 +428,14 @@ def _model_or_exit(model: str):
 def _factor_values(model, stiffness: str | None, spacing: str | None, extra: list[str] | None,
                    track: str | None) -> dict:
     """Factor values [SI] of ``model`` from the options (see
-    :meth:`railseat.prediction.PredictionModel.factor_values`)."""
+    :meth:`railseat.prediction.PredictionModel.factor_values`); a factor given twice (an
+    option and --factor) is refused."""
+    for opt, name, v in (("--fastening-stiffness", "fastening_stiffness", stiffness),
+                         ("--fastening-spacing", "fastening_spacing", spacing)):
+        if v is not None and any(str(e).split("=", 1)[0].strip() == name
+                                 for e in (extra or [])):
+            raise InputError(f"{name} is given twice, by {opt} and by --factor {name}=…: "
+                             "give it once")
     given = {}
     if stiffness is not None:
         given["fastening_stiffness"] = stiffness
@@ -510,6 +517,10 @@ def predict_cmd(
     """A, B, the LSR curve, the peak LSR and the maximum rail seat load from a model."""
     if consist is not None and plot is None:
         raise InputError("--consist draws a rail seat load history: give --plot too")
+    if speed != "80 km/h" and consist is None:
+        raise InputError("--speed is the speed of the --consist history (with --plot): the "
+                         "model's own prediction does not use it (a speed factor, if the "
+                         "model has one, is --factor speed=…)")
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
     m = _model_or_exit(model)
@@ -685,6 +696,10 @@ def rsl_cmd(
     if route == "file":
         sim = open_result(wheel_loads, "--wheel-loads")
         check_simulation_result(sim, f"--wheel-loads {wheel_loads}")
+        if int(sim.attrs.get("lost_contact_wheel_steps", 0)):
+            _warn(f"--wheel-loads {wheel_loads}: the run lost wheel–rail contact in "
+                  f"{100 * float(sim.attrs.get('lost_contact_fraction', 0)):.2g} % of its "
+                  "wheel-steps; its wheel loads are beyond what a rail seat load rests on")
         spacing = vals.get("fastening_spacing") or _track_spacing(track)
         v_sim, a_sim = float(sim.attrs["speed"]), float(sim.attrs["fastening_spacing"])
         v = v_sim if speed is None else _cli_speed(speed)

@@ -45,8 +45,10 @@ def _outside(factors, vals: dict) -> list[str]:
         v = np.asarray(vals[f.name], dtype=float)
         tol = 1e-9 * (f.upper - f.lower)
         if np.any(v < f.lower - tol) or np.any(v > f.upper + tol):
-            out.append(f"{f.name} = {np.min(v):g}…{np.max(v):g} {f.unit} (domain "
-                       f"{f.lower:g}…{f.upper:g} {f.unit})")
+            given = f"{np.min(v):g}" if np.min(v) == np.max(v) else \
+                f"{np.min(v):g}…{np.max(v):g}"
+            out.append(f"{f.name} = {given} {f.unit} (domain {f.lower:g}…{f.upper:g} "
+                       f"{f.unit})")
     return out
 
 

@@ -11,7 +11,9 @@ The checks:
 1. every force is finite, and the fastening forces are not all zero;
 2. the stored static wheel loads are those of the vehicle the result's own configuration
    describes (rebuilt from it; to 1e-9), where that configuration can be rebuilt;
-3. the stored fastening positions are spaced by the stored fastening spacing;
+3. the stored fastening positions are spaced by the stored fastening spacing, and the
+   wheel–rail force of each wheel averages to its static load over the record (within
+   :data:`WHEEL_LOAD_TOLERANCE`; 1.000–1.011 measured);
 4. **the passage impulse**: a fastening whose record covers the passage of the whole
    train carries, integrated over time, J_i = ∫F_i dt = (a/v)·ΣQ_j — the static wheel
    loads ΣQ_j of the rail times the time a/v the train takes for one spacing (the
@@ -36,6 +38,8 @@ __all__ = ["IMPULSE_TOLERANCE_EACH", "IMPULSE_TOLERANCE_MEAN", "ResultCheckFaile
 
 #: Tolerances of the passage-impulse check (fractions of 1).
 IMPULSE_TOLERANCE_MEAN, IMPULSE_TOLERANCE_EACH = 0.10, 0.25
+#: Tolerance of the mean wheel–rail force of each wheel against its static load.
+WHEEL_LOAD_TOLERANCE = 0.10
 #: A fastening's record covers the passage when its force at both ends is below this
 #: fraction of the largest static wheel load.
 _ENDS = 0.05
@@ -116,8 +120,17 @@ def check_simulation_result(ds, where: str = "simulation result") -> None:
         if not np.allclose(step, a, rtol=1e-9, atol=1e-12):
             fail(f"its fastenings are {np.median(step):.6g} m apart, its fastening_spacing "
                  f"says {a:.6g} m")
+    lost = int(ds.attrs.get("lost_contact_wheel_steps", 0))
+    if not lost and P.shape[0] > 2:
+        # the wheel–rail force of each wheel averages to its static load over the record
+        # (the dynamic part has no mean: 1.000–1.011 on the reference cases and FRA 1)
+        w = P.mean(axis=0) / Q
+        if np.any(np.abs(w - 1) > WHEEL_LOAD_TOLERANCE):
+            fail(f"its wheel–rail forces average {float(np.mean(w)):.4g} × the static wheel "
+                 f"loads (1 ± {WHEEL_LOAD_TOLERANCE:g} expected) — forces in another unit, "
+                 "or loads edited?")
     ratio = passage_impulse_ratio(ds)
-    if ratio is not None and not int(ds.attrs.get("lost_contact_wheel_steps", 0)):
+    if ratio is not None and not lost:
         mean = float(ratio.mean())
         if abs(mean - 1) > IMPULSE_TOLERANCE_MEAN or \
                 np.any(np.abs(ratio - 1) > IMPULSE_TOLERANCE_EACH):

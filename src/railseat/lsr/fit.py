@@ -22,6 +22,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import least_squares
 
+from railseat.errors import InputError
+
 __all__ = ["LSRFit", "fit_lsr", "lsr_function", "sharing_count", "PERCENT"]
 
 PERCENT = 0.01
@@ -233,7 +235,7 @@ def fit_lsr(x: ArrayLike, lsr: ArrayLike, *, drop_nonpositive: bool = False) -> 
         raise RuntimeError(f"fit_lsr: Levenberg–Marquardt did not converge: {sol.message}")
     A, B = (float(v) for v in sol.x)
     if not B > 0:
-        raise ValueError(f"fit_lsr: the points grow with distance (B = {B:.4g} ≤ 0): not an "
+        raise InputError(f"fit_lsr: the points grow with distance (B = {B:.4g} ≤ 0): not an "
                          "LSR curve, which decays away from its fastening (check x is D/a "
                          "and lsr the share of the fastening at x = 0)")
     r = sol.fun
