@@ -159,7 +159,9 @@ def _validate(x: ArrayLike, lsr: ArrayLike, drop_nonpositive: bool) -> tuple[np.
     if y.size and y.max() > MAX_FRACTION:
         raise ValueError(
             f"fit_lsr: LSR up to {y.max():g}; railseat LSRs are fractions of the wheel load "
-            f"(0.38 = 38 %), and values above {MAX_FRACTION} look like percent: divide by 100"
+            f"(0.38 = 38 %), and values above {MAX_FRACTION} look like percent (divide by "
+            "100) — or come from a run beyond what an LSR describes (a wheel that left the "
+            "rail, forces in another unit)"
         )
     if np.count_nonzero(y > 0) < 3:
         raise ValueError(
