@@ -40,7 +40,7 @@ def test_a_study_range_of_a_layer_the_track_lacks_is_refused(tmp_path):
                             "-o", str(tmp_path / "m")])
     assert r.exit_code == 2, r.output
     assert "--range isolator_stiffness" in r.stderr and "has no [isolator]" in r.stderr
-    assert not list((tmp_path / "m").glob("**/*.nc"))  # refused before any run
+    assert not (tmp_path / "m").exists()  # refused before any run, no folder made
 
 
 @pytest.mark.parametrize("name", ["shijiazhuang-line1-monolithic", "zhai-ballasted-main-line",

@@ -35,6 +35,9 @@ def test_model_sweep_matches_the_model_and_flags_the_domain(tmp_path):
     r = runner.invoke(app, args)  # 60 MN/m is outside: refused unless asked for
     assert r.exit_code == 2 and "outside the prediction model's domain" in r.stderr
     assert not (tmp_path / "sweep.csv").exists()
+    r = runner.invoke(app, [*args[:7], "-o", str(tmp_path / "new"), *args[9:]])
+    assert r.exit_code == 2 and "outside the prediction model" in r.stderr
+    assert not (tmp_path / "new").exists()  # no folder made either
     r = runner.invoke(app, [*args, "--extrapolate"])
     assert r.exit_code == 0, r.output
     assert "outside the prediction model's domain" in r.stderr

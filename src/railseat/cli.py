@@ -1186,7 +1186,7 @@ def build_model_cmd(
     main factors by a stated rule, the orthogonal design on them, the regressions, the
     prediction model JSON and a report with its errors.
     """
-    from railseat.model_builder import build_model
+    from railseat.model_builder import build_model, check_ranges
     from railseat.simulation import load_run
     from railseat.study.design import Factor
     from railseat.sweep import parse_range
@@ -1205,6 +1205,7 @@ def build_model_cmd(
         lo, hi = (float(v) for v in r.display()[[0, -1]])
         given[r.name] = Factor(r.name, r.display_unit, lo, hi)
     base = load_run(run_file)
+    check_ranges(base, given)  # before the folder is made
     check_output_dir(outdir)
     with _Progress("model build runs") as prog:
         b = build_model(base, outdir, n_factors=n_factors, ranges=given,
@@ -1301,7 +1302,8 @@ def sweep_cmd(
     from railseat.sweep import parse_range, sweep_figure, sweep_model, sweep_simulations
 
     rs_ = [parse_range(r, points) for r in ranges]
-    check_output_dir(outdir)
+    if outdir.exists() and not outdir.is_dir():
+        check_output_dir(outdir)  # refused before any work
     if model is not None:
         if run_file is not None or any(v is not None for v in (workers, dask_local,
                                                                scheduler)):
@@ -1321,10 +1323,12 @@ def sweep_cmd(
                              "--model route; a simulated sweep takes the axle load from the "
                              "run file")
         base = load_run(run_file)
+        check_output_dir(outdir)
         with _Progress("sweep runs") as prog:
             df = sweep_simulations(base, rs_, outdir / "runs", progress=prog,
                                    **_executor_options(workers, dask_local, scheduler))
         title = f"simulated: {base.vehicle} at {base.speed * 3.6:.0f} km/h on {base.track}"
+    check_output_dir(outdir)  # made once the inputs were accepted
     atomic_write_text(outdir / "sweep.csv", df.to_csv(index=False))
     atomic_write_text(outdir / "sweep.json", df.to_json(orient="records", indent=1))
     plots.save(sweep_figure(df, rs_, title), outdir / "sweep.png")

@@ -37,7 +37,7 @@ from railseat.study.design import Factor
 from railseat.units import QUANTITIES, UNITS
 
 __all__ = ["ModelBuild", "build_model", "build_models", "candidate_parameters",
-           "default_range", "main_factors", "write_build_report"]
+           "check_ranges", "default_range", "main_factors", "write_build_report"]
 
 #: Half-width of a factor's default range, relative to its base value.
 DEFAULT_RELATIVE_RANGE = 0.25
@@ -120,6 +120,18 @@ def _case(base) -> str:
             f"{base.speed * 3.6:g} km/h")
 
 
+def check_ranges(base, ranges: dict | None) -> None:
+    """Refuse a design range for a parameter the base run's track (or vehicle) lacks: it
+    would be silently unused."""
+    for name in ranges or {}:
+        try:
+            P.value(base, name)
+        except ValueError as exc:
+            from railseat.errors import InputError
+
+            raise InputError(f"--range {name}: {exc}") from None
+
+
 def build_model(base, outdir: str | Path, *, candidates: tuple[str, ...] | None = None,
                 n_factors: int = 2, ranges: dict[str, Factor] | None = None,
                 center_runs: int = 2, method: str = "bogie-half", progress=None,
@@ -145,13 +157,7 @@ def build_model(base, outdir: str | Path, *, candidates: tuple[str, ...] | None 
         ``executor_override`` each study runs on that executor in turn.
     """
     outdir = Path(outdir)
-    for name in ranges or {}:  # a range for a parameter this track lacks: refused
-        try:
-            P.value(base, name)
-        except ValueError as exc:
-            from railseat.errors import InputError
-
-            raise InputError(f"--range {name}: {exc}") from None
+    check_ranges(base, ranges)
     if set(runner) <= {"kind", "workers", "scheduler"}:  # its own pool: one for both steps
         return _build_together({"": (base, outdir, candidates, ranges)}, n_factors,
                                center_runs, method, progress, **runner)[""]
