@@ -299,3 +299,12 @@ def test_the_same_value_on_two_workers_and_on_a_dask_cluster(tmp_path):
         assert out[name]["recommended_rail_seat_load_N"] == \
             out["one"]["recommended_rail_seat_load_N"]
         assert out[name]["recommended_ci_N"] == out["one"]["recommended_ci_N"]
+
+
+def test_eisenmann_is_not_given_at_another_probability(tmp_path):
+    # p = 0.999 is t = 3.29, beyond Eisenmann's t = 1…3: his row is left out with the
+    # reason, not computed at t = 3 under a table that says p = 0.999
+    doc = _quick(tmp_path, "--probability", "0.999", "--model", "none")
+    assert not any("× Eisenmann" in r["route"] for r in doc["routes"])
+    assert any("Eisenmann: t must be 1…3" in w for w in doc["warnings"])
+    assert any("× German (Schramm)" in r["route"] for r in doc["routes"])

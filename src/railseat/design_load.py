@@ -53,6 +53,7 @@ from railseat.lsr.dynamic_factors import (
     arema_talbot,
     chinese_quasi_static,
     eisenmann,
+    eisenmann_speed_factor,
     german_schramm,
 )
 from railseat.lsr.static import static_worst_position
@@ -194,13 +195,14 @@ def run_replicates(cases: dict[str, RunConfig], replicates: int, directory: str 
                     progress=progress)
     if res.failures():
         raise StudyRunsFailed("design-load replicates", res.failures())
+    hashes = {sp.label: sp.hash for sp in specs}
     out = {}
     for key, cfg in cases.items():
         peaks, loads, lost, fits, seeds, P0 = [], [], [], [], [], 0.0
         for i in range(replicates):
             label = f"{key}/sample-{i:03d}"
             rec = res.records[label]
-            h = next(s.hash for s in specs if s.label == label)
+            h = hashes[label]
             p, q, P0, nl = _read_replicate(Path(directory) / "runs" / f"{h}.nc")
             peaks.append(p)
             loads.append(q)
@@ -297,7 +299,7 @@ def code_factors(speed: float, wheel_diameter: float, condition: TrackCondition,
     one refused outside its range of validity (it is then not in the table)."""
     factors, skipped = [], []
     chinese_quasi_static(1.0, traction, cant_deficiency)  # bad options are errors, not skips
-    tries = [lambda: eisenmann(speed, condition.name, min(3.0, max(1.0, t))),
+    tries = [lambda: eisenmann(speed, condition.name, round(t, 6)),
              lambda: german_schramm(speed), lambda: arema_talbot(speed, wheel_diameter),
              lambda: chinese_quasi_static(speed, traction, cant_deficiency)]
     for f in tries:
@@ -317,8 +319,7 @@ def wheel_load_statistics(rep: Replicates, probability: float, speed: float) -> 
     t = :func:`eisenmann_t` (p), beside the empirical p-quantile of Q/Q_stat."""
     Q = rep.pooled_wheel_loads()
     P0 = rep.static_wheel_load
-    v = speed * 3.6
-    eta = 1.0 if v <= 60 else 1.0 + (v - 60.0) / 140.0
+    eta = eisenmann_speed_factor(speed)
     t = eisenmann_t(probability)
     sigma = float(Q.std(ddof=1))
     return {"mean_N": float(Q.mean()), "std_N": sigma, "static_N": P0, "eta": eta, "t": t,
@@ -538,7 +539,7 @@ def _model_rows(model, tr, consist, vehicle, cfg, ma, gamma0, P0, implied,
                f"{f.lower:g}…{f.upper:g})" for f in model.factors
                if f.name in vals and not f.lower - 1e-9 <= vals[f.name] / f.si_per_unit
                <= f.upper + 1e-9]
-    other = _built_for_other(model, tr, consist)
+    other = model.mismatch(tr, consist)
     if missing or outside or other:
         return [_row(f"prediction model ({label})", assumptions="not used: " + "; ".join(
             ([f"needs {missing}"] if missing else []) + outside + other))]
@@ -584,11 +585,6 @@ def _model_rows(model, tr, consist, vehicle, cfg, ma, gamma0, P0, implied,
             for fname, phi in (("static", 1.0), implied)]
 
 
-def _built_for_other(model, track, consist) -> list[str]:
-    """Why a model built for another track type or vehicle does not answer for this one."""
-    return model.mismatch(track, consist)
-
-
 def _matching_model(track, consist):
     """The built-in model for this track type and these cars and its name: the one built
     on this very track set if there is one, else one on the same base; (None, None) if
@@ -597,7 +593,7 @@ def _matching_model(track, consist):
 
     fits = [(n, m, m.built_for()) for n, m in ((n, PredictionModel.load(n))
                                                 for n in BUILTIN_MODELS)]
-    fits = [(n, m, bf) for n, m, bf in fits if not _built_for_other(m, track, consist)]
+    fits = [(n, m, bf) for n, m, bf in fits if not m.mismatch(track, consist)]
     same = [(m, n) for n, m, bf in fits if bf["track"] == track.name]
     return (same or [(m, n) for n, m, _ in fits] or [(None, None)])[0]
 

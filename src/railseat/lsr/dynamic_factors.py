@@ -16,7 +16,7 @@ from railseat.errors import InputError
 
 __all__ = ["CHINESE_SPEED_COEFFICIENT", "EISENMANN_TRACK_CONDITION", "NOT_IMPLEMENTED",
            "DynamicFactor", "arema_talbot", "chinese_quasi_static", "eisenmann",
-           "german_schramm"]
+           "eisenmann_speed_factor", "german_schramm"]
 
 #: Eisenmann's track-condition factor n.
 EISENMANN_TRACK_CONDITION = {"very good": 0.1, "good": 0.2, "poor": 0.3}
@@ -46,6 +46,19 @@ class DynamicFactor:
     warning: str = ""  # set when the case lies outside that range (the factor still given)
 
 
+def eisenmann_speed_factor(speed: float) -> float:
+    """Eisenmann's speed factor η: 1 for V ≤ 60 km/h, 1 + (V − 60)/140 for 60 < V ≤ 200
+    km/h (Eisenmann 1970, as given in Esveld, *Modern Railway Track*, 2001, §6).
+
+    Parameters
+    ----------
+    speed : float
+        Train speed [m/s].
+    """
+    v = speed * 3.6
+    return 1.0 if v <= 60 else 1.0 + (v - 60.0) / 140.0
+
+
 def eisenmann(speed: float, track_condition: str = "good", t: float = 3.0) -> DynamicFactor:
     """Eisenmann's dynamic factor φ = 1 + t·n·η(V).
 
@@ -71,7 +84,7 @@ def eisenmann(speed: float, track_condition: str = "good", t: float = 3.0) -> Dy
     if not 0 < v <= 200:
         raise InputError(f"Eisenmann: valid for speeds up to 200 km/h, got {v:.4g} km/h")
     n = EISENMANN_TRACK_CONDITION[track_condition]
-    eta = 1.0 if v <= 60 else 1.0 + (v - 60.0) / 140.0
+    eta = eisenmann_speed_factor(speed)
     return DynamicFactor(
         "Eisenmann", 1.0 + t * n * eta, f"1 + t·n·η, t = {t:g}, n = {n:g} ({track_condition} "
         f"track), η = {eta:.4f}", "Eisenmann 1970; Esveld, Modern Railway Track, 2001",
