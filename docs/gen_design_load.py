@@ -19,7 +19,8 @@ with tempfile.TemporaryDirectory() as tmp:
     rows = implied_factor_table(replicates=REPLICATES, n_measured=N_MEASURED,
                                 directory=f"{tmp}/runs")
 fig = plots.dynamic_factor_figure(rows, "shijiazhuang-line1-monolithic, a-type-1car: dynamic "
-                                  f"factors at p = 0.997 ({REPLICATES} samples a case)")
+                                  f"factors at p = 0.997 ({REPLICATES} samples a case)",
+                                  stacked=True)  # the page's column is narrow
 with mkdocs_gen_files.open("guide/dynamic_factors.png", "wb") as f:
     fig.savefig(f, format="png", dpi=110, bbox_inches="tight")
 

@@ -381,14 +381,17 @@ def prediction_figure(prediction, title: str, history=None, history_title: str =
 
 
 
-def dynamic_factor_figure(rows, title: str = ""):
+def dynamic_factor_figure(rows, title: str = "", stacked: bool = False):
     """Dynamic factor against speed, one panel per track condition: the factors the
     simulation implies (wheel load 1 + t·σ_Q/Q, rail seat load at p over the static one)
-    beside the codes' (rows of :func:`railseat.design_load.implied_factor_table`)."""
+    beside the codes' (rows of :func:`railseat.design_load.implied_factor_table`). The
+    panels side by side, or ``stacked`` one above the other (for a narrow page)."""
     plt = _plt()
     conds = list(dict.fromkeys(r["condition"] for r in rows))
-    fig, axes = plt.subplots(1, len(conds), figsize=(4.2 * len(conds), 4.0), sharey=True,
-                             squeeze=False)
+    n = len(conds)
+    shape, size = ((n, 1), (7.0, 3.0 * n + 1.2)) if stacked else ((1, n), (4.2 * n, 4.0))
+    fig, grid = plt.subplots(*shape, figsize=size, sharey=True, squeeze=False)
+    axes = [list(grid.ravel())]
     curves = [("implied_wheel_factor", "simulation: wheel load 1 + t·σ/Q", "k", "-", "o"),
               ("implied_rail_seat_factor", "simulation: rail seat load / static", "k", "--",
                "s"),
@@ -415,10 +418,12 @@ def dynamic_factor_figure(rows, title: str = ""):
                      f"simulated n ≈ {n_imp:.3f}", fontsize=10)
         ax.set_xlabel("speed [km/h]")
         ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel(f"dynamic factor at p = {rows[0]['probability']:g} [-]")
+    for ax in (axes[0] if stacked else axes[0][:1]):
+        ax.set_ylabel(f"dynamic factor at p = {rows[0]['probability']:g} [-]")
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=3, fontsize=9, frameon=False)
+    fig.legend(handles, labels, loc="lower center", ncol=2 if stacked else 3, fontsize=9,
+               frameon=False)
     if title:
         fig.suptitle(title, fontsize=10)
-    fig.tight_layout(rect=(0, 0.13, 1, 1))
+    fig.tight_layout(rect=(0, 0.95 / size[1] if stacked else 0.13, 1, 1))
     return fig
