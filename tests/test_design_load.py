@@ -308,3 +308,12 @@ def test_eisenmann_is_not_given_at_another_probability(tmp_path):
     assert not any("× Eisenmann" in r["route"] for r in doc["routes"])
     assert any("Eisenmann: t must be 1…3" in w for w in doc["warnings"])
     assert any("× German (Schramm)" in r["route"] for r in doc["routes"])
+
+
+def test_comparator_rows_name_their_method_and_factor(readme_case):
+    doc, _ = readme_case
+    comp = [r for r in doc["routes"] if r["comparator"] is not None]
+    assert comp and all(r["route"] == f"{r['comparator']} × {r['factor_name']}" for r in comp)
+    assert {r["factor_name"] for r in comp} >= {"Eisenmann", "simulation-implied"}
+    assert all(r["comparator"] is None for r in doc["routes"]
+               if r["route"].startswith(("simulation:", "prediction model")))

@@ -1508,10 +1508,10 @@ def design_load_cmd(
         t.add_column(col, justify="left" if col in ("route", "assumptions") else "right")
     comparators: dict[str, dict] = {}
     for r in res.rows:
-        if r["route"].startswith(("static loading", "classical:")) and " × " in r["route"]:
-            name, fname = r["route"].rsplit(" × ", 1)
-            comparators.setdefault(name, {"lsr": r["lsr"], "note": r["assumptions"],
-                                          "rsl": {}})["rsl"][fname] = r["rail_seat_load_N"]
+        if r["comparator"] is not None:
+            comparators.setdefault(r["comparator"], {"lsr": r["lsr"], "note": r["assumptions"],
+                                                     "rsl": {}})["rsl"][r["factor_name"]] = \
+                r["rail_seat_load_N"]
             continue
         ci = "" if r["ci_low_N"] is None else \
             f"{r['ci_low_N'] / 1e3:.2f}–{r['ci_high_N'] / 1e3:.2f}"

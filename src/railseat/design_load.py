@@ -285,11 +285,14 @@ class DesignLoad:
         return pd.DataFrame(self.convergence)
 
 
-def _row(route, rsl=None, lsr=None, factor=None, assumptions="", ci=None) -> dict:
+def _row(route, rsl=None, lsr=None, factor=None, assumptions="", ci=None,
+         comparator=None, factor_name=None) -> dict:
+    """One route of the table; a static or classical comparator × a dynamic factor also
+    names the two (``comparator``, ``factor_name``)."""
     return {"route": route, "rail_seat_load_N": rsl,
             "ci_low_N": None if ci is None else ci[0],
             "ci_high_N": None if ci is None else ci[1], "lsr": lsr, "factor": factor,
-            "assumptions": assumptions}
+            "assumptions": assumptions, "comparator": comparator, "factor_name": factor_name}
 
 
 def code_factors(speed: float, wheel_diameter: float, condition: TrackCondition, t: float, *,
@@ -492,7 +495,8 @@ def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides
         comparators.append((f"classical: {name}", r.max_lsr, note))
     for name, lsr, note in comparators:
         for fname, phi in [*((fc.name, fc.value) for fc in factors), implied]:
-            rows.append(_row(f"{name} × {fname}", lsr * P0 * phi, lsr, phi, note))
+            rows.append(_row(f"{name} × {fname}", lsr * P0 * phi, lsr, phi, note,
+                             comparator=name, factor_name=fname))
     case = {"track": tr.name, "base": tr.base,
             "fastening_stiffness_N_per_m": tr.fastening.stiffness,
             "fastening_spacing_m": tr.fastening.spacing, "vehicle": vehicle,
