@@ -33,6 +33,7 @@ cols = {"condition": "condition", "speed_km_per_h": "speed [km/h]",
         "AREMA (Talbot)": "AREMA (Talbot)",
         "Chinese quasi-static (1 + α + β)": "Chinese 1 + α + β"}
 table = df[list(cols)].rename(columns=cols)
+table.insert(6, "95 % CI", [f"{lo:.3f}–{hi:.3f}" for lo, hi in df["implied_rail_seat_factor_ci"]])
 table["speed [km/h]"] = table["speed [km/h]"].round().astype(int)
 
 

@@ -33,6 +33,8 @@ def test_dynamic_factors_table_and_files(tmp_path):
         # σ_Q = n·η·Q: the implied factor and the implied n are one statement
         assert x["implied_wheel_factor"] == pytest.approx(1 + t * x["implied_eisenmann_n"] * eta)
         assert 1.0 < x["implied_wheel_factor"] < 2.0
+        lo, hi = x["implied_rail_seat_factor_ci"]  # the rail seat factor with its interval
+        assert lo <= x["implied_rail_seat_factor"] <= hi
         assert x["refused"] is None
     for name in ("factors.csv", "factors.json", "factors.png"):
         assert (tmp_path / name).stat().st_size > 0

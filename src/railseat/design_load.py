@@ -618,7 +618,8 @@ def implied_factor_table(track: str = "shijiazhuang-line1-monolithic", *,
     Each case runs ``replicates`` samples (one study, resumable). Columns: ``condition``,
     ``speed_km_per_h``, ``implied_wheel_factor`` (1 + t·σ_Q/Q_stat at p),
     ``implied_eisenmann_n`` (σ_Q/(η·Q_stat)), ``implied_rail_seat_factor`` (the
-    characteristic rail seat load at p over the static worst-position rail seat load),
+    characteristic rail seat load at p over the static worst-position rail seat load) with
+    its bootstrap interval ``implied_rail_seat_factor_ci`` and the ``estimator`` the rule chose,
     and each code's factor (None where refused outside its range)."""
     overrides = dict(track_overrides or {})
     tr = load_track(track, **overrides) if overrides else load_track(track)
@@ -644,15 +645,16 @@ def implied_factor_table(track: str = "shijiazhuang-line1-monolithic", *,
         wl = wheel_load_statistics(rep, probability, v)
         st = peak_statistics(rep.peaks, probability, n_resamples=99, n_resamples_rule=49,
                              seed=seed)
+        static_rsl = static * rep.static_wheel_load
         factors, _ = code_factors(v, 2 * consist.cars[0].wheel_radius, c, t)
         row = {"condition": c.name, "speed_km_per_h": v * 3.6, "track": tr.name,
                "vehicle": vehicle, "replicates": rep.n, "probability": probability,
                "eisenmann_t": t, "implied_wheel_factor": wl["implied_factor"],
                "implied_eisenmann_n": wl["implied_eisenmann_n"],
                "eisenmann_n": c.eisenmann_n,
-               "implied_rail_seat_factor": st.characteristic.value
-               / (static * rep.static_wheel_load),
-               "refused": "; ".join(why) or None}
+               "implied_rail_seat_factor": st.characteristic.value / static_rsl,
+               "implied_rail_seat_factor_ci": [v / static_rsl for v in st.characteristic.ci],
+               "estimator": st.chosen, "refused": "; ".join(why) or None}
         for name in ("Eisenmann", "German (Schramm)", "AREMA (Talbot)",
                      "Chinese quasi-static (1 + α + β)"):
             row[name] = next((f.value for f in factors if f.name == name), None)
