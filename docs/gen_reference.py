@@ -291,7 +291,8 @@ API = {
                 "railseat.export", "railseat.spectra"]),
     "case-study": ("The paper's case study", ["railseat.cases.liu2021",
                                               "railseat.cases.liu2021_report"]),
-    "internals": ("Internals (for contributors)", ["railseat.solver", "railseat.kernel"]),
+    "internals": ("Internals (for contributors)", ["railseat.solver", "railseat.kernel",
+                                                  "railseat.kernel.structs"]),
 }
 
 

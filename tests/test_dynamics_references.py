@@ -105,7 +105,7 @@ def hht_amplification(omega_dt: float, alpha: float) -> np.ndarray:
 def _sdof_bank(omegas, dt, alpha, n_steps):
     """Run railseat's time-stepping kernel on uncoupled single-DOF oscillators: the matrices
     of a small rigid-base track replaced by diagonal ones (one ω per DOF), no load."""
-    import types
+    import dataclasses
 
     import scipy.sparse as sp
 
@@ -117,13 +117,9 @@ def _sdof_bank(omegas, dt, alpha, n_steps):
     model = build_track(load_track().rigid(), n_bays=8, elements_per_bay=1)
     n = model.K.shape[0]
     w = np.resize(np.asarray(omegas, float), n)
-    fake = types.SimpleNamespace(**{k: getattr(model, k) for k in (
-        "rail_x", "fastening_x", "fastening_rail_dof", "fastening_base_dof", "rigid_base",
-        "element_length", "phi", "track", "dof_x", "dof_layer", "elements_per_bay",
-        "period_bays")})
-    fake.M = sp.identity(n, format="csr")
-    fake.K = sp.diags(w**2, format="csr")
-    fake.C = sp.csr_matrix((n, n))
+    fake = dataclasses.replace(model, M=sp.identity(n, format="csr"),
+                               K=sp.diags(w**2, format="csr"), C=sp.csr_matrix((n, n)),
+                               _cache={})
     meas = np.arange(model.fastening_x.size)
     sysm = CoupledSystem.prepare(fake, MovingLoads((1.0,)), dt=dt, speed=1e-3,
                                  x_wheel0=[model.rail_x[4]], alpha=alpha, measured=meas)

@@ -111,14 +111,16 @@ def test_a_band_layout_the_step_cannot_read_is_refused(monkeypatch):
     run.system.run(1, 1, run.output_arrays(), 0)
     good = list(seen["args"])
 
+    track = good[names.index("track")]
+
     def call(**change):
-        args = [change.get(n, v) for n, v in zip(names, good, strict=True)]
+        args = list(good)
         args[names.index("n_steps")] = 0
+        args[names.index("track")] = track._replace(**change)
         return real.run_chunk(*args)
 
     call()  # the real layout: accepted
-    Kb, Cb, doff = (good[names.index(n)] for n in ("Kb", "Cb", "doff"))
-    sp_i, sp_K = good[names.index("sp_i")], good[names.index("sp_K")]
+    Kb, Cb, doff, sp_i, sp_K = track.Kb, track.Cb, track.doff, track.sp_i, track.sp_K
     for change, msg in [
         ({"Cb": np.zeros((0, Kb.shape[1]))}, "Cb is 0 × "),
         ({"Cb": np.zeros((doff.size + 1, Kb.shape[1]))}, "Cb is"),
@@ -129,6 +131,23 @@ def test_a_band_layout_the_step_cannot_read_is_refused(monkeypatch):
     ]:
         with pytest.raises(ValueError, match=msg):
             call(**change)
+    # a structure's field of another type, a plain tuple for a structure, or probes whose
+    # fastening arrays differ in length: refused by name before the kernel reads them
+    args = list(good)
+    args[names.index("n_steps")] = 0
+    for where, bad, msg in [
+        ("track", track._replace(W=1.5), "track.W must be an integer"),
+        ("track", track._replace(doff=doff.astype(np.int32)), "track.doff must be a "
+         "C-contiguous 1-d int64"),
+        ("track", tuple(track), "track must be a railseat.kernel.structs.TrackSystem"),
+    ]:
+        with pytest.raises(TypeError, match=msg):
+            real.run_chunk(*[bad if n == where else v for n, v in zip(names, args,
+                                                                         strict=True)])
+    probes = good[names.index("probes")]
+    with pytest.raises(ValueError, match="fast_rail, fast_base, fast_k, fast_c must be alike"):
+        real.run_chunk(*[probes._replace(fast_k=probes.fast_k[:-1]) if n == "probes" else v
+                         for n, v in zip(names, args, strict=True)])
     assert sp_K.size <= sp_i.size
 
 

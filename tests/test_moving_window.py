@@ -225,7 +225,7 @@ def test_the_window_keeps_up_even_when_a_step_is_longer_than_a_period():
     leave it."""
     run = prepare_run(RunConfig(vehicle="moving-loads", irregularity=(), n_measured=2))
     sysm, w = run.system, run.system.window
-    sysm.speed = 2.5 * w.period / sysm.dt  # 2.5 periods a step
+    sysm.wheels = sysm.wheels._replace(speed=2.5 * w.period / sysm.dt)  # 2.5 periods a step
     n = 6
     out = {"F": np.zeros((n, run.stored.size)), "P": np.zeros((n, 1)),
            "wr": np.zeros((n, run.stored.size)), "zv": np.zeros((n, 0)),

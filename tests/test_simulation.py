@@ -169,7 +169,7 @@ def test_contact_newton_failure_is_named():
 
     cfg = RunConfig(n_measured=1, chunk_steps=50)
     run = prepare_run(cfg)
-    run.system.newton_max_iter = 1
+    run.system.scheme = run.system.scheme._replace(newton_max_iter=1)
     out = {"F": np.zeros((50, run.stored.size)), "P": np.zeros((50, 4)),
            "wr": np.zeros((50, run.stored.size)), "zv": np.zeros((50, 10)),
            "eta": np.zeros((50, 4))}
@@ -305,8 +305,9 @@ def test_influence_windows_from_periodicity_equal_exact_solves(track):
 
     pr = prepare_run(RunConfig(track=track, vehicle="a-type-6car", irregularity=()))
     sysm = pr.system
-    env = (*S.envelope_arrays(sysm.ab), *sysm._blocks)
-    n, rail = sysm.ab.shape[1], sysm.perm_inv[:sysm.n_rail_dof]
+    lay = sysm.layouts
+    env = (*S.envelope_arrays(sysm.ab), *lay.blocks)
+    n, rail = sysm.ab.shape[1], lay.perm_inv[:lay.n_rail]
     every, per = {}, {}
     exact, row0, W0 = S._influence_windows(env, rail, n, period=None, stats=every)
     q = 2 * pr.model.elements_per_bay * pr.model.period_bays
@@ -336,13 +337,14 @@ def test_a_moving_window_solves_only_the_columns_its_wheels_read(track, vehicle)
     pr = prepare_run(cfg)
     sysm = pr.system
     assert sysm.window is not None
-    env = (*S.envelope_arrays(sysm.ab), *sysm._blocks)
-    n, rail = sysm.ab.shape[1], sysm.perm_inv[:sysm.n_rail_dof]
+    lay = sysm.layouts
+    env = (*S.envelope_arrays(sysm.ab), *lay.blocks)
+    n, rail = sysm.ab.shape[1], lay.perm_inv[:lay.n_rail]
     exact, row0, W0 = S._influence_windows(env, rail, n, period=None)
-    assert W0 == sysm.W
+    assert W0 == lay.W
     needed = S._reachable_rail_dofs(pr.model, sysm.x_wheel0, sysm.window)
     assert 0.2 * rail.size < needed.sum() < 0.8 * rail.size
-    got, ref = sysm.Xw[sysm.Xrow], exact[row0]
+    got, ref = lay.Xw[lay.Xrow], exact[row0]
     np.testing.assert_allclose(got[needed], ref[needed], rtol=0, atol=1e-12 * np.abs(ref).max())
     unread = np.isnan(got).all(axis=1)
     assert not np.isnan(got[~unread]).any() and not unread[needed].any()
@@ -360,7 +362,7 @@ def test_a_moving_window_solves_only_the_columns_its_wheels_read(track, vehicle)
         x = sysm.x_wheel0 + sysm.speed * step * sysm.dt - sysm.window_offset
         lo, hi = min(lo, x.min()), max(hi, x.max())
     assert sysm.window_shifts > 2
-    e = np.floor((np.array([lo, hi]) - sysm.rail_x0) / sysm.L).astype(int)
+    e = np.floor((np.array([lo, hi]) - sysm.track.rail_x0) / sysm.track.L).astype(int)
     assert needed[2 * e[0]] and needed[2 * e[1] + 3]
 
 
@@ -379,7 +381,10 @@ def test_a_wheel_reading_an_unsolved_column_makes_the_run_diverge(monkeypatch):
         return S._unread_row(Xw, row, np.ones(row.size, bool)), row, W
 
     monkeypatch.setattr(S, "_influence_windows", unsolved)
-    monkeypatch.setattr(S, "_LAYOUTS", {})  # not the layouts an earlier test prepared
+    from railseat import simulation
+
+    # a model of its own: not the one (and its layouts) an earlier test prepared
+    monkeypatch.setattr(simulation, "_TRACK_MODELS", {})
     cfg = RunConfig(n_measured=2, irregularity=())
     pr = prepare_run(cfg)
     m, nw = pr.stored.size, pr.offsets.size
@@ -414,23 +419,23 @@ def test_runs_that_share_a_seed_share_their_drawn_profile():
     assert other.z is not a.z and not np.array_equal(other.z, a.z)
 
 
-def _band_of(S, system):
+def _band_of(S, run):
     """The effective matrix's upper band storage, in the kernel's order."""
-    s = system
-    u = max(S._half_bandwidth(A, s.perm_inv) for A in (s.K, s.C, s.M))
-    Kab, Cab, Mab = (S.symmetric_band(A, u, s.perm) for A in (s.K, s.C, s.M))
+    m, s, lay = run.model, run.system.scheme, run.system.layouts
+    u = max(S._half_bandwidth(A, lay.perm_inv) for A in (m.K, m.C, m.M))
+    Kab, Cab, Mab = (S.symmetric_band(A, u, lay.perm) for A in (m.K, m.C, m.M))
     return Mab + (1 + s.alpha) * (s.gamma * s.dt * Cab + s.beta * s.dt ** 2 * Kab)
 
 
-def _effective_matrix(system):
-    """S = M + (1+α)(γΔt C + βΔt² K) of a prepared system, dense, in the kernel's order."""
-    s = system
-    S = np.zeros(s.K.shape)
-    for A, w in ((s.M, 1.0), (s.C, (1 + s.alpha) * s.gamma * s.dt),
-                 (s.K, (1 + s.alpha) * s.beta * s.dt ** 2)):
+def _effective_matrix(run):
+    """S = M + (1+α)(γΔt C + βΔt² K) of a prepared run, dense, in the kernel's order."""
+    m, s, perm = run.model, run.system.scheme, run.system.layouts.perm
+    S = np.zeros(m.K.shape)
+    for A, w in ((m.M, 1.0), (m.C, (1 + s.alpha) * s.gamma * s.dt),
+                 (m.K, (1 + s.alpha) * s.beta * s.dt ** 2)):
         c = A.tocoo()
         np.add.at(S, (c.row, c.col), w * c.data)
-    return S[np.ix_(s.perm, s.perm)]
+    return S[np.ix_(perm, perm)]
 
 
 @pytest.mark.parametrize("track", ["shijiazhuang-line1-monolithic", "zhai-ballasted-main-line",
@@ -443,10 +448,10 @@ def test_block_factor_solves_the_effective_matrix(track, rng):
     blocks on a periodic track."""
     from railseat.solver import BLOCK, block_tridiagonal_factor
 
-    system = prepare_run(RunConfig(track=track, irregularity=())).system
-    S = _effective_matrix(system)
+    run = prepare_run(RunConfig(track=track, irregularity=()))
+    S = _effective_matrix(run)
     n = S.shape[0]
-    P, D, Q, row = system._blocks
+    P, D, Q, row = run.system.layouts.blocks
     blocks = -(-n // BLOCK)
     assert row.size == blocks  # used here (half bandwidth ≤ 12)
     assert P.shape[0] == BLOCK * (row.max() + 1) < BLOCK * blocks / 1.8
@@ -483,7 +488,7 @@ def test_block_factor_solves_the_effective_matrix(track, rng):
     # and the rows are shared only by blocks equal to the bit: from the unshared factor
     import railseat.solver as S
 
-    band = _band_of(S, system)
+    band = _band_of(S, run)
     full = S.block_tridiagonal_factor(band, share=False)
     shared = S.block_tridiagonal_factor(band)
     assert np.array_equal(full[3], np.arange(blocks))
@@ -501,13 +506,11 @@ def test_block_and_envelope_solves_give_the_same_run(cfg):
     """The kernel's two solves of S a = r (by blocks of 12, where the bandwidth allows, and
     by the envelope factor): the same contact forces, rail seat loads and vehicle motion,
     to 1e-10 of the wheel load, over 400 steps with irregularities."""
-    import copy
 
     run = prepare_run(cfg)
     a = run.system
-    b = copy.copy(a)
-    assert a._blocks[0].shape[0] > 0
-    b._blocks = (*(np.zeros((0, 12)) for _ in range(3)), np.zeros(0, dtype=np.int64))
+    b = a.using_envelope_solve()
+    assert a.track.brow.size > 0 and b.track.brow.size == 0 and b.track.cval.size > 0
     n = 400
     outs = []
     for s in (a, b):
@@ -551,14 +554,13 @@ def test_runs_on_one_track_share_its_layouts_and_leave_them_as_they_were():
 
     cfg = RunConfig(speed="60 km/h")
     a, b = prepare_run(cfg).system, prepare_run(cfg.replace(seed=3)).system
-    assert a._blocks is b._blocks and a._Xw_padded is b._Xw_padded and a._Kb is b._Kb
-    before = [x.copy() for x in (*a._blocks, a._Xw_padded, a._Kb, a._Cb,
-                                 *a._sparse_diagonals)]
+    assert a.layouts is b.layouts and a.track is b.track
+    before = [x.copy() for x in a.track if isinstance(x, np.ndarray)]
     simulate_arrays(cfg)
-    after = (*a._blocks, a._Xw_padded, a._Kb, a._Cb, *a._sparse_diagonals)
+    after = [x for x in a.track if isinstance(x, np.ndarray)]
     assert all(np.array_equal(x, y, equal_nan=True)  # (the unread columns are NaN)
                for x, y in zip(before, after, strict=True))
     c = prepare_run(cfg.replace(dt="0.25 ms")).system
-    assert c._blocks is not a._blocks and c.dt == pytest.approx(2.5e-4)
+    assert c.layouts is not a.layouts and c.dt == pytest.approx(2.5e-4)
     lay = S.track_layouts(prepare_run(cfg).model, a.dt, a.alpha, None, None)
-    assert lay.Xw.shape[0] > a.Xw.shape[0]  # the whole model's columns: its own entry
+    assert lay.Xw.shape[0] > a.layouts.Xw.shape[0]  # the whole model's columns: its own entry

@@ -321,7 +321,7 @@ class RunConfig(StrictModel):
                     f"operating speed of {car.name!r}, {vmax * 3.6:.4g} km/h{src}.{slip} "
                     "Set allow_overspeed = true (--allow-overspeed on the command "
                     "line) to run above it")
-        vcr = _critical_speed(self.track_set().model_dump_json())
+        vcr = _critical_speed(self.track_set().content_key)
         if self.speed >= vcr:
             raise ValueError(
                 f"speed = {kmh:.4g} km/h is at or above this track's critical speed "
@@ -639,7 +639,7 @@ def track_model(track, n_bays: int, elements_per_bay: int, rail_model: str,
     Built once per process for equal arguments (the runs of a study on one track share it,
     and its factorised stiffness): the model is frozen and its arrays are made read-only,
     so that no run can change another's."""
-    key = (track.model_dump_json(), int(n_bays), int(elements_per_bay), rail_model,
+    key = (track.content_key, int(n_bays), int(elements_per_bay), rail_model,
            None if absorbing_layer is None else float(absorbing_layer))
     return remember(_TRACK_MODELS, key, lambda: _frozen_track_model(
         track, n_bays, elements_per_bay, rail_model, absorbing_layer), _TRACK_MODELS_KEPT)
@@ -921,7 +921,7 @@ def _check_contact_newton(system, x_wheel0, cfg: RunConfig) -> None:
         j = int(st[S.STAT_NOT_CONVERGED_WHEEL])
         t = step * cfg.time_step
         raise ContactNotConverged(
-            f"the wheel–rail contact forces did not converge in {system.newton_max_iter} "
+            f"the wheel–rail contact forces did not converge in {system.scheme.newton_max_iter} "
             f"Newton iterations at step {step} (t = {t:.6g} s), wheel {j} at "
             f"x = {x_wheel0[j] + cfg.speed * t:.4g} m; reduce dt (now {cfg.time_step:g} s) "
             "or check the irregularity there")
@@ -1033,7 +1033,8 @@ def _runaway(system, out, k0: int, k1: int, peak_static: float) -> int | None:
             first = k0 + int(hit[0])
     if first is not None:
         return first
-    state = (system.u, system.v, system.p, system.u_v)
+    st = system.state
+    state = (*st.track[:2], st.contact.p, st.vehicle.u_v)
     big = not all(np.all(np.isfinite(x)) for x in state)
     big = big or np.max(np.abs(system.u)) > RUNAWAY_RAIL_M
     if system.u_v.size:

@@ -42,18 +42,20 @@ integration algorithms in structural dynamics", Earthquake Eng. Struct. Dyn. 5:2
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
 import numpy as np
 
 from railseat import kernel
-from railseat._memo import remember
 from railseat.errors import RuntimeFailure
+from railseat.kernel import structs
 from railseat.track import POSITION_GRID, CooMatrix, position_key, track_dof_order
 
-__all__ = ["ContactNotConverged", "CoupledSystem", "MovingWindow", "SimulationDiverged",
-           "hht_parameters", "integrate_reference", "shift_maps"]
+__all__ = ["ContactNotConverged", "CoupledSystem", "IntegrationState", "MovingWindow",
+           "SimulationDiverged", "TrackLayouts", "hht_parameters", "integrate_reference",
+           "shift_maps", "track_layouts", "vehicle_system"]
 
 
 class SimulationDiverged(RuntimeFailure):
@@ -535,7 +537,9 @@ def _reachable_rail_dofs(track_model, x_wheel0, window: MovingWindow | None):
 class TrackLayouts:
     """What the kernel reads of a track model at one time step, prepared once: the DOF
     order, S = M + (1+α)(γΔt C + βΔt² K) and its factor, the influence windows of S⁻¹, K
-    and C by diagonals, the fastenings' DOFs and the moving window's DOF maps."""
+    and C by diagonals, the fastenings' DOFs, stiffness and damping, and the moving
+    window's DOF maps; ``kernel`` is the kernel's structure of them
+    (:class:`railseat.kernel.structs.TrackSystem`)."""
 
     perm: np.ndarray
     perm_inv: np.ndarray
@@ -554,13 +558,19 @@ class TrackLayouts:
     sparse_diagonals: tuple
     fast_rail: np.ndarray
     fast_base: np.ndarray
+    fast_k: np.ndarray
+    fast_c: np.ndarray
     shift_src: np.ndarray | None
     shift_dst: np.ndarray | None
+    kernel: structs.TrackSystem
 
-
-#: Track layouts prepared in this process: see :func:`track_layouts`.
-_LAYOUTS: dict[tuple, tuple] = {}
-_LAYOUTS_KEPT = 8
+    def envelope_solve(self) -> structs.TrackSystem:
+        """The kernel's structure with S solved by its envelope Cholesky factor instead of
+        by blocks (the two solves give the same run: tests/test_simulation.py)."""
+        env = self.env or envelope_arrays(kernel.cholesky_banded(self.S_band))
+        none = (*(np.zeros((0, BLOCK)) for _ in range(3)), np.zeros(0, dtype=np.int64))
+        names = ("cval", "cptr", "cfirst", "rval", "rptr", "rlast", "bP", "bD", "bQ", "brow")
+        return self.kernel._replace(**dict(zip(names, (*env, *none), strict=True)))
 
 
 def track_layouts(track_model, dt: float, alpha: float, needed: np.ndarray | None,
@@ -569,17 +579,16 @@ def track_layouts(track_model, dt: float, alpha: float, needed: np.ndarray | Non
     ``needed``: the rail DOFs whose influence windows a run can read (None: all);
     ``window_bays``: the bays a moving window moves by (None: no window).
 
-    Prepared once per process for the same model object and arguments (the runs of a study
-    on one track share its model, :func:`railseat.simulation.track_model`, and these: a
-    later run's set-up ≈ 3 ms less for one car). The cache holds the model, so that its
-    identity stays its own while it is kept; the kernel only reads these arrays."""
+    Kept by the model that they are built from (:meth:`railseat.track.TrackModel.derived`,
+    keyed by these arguments' values): the runs of a study on one track share its model
+    (:func:`railseat.simulation.track_model`) and so these (a later run's set-up ≈ 3 ms
+    less for one car). The kernel only reads these arrays."""
     if needed is not None:
         needed = np.asarray(needed, bool)
-    key = (id(track_model), float(dt), float(alpha),
+    key = ("layouts", float(dt), float(alpha),
            None if needed is None else needed.tobytes(), window_bays)
-    # (the model is kept beside its layouts: while they are kept, its id is its own)
-    return remember(_LAYOUTS, key, lambda: (track_model, _track_layouts(
-        track_model, dt, alpha, needed, window_bays)), _LAYOUTS_KEPT)[1]
+    return track_model.derived(key, lambda: _track_layouts(
+        track_model, dt, alpha, needed, window_bays))
 
 
 def _track_layouts(track_model, dt, alpha, needed, window_bays) -> TrackLayouts:
@@ -617,59 +626,80 @@ def _track_layouts(track_model, dt, alpha, needed, window_bays) -> TrackLayouts:
         fast_base = np.full(fast_rail.size, -1, dtype=np.int64)
     else:
         fast_base = perm_inv[track_model.fastening_base_dof].astype(np.int64)
+    # the fastening elements' own stiffness and damping, as assembled into K and C: the
+    # rail seat loads are computed with these (one value a fastening)
+    fast_k = np.array(track_model.fastening_stiffness, dtype=float)
+    fast_c = np.array(track_model.fastening_damping, dtype=float)
     src = dst = None
     if window_bays is not None:
         src, dst = shift_maps(track_model, perm_inv, window_bays)
+    ktrack = structs.TrackSystem(
+        Kb, Cb, doff, *sparse, *(env or unused_envelope(n)), *blocks, perm_inv,
+        Xw_padded, Xrow, int(W), int(Xpad), float(track_model.rail_x[0]),
+        float(track_model.element_length), float(track_model.phi))
     return TrackLayouts(perm, perm_inv, n_rail, Sab, blocks, env, Xw, Xrow, W, Xpad, Xw_padded,
-                        doff, Kb, Cb, sparse, fast_rail, fast_base, src, dst)
+                        doff, Kb, Cb, sparse, fast_rail, fast_base, fast_k, fast_c, src, dst,
+                        ktrack)
+
+
+def vehicle_system(vehicle, dt: float, alpha: float) -> structs.VehicleSystem:
+    """The kernel's structure of a vehicle at time step ``dt`` [s] and HHT ``alpha``:
+    K_v, C_v, S_v⁻¹ = (M_v + (1+α)(γΔt C_v + βΔt² K_v))⁻¹, the gravity forces [N], the
+    wheel DOFs and the matrices' non-zero columns row by row; empty matrices for massless
+    moving loads (:class:`railseat.vehicle.MovingLoads`)."""
+    from railseat.vehicle import MovingLoads
+
+    beta, gamma = hht_parameters(alpha)
+    if isinstance(vehicle, MovingLoads):
+        z0 = np.zeros((0, 0))
+        Kv = Cv = Sv_inv = z0
+        gv = np.zeros(0)
+        wheel_dof = np.zeros(vehicle.n_wheels, dtype=np.int64)
+    else:
+        Kv, Cv = (np.ascontiguousarray(x, dtype=float) for x in (vehicle.K, vehicle.C))
+        Sv = vehicle.M + (1 + alpha) * (gamma * dt * Cv + beta * dt * dt * Kv)
+        Sv_inv = np.linalg.inv(Sv)
+        gv = np.array(vehicle.gravity_force, dtype=float)
+        wheel_dof = vehicle.wheel_dofs.astype(np.int64)
+    wheel_cols = Sv_inv[:, wheel_dof] != 0 if Sv_inv.size else np.zeros((0, 0), bool)
+    return structs.VehicleSystem(
+        Kv, Cv, Sv_inv, gv, wheel_dof, *nonzero_rows((Kv != 0) | (Cv != 0)),
+        *nonzero_rows(Sv_inv != 0), *nonzero_rows(wheel_cols),
+        isinstance(vehicle, MovingLoads))
+
+
+@dataclass
+class IntegrationState:
+    """The state a run advances, in the kernel's (permuted) track DOF order: the track's
+    and the vehicle's displacements, velocities and accelerations, the contact forces and
+    the rail DOFs and weights they last acted on, the moving window's position, the
+    kernel's counters and the steps done."""
+
+    track: structs.TrackState
+    vehicle: structs.VehicleState
+    contact: structs.ContactState
+    win: np.ndarray  # [position of the model's left end [m], track index of its fastening 0]
+    stats: np.ndarray  # see STAT_* (kernel counters)
+    steps_done: int = 0
 
 
 @dataclass
 class CoupledSystem:
-    """Everything the kernel needs, prepared once from the track and vehicle models.
+    """A vehicle coupled to a track model, ready for the kernel: what is built once (the
+    track's layouts at this time step, the vehicle's matrices, the wheels and what they roll
+    over, the moving window, what is measured) and the state it advances.
 
     Build with :meth:`prepare`; advance with :meth:`run` (chunks) after :meth:`set_state`.
     """
 
-    dt: float
-    alpha: float
-    beta: float
-    gamma: float
-    K: object  # the track model's K, C, M (original DOF order; anything with tocoo())
-    C: object
-    M: object
-    S_band: np.ndarray  # S = M + (1+α)(γΔt C + βΔt² K), upper band storage, track order
-    perm: np.ndarray
-    perm_inv: np.ndarray
-    Xw: np.ndarray
-    Xrow: np.ndarray
-    W: int
-    rail_x0: float
-    L: float
-    phi: float
-    n_rail_dof: int
-    # vehicle (empty arrays for moving loads)
-    Kv: np.ndarray
-    Cv: np.ndarray
-    Sv_inv: np.ndarray
-    gv: np.ndarray
-    wheel_dof: np.ndarray
-    moving_loads: bool
-    G: np.ndarray
-    x_wheel0: np.ndarray
-    speed: float
-    profile_x0: float
-    profile_dx: float
-    profile_z: np.ndarray
-    ramp: float
-    kf: float
-    cf: float
-    measured: np.ndarray
-    fast_rail: np.ndarray
-    fast_base: np.ndarray
+    scheme: structs.Scheme
+    layouts: TrackLayouts
+    track: structs.TrackSystem  # layouts.kernel, or another solve of the same S
+    vehicle: structs.VehicleSystem
+    wheels: structs.Wheels
+    measured: np.ndarray  # the stored fastenings, as indices along the track run over
     window: MovingWindow | None = None
-    shift_src: np.ndarray | None = None
-    shift_dst: np.ndarray | None = None
+    state: IntegrationState | None = None
 
     @classmethod
     def prepare(cls, track_model, vehicle, *, dt: float, speed: float, x_wheel0, alpha=-0.05,
@@ -681,142 +711,160 @@ class CoupledSystem:
         ``measured``: the fastenings whose forces are stored, as indices along the track
         run over (fastening k at x = k·a); default every fastening of the model.
         ``window``: the model is a moving window of that track (:class:`MovingWindow`);
-        default None, the model is the whole track.
+        default None, the model is the whole track — required where the fastenings differ
+        from one rail seat to the next (such a track does not repeat itself).
         """
         from railseat.contact import hertz_constant
         from railseat.vehicle import MovingLoads
 
+        if window is not None and not track_model.uniform_pads:
+            raise ValueError("a moving window needs a track that repeats itself: this "
+                             "model's fastenings differ from one rail seat to the next "
+                             "(model the whole length run over)")
         beta, gamma = hht_parameters(alpha)
-        K, C, M = track_model.K, track_model.C, track_model.M
         lay = track_layouts(track_model, dt, alpha,
                             _reachable_rail_dofs(track_model, x_wheel0, window),
                             None if window is None else window.bays)
-        perm, perm_inv, n_rail = lay.perm, lay.perm_inv, lay.n_rail
-        moving = isinstance(vehicle, MovingLoads)
-        if moving:
-            z0 = np.zeros((0, 0))
-            Kv = Cv = Sv_inv = z0
-            gv = np.zeros(0)
-            wheel_dof = np.zeros(vehicle.n_wheels, dtype=np.int64)
+        if isinstance(vehicle, MovingLoads):
             G = np.ones(vehicle.n_wheels)
         else:
-            Kv, Cv = vehicle.K, vehicle.C
-            Sv = vehicle.M + (1 + alpha) * (gamma * dt * Cv + beta * dt * dt * Kv)
-            Sv_inv = np.linalg.inv(Sv)
-            gv = vehicle.gravity_force.copy()
-            wheel_dof = vehicle.wheel_dofs.astype(np.int64)
             G = np.array([hertz_constant(r, contact_profile) for r in vehicle.wheel_radius])
         if measured is None:
             measured = np.arange(track_model.fastening_x.size)
-        fast_rail, fast_base, src, dst = lay.fast_rail, lay.fast_base, lay.shift_src, \
-            lay.shift_dst
-        f = track_model.track.fastening
         # a copy: the kernel takes writable arrays (a run's profile may be shared, read-only)
         prof_z = np.zeros(0) if profile is None else np.array(profile.z, dtype=float)
-        system = cls(
-            dt=dt, alpha=alpha, beta=beta, gamma=gamma, K=K, C=C, M=M, S_band=lay.S_band,
-            perm=perm, perm_inv=perm_inv, Xw=lay.Xw, Xrow=lay.Xrow, W=lay.W,
-            rail_x0=float(track_model.rail_x[0]),
-            L=track_model.element_length, phi=track_model.phi, n_rail_dof=n_rail,
-            Kv=Kv, Cv=Cv, Sv_inv=Sv_inv, gv=gv, wheel_dof=wheel_dof, moving_loads=moving,
-            G=G, x_wheel0=np.asarray(x_wheel0, float), speed=float(speed),
-            profile_x0=0.0 if profile is None else profile.x0,
-            profile_dx=1.0 if profile is None else profile.dx, profile_z=prof_z,
-            ramp=float(ramp), kf=f.stiffness, cf=f.damping,
-            measured=np.asarray(measured, np.int64), fast_rail=fast_rail,
-            fast_base=fast_base, window=window, shift_src=src, shift_dst=dst,
-        )
-        # the kernel's layouts, built once: the factor's envelope, K and C by diagonals, the
-        # vehicle matrices' non-zero columns
-        system._env = lay.env
-        system._blocks = lay.blocks
-        system._Xpad, system._Xw_padded = lay.Xpad, lay.Xw_padded
-        system._doff, system._Kb, system._Cb = lay.doff, lay.Kb, lay.Cb
-        system._sparse_diagonals = lay.sparse_diagonals
-        system._vehicle_rows = (*nonzero_rows((Kv != 0) | (Cv != 0)),
-                                *nonzero_rows(Sv_inv != 0),
-                                *nonzero_rows(Sv_inv[:, wheel_dof] != 0 if Sv_inv.size
-                                              else np.zeros((0, 0), bool)))
-        return system
+        wheels = structs.Wheels(
+            np.array(x_wheel0, dtype=float), float(speed), G,
+            0.0 if profile is None else float(profile.x0),
+            1.0 if profile is None else float(profile.dx), prof_z, float(ramp))
+        return cls(scheme=structs.Scheme(float(dt), float(alpha), beta, gamma,
+                                         NEWTON_MAX_ITER),
+                   layouts=lay, track=lay.kernel,
+                   vehicle=vehicle_system(vehicle, dt, alpha), wheels=wheels,
+                   measured=np.asarray(measured, np.int64), window=window)
 
-    def _solve_arrays(self) -> tuple:
-        """The kernel's arrays of S's factor: the envelope's, then the blocks' (the
-        envelope formed here, once, if the blocks are missing: a band wider than a block,
-        or a test that takes them away)."""
-        if self._blocks[3].size == 0 and self._env is None:
-            self._env = envelope_arrays(self.ab)
-        return (*(self._env or unused_envelope(self.u.size)), *self._blocks)
+    # ------------------------------------------------------------------ what it is
+    @property
+    def dt(self) -> float:
+        """Time step [s]."""
+        return self.scheme.dt
+
+    @property
+    def alpha(self) -> float:
+        """HHT-α parameter [-]."""
+        return self.scheme.alpha
+
+    @property
+    def speed(self) -> float:
+        """Speed of the wheels [m/s]."""
+        return self.wheels.speed
+
+    @property
+    def x_wheel0(self) -> np.ndarray:
+        """The wheels' positions at t = 0 on the track run over [m]."""
+        return self.wheels.x_wheel0
+
+    @property
+    def G(self) -> np.ndarray:
+        """Hertz constant of each wheel [m/N^(2/3)] (1 for moving loads)."""
+        return self.wheels.Gc
+
+    @property
+    def moving_loads(self) -> bool:
+        """Whether the wheels are massless moving loads (no vehicle)."""
+        return self.vehicle.moving_loads
 
     @functools.cached_property
     def ab(self) -> np.ndarray:
         """The upper Cholesky factor of S in band storage (the envelope solve's; formed on
         demand where S is solved by blocks)."""
-        return kernel.cholesky_banded(self.S_band)
+        return kernel.cholesky_banded(self.layouts.S_band)
+
+    def using_envelope_solve(self) -> CoupledSystem:
+        """This system with S solved by its envelope factor instead of by blocks (a
+        check of the block solve), without its state."""
+        return dataclasses.replace(self, track=self.layouts.envelope_solve(), state=None)
 
     # ------------------------------------------------------------------ state
     def set_state(self, u, v, a, u_v, v_v, a_v, p, p_dofs, p_N) -> None:
         """Initial state in the *original* track DOF order (converted to the permuted one)."""
-        self.u = np.asarray(u, float)[self.perm].copy()
-        self.v = np.asarray(v, float)[self.perm].copy()
-        self.a = np.asarray(a, float)[self.perm].copy()
-        self.u_v, self.v_v, self.a_v = (np.asarray(z, float).copy() for z in (u_v, v_v, a_v))
-        self.p = np.asarray(p, float).copy()
-        self.p_dofs = self.perm_inv[np.asarray(p_dofs, np.int64)].copy()
-        self.p_N = np.asarray(p_N, float).copy()
-        self.t = 0.0
-        self.stats = np.zeros(N_STATS)  # see STAT_* (kernel counters)
-        self.stats[[STAT_FIRST_NOT_CONVERGED, STAT_FIRST_LOST_CONTACT]] = -1
-        self.newton_max_iter = NEWTON_MAX_ITER
-        self.steps_done = 0
-        # the moving window: [position of the model's left end [m], index of the track
-        # fastening that is the model's fastening 0]
+        perm, perm_inv = self.layouts.perm, self.layouts.perm_inv
+        stats = np.zeros(N_STATS)
+        stats[[STAT_FIRST_NOT_CONVERGED, STAT_FIRST_LOST_CONTACT]] = -1
         w = self.window
-        self.win = np.zeros(2) if w is None else np.array([w.start, float(w.start_bays)])
+        self.state = IntegrationState(
+            track=structs.TrackState(*(np.asarray(x, float)[perm].copy() for x in (u, v, a))),
+            vehicle=structs.VehicleState(*(np.array(x, dtype=float)
+                                           for x in (u_v, v_v, a_v))),
+            contact=structs.ContactState(np.array(p, dtype=float),
+                                         perm_inv[np.asarray(p_dofs, np.int64)].copy(),
+                                         np.array(p_N, dtype=float)),
+            win=np.zeros(2) if w is None else np.array([w.start, float(w.start_bays)]),
+            stats=stats)
 
-    def _window_args(self) -> tuple:
-        w = self.window
-        none = np.zeros(0, dtype=np.int64)
+    def _window(self) -> structs.Window:
+        w, none = self.window, np.zeros(0, dtype=np.int64)
+        rear = float(np.min(self.x_wheel0))
         if w is None:
-            return 0.0, np.inf, 0, none, none, float(np.min(self.x_wheel0))
-        return (w.period, w.trigger, w.bays, self.shift_src, self.shift_dst,
-                float(np.min(self.x_wheel0)))
+            return structs.Window(self.state.win, 0.0, np.inf, 0, none, none, rear)
+        return structs.Window(self.state.win, w.period, w.trigger, w.bays,
+                              self.layouts.shift_src, self.layouts.shift_dst, rear)
+
+    @property
+    def u(self) -> np.ndarray:
+        """The track's displacements [m] (permuted order)."""
+        return self.state.track.u
+
+    @property
+    def u_v(self) -> np.ndarray:
+        """The vehicle's displacements [m or rad]."""
+        return self.state.vehicle.u_v
+
+    @property
+    def stats(self) -> np.ndarray:
+        """The kernel's counters (see STAT_*)."""
+        return self.state.stats
+
+    @property
+    def steps_done(self) -> int:
+        """Steps advanced since :meth:`set_state`."""
+        return self.state.steps_done
+
+    @property
+    def t(self) -> float:
+        """Time reached [s], as the kernel forms it: n·dt."""
+        return self.state.steps_done * self.dt
 
     @property
     def window_offset(self) -> float:
         """Position of the model's left end on the track run over [m] (0 without a
         moving window)."""
-        return float(self.win[0])
+        return float(self.state.win[0])
 
     @property
     def window_shifts(self) -> int:
         """How many times the moving window has moved on (0 without one)."""
         w = self.window
-        return 0 if w is None else int(round((self.win[1] - w.start_bays) / w.bays))
+        return 0 if w is None else int(round((self.state.win[1] - w.start_bays) / w.bays))
 
     def track_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(u, v, a) in the original DOF order."""
-        return self.u[self.perm_inv], self.v[self.perm_inv], self.a[self.perm_inv]
+        inv = self.layouts.perm_inv
+        return tuple(x[inv] for x in self.state.track)
 
     def run(self, n_steps: int, out_every: int, outputs: dict, i0: int) -> int:
-        """Advance n_steps; write every out_every-th step into ``outputs`` from row i0."""
+        """Advance n_steps; write every out_every-th step into ``outputs`` (arrays F, P,
+        wr, zv, eta) from row i0; return the next row."""
+        st, lay = self.state, self.layouts
+        probes = structs.Probes(int(out_every), self.measured, lay.fast_rail, lay.fast_base,
+                                lay.fast_k, lay.fast_c)
+        records = structs.Records(outputs["F"], outputs["P"], outputs["wr"], outputs["zv"],
+                                  outputs["eta"], st.stats)
         k = kernel.entry_points().run_chunk(
-            int(n_steps), self.dt, self.alpha, self.beta, self.gamma,
-            self._Kb, self._Cb, self._doff, *self._sparse_diagonals, *self._solve_arrays(),
-            self.perm_inv,
-            self._Xw_padded, self.Xrow, self.W, self._Xpad,
-            self.rail_x0, self.L, self.phi,
-            self.u, self.v, self.a,
-            self.Kv, self.Cv, self.Sv_inv, self.gv, self.wheel_dof,
-            self.u_v, self.v_v, self.a_v, *self._vehicle_rows,
-            self.x_wheel0, self.speed, self.G, self.moving_loads, self.p, self.p_dofs, self.p_N,
-            self.profile_x0, self.profile_dx, self.profile_z, self.ramp,
-            self.win, *self._window_args(),
-            int(out_every), self.kf, self.cf, self.measured, self.fast_rail, self.fast_base,
-            outputs["F"], outputs["P"], outputs["wr"], outputs["zv"], outputs["eta"],
-            int(i0), self.stats, int(self.newton_max_iter), int(self.steps_done),
-        )
-        self.steps_done += int(n_steps)
-        self.t = self.steps_done * self.dt  # as the kernel forms it: n·dt
+            int(n_steps), int(st.steps_done), int(i0), self.scheme, self.track, st.track,
+            self.vehicle, st.vehicle, self.wheels, st.contact, self._window(), probes,
+            records)
+        st.steps_done += int(n_steps)
         return k
 
 

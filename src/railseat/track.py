@@ -46,11 +46,12 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from railseat import kernel
+from railseat._memo import remember
 from railseat.params import ParameterError, Track
 
 __all__ = [
     "RAIL_MODELS", "CooMatrix", "TrackModel", "build_track", "euler_element", "static_reach",
-    "timoshenko_element", "timoshenko_shape", "with_absorbing_ends",
+    "timoshenko_element", "timoshenko_shape", "with_absorbing_ends", "with_fastening_pads",
 ]
 
 #: Rail beam theories of :func:`build_track`.
@@ -249,6 +250,10 @@ class TrackModel:
     fastening_rail_dof, fastening_base_dof : numpy.ndarray
         Global index of the rail w-DOF above each fastening and of the support w-DOF
         below it (trackbed, sleeper or slab; −1 on a rigid base).
+    fastening_stiffness, fastening_damping : numpy.ndarray
+        Each fastening's stiffness [N/m] and damping [N·s/m] as assembled into K and C
+        (the track's values everywhere, unless changed by :func:`with_fastening_pads`):
+        what the rail seat loads are computed with.
     phi : float
         Shear parameter Φ of the rail elements (0 for Euler–Bernoulli).
     dof_x, dof_layer : numpy.ndarray
@@ -266,6 +271,8 @@ class TrackModel:
     fastening_rail_dof: np.ndarray
     fastening_base_dof: np.ndarray
     phi: float
+    fastening_stiffness: np.ndarray
+    fastening_damping: np.ndarray
     rail_model: str = "timoshenko"
     dof_x: np.ndarray | None = None
     dof_layer: np.ndarray | None = None
@@ -349,22 +356,39 @@ class TrackModel:
         dofs, w = self.rail_shape(x)
         return np.einsum("pj,pj...->p...", w, u[dofs])
 
+    @property
+    def uniform_pads(self) -> bool:
+        """Whether every fastening has the same stiffness and damping (the track then
+        repeats itself bay by bay, or segment by segment)."""
+        k, c = self.fastening_stiffness, self.fastening_damping
+        return bool(np.all(k == k[0]) and np.all(c == c[0]))
+
     def fastening_forces(self, u: np.ndarray, v: np.ndarray | None = None) -> np.ndarray:
-        """Rail seat loads k_f(w_r − w_b) + c_f(ẇ_r − ẇ_b) [N], compression positive.
+        """Rail seat loads k_i(w_r − w_b) + c_i(ẇ_r − ẇ_b) [N], compression positive, with
+        each fastening's own stiffness k_i and damping c_i as assembled
+        (:attr:`fastening_stiffness`, :attr:`fastening_damping`).
 
         ``u`` (and ``v``) may be (n_dof,) or (n_dof, k); returns (n_fastening,) or (n_f, k).
         """
-        f = self.track.fastening
         rel = u[self.fastening_rail_dof]
         if not self.rigid_base:
             rel = rel - u[self.fastening_base_dof]
-        out = f.stiffness * rel
-        if v is not None and f.damping:
+        extra = (slice(None),) + (None,) * (rel.ndim - 1)
+        out = self.fastening_stiffness[extra] * rel
+        if v is not None and np.any(self.fastening_damping):
             relv = v[self.fastening_rail_dof]
             if not self.rigid_base:
                 relv = relv - v[self.fastening_base_dof]
-            out = out + f.damping * relv
+            out = out + self.fastening_damping[extra] * relv
         return out
+
+    def derived(self, key, make):
+        """What ``make()`` builds from this model, kept by the model under ``key`` (a few
+        keys: the runs of a study on this model share its time-step layouts,
+        :func:`railseat.solver.track_layouts`); bounded, so a sweep over time steps does
+        not grow it without end."""
+        store = self._cache.setdefault("derived", {})
+        return remember(store, key, make, DERIVED_KEPT)
 
     def factorized_stiffness(self) -> tuple[np.ndarray, np.ndarray]:
         """Banded Cholesky factor of K with the DOFs in track order (:func:`track_dof_order`,
@@ -388,6 +412,47 @@ class TrackModel:
         x = np.empty_like(F)
         x[perm] = kernel.cho_solve_banded(U, F[perm])
         return x
+
+
+#: Most of what a model keeps of :meth:`TrackModel.derived` at once.
+DERIVED_KEPT = 8
+
+
+def with_fastening_pads(model: TrackModel, stiffness, damping=None) -> TrackModel:
+    """The model with its fastenings' stiffness [N/m] (and damping [N·s/m]) set rail seat
+    by rail seat: arrays of one value per fastening (or one value for all), replacing the
+    track's. The fastening elements of K and C are changed by the difference (the rest of
+    the model stays to the bit); the rail seat loads then use these values
+    (:meth:`TrackModel.fastening_forces`, and the kernel's output). Such a track does not
+    repeat itself bay by bay: a moving window of it is refused
+    (:class:`railseat.solver.CoupledSystem`)."""
+    n = model.fastening_x.size
+    k = np.broadcast_to(np.asarray(stiffness, float), (n,)).copy()
+    c = (model.fastening_damping.copy() if damping is None
+         else np.broadcast_to(np.asarray(damping, float), (n,)).copy())
+    for name, x in (("stiffness", k), ("damping", c)):
+        if not np.all(np.isfinite(x)) or np.any(x < 0) or (name == "stiffness"
+                                                          and np.any(x <= 0)):
+            raise ParameterError(f"fastening {name}: every rail seat's value must be "
+                                 f"{'positive' if name == 'stiffness' else 'non-negative'} "
+                                 f"and finite, got {x.min():g} … {x.max():g}")
+    dk, dc = k - model.fastening_stiffness, c - model.fastening_damping
+    trip = []  # (rows, cols, Δk, Δc) of the Kelvin elements' change
+    _kelvin(lambda r, cc, kk, cd=0.0, m=0.0: trip.append(
+        (r, cc, np.broadcast_to(kk, np.shape(r)), np.broadcast_to(cd, np.shape(r)))),
+        model.fastening_rail_dof, model.fastening_base_dof, dk, dc)
+    rows = np.concatenate([t[0] for t in trip])
+    cols = np.concatenate([t[1] for t in trip])
+
+    def changed(A, j):
+        A = A.tocoo()
+        return CooMatrix.from_triplets(np.concatenate([A.row, rows]),
+                                       np.concatenate([A.col, cols]),
+                                       np.concatenate([A.data] + [t[j] for t in trip]),
+                                       A.shape)
+
+    return dataclasses.replace(model, K=changed(model.K, 2), C=changed(model.C, 3),
+                               fastening_stiffness=k, fastening_damping=c, _cache={})
 
 
 #: Grid of DOF positions: 1 / POSITION_GRID of an element length.
@@ -428,7 +493,7 @@ def static_reach(track: Track, tol: float = 1e-5, elements_per_bay: int = 4,
     refused (ParameterError) rather than given a reach that the model's ends cut short.
     Computed once per process for equal arguments (a track's parameters are frozen).
     """
-    return _reach_of(track.model_dump_json(), float(tol), int(elements_per_bay), rail_model)
+    return _reach_of(track.content_key, float(tol), int(elements_per_bay), rail_model)
 
 
 @functools.lru_cache(maxsize=64)
@@ -556,9 +621,12 @@ def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = N
     fx = a * np.arange(n_bays + 1)
     dof_x = [np.repeat(np.linspace(0.0, n_bays * a, n_rail_nodes), 2)]
     dof_layer = [np.zeros(n_rail_dof, dtype=np.int64)]
+    fast_k = np.full(n_bays + 1, float(f.stiffness))  # each fastening's, as assembled
+    fast_c = np.full(n_bays + 1, float(f.damping))
+
     def fasten(fast_base):
         # fastening Kelvin elements between the rail and the support below it (or the ground)
-        _kelvin(add, fast_rail, fast_base, f.stiffness, f.damping)
+        _kelvin(add, fast_rail, fast_base, fast_k, fast_c)
 
     if track.base == "rigid":
         fast_base = np.full(n_bays + 1, -1)
@@ -580,17 +648,20 @@ def build_track(track: Track, n_bays: int = 60, elements_per_bay: int | None = N
         track=track, n_bays=int(n_bays), elements_per_bay=int(epb),
         rail_x=np.linspace(0.0, n_bays * a, n_rail_nodes), fastening_x=a * np.arange(n_bays + 1),
         K=K, C=C, M=M, fastening_rail_dof=fast_rail, fastening_base_dof=fast_base, phi=phi,
-        rail_model=rail_model, dof_x=dof_x, dof_layer=dof_layer,
+        fastening_stiffness=fast_k, fastening_damping=fast_c, rail_model=rail_model,
+        dof_x=dof_x, dof_layer=dof_layer,
     )
 
 
 def _kelvin(add, i, j, k, c) -> None:
-    """A spring-damper (k, c) between DOFs i and j (arrays; j = −1: to the ground)."""
+    """A spring-damper (k, c) between DOFs i and j (arrays; j = −1: to the ground; k and
+    c one value, or one an element)."""
     i, j = np.atleast_1d(i), np.atleast_1d(j)
+    k, c = (np.broadcast_to(np.asarray(x, float), i.shape) for x in (k, c))
     add(i, i, k, c)
     g = j >= 0
     if np.any(g):
-        i, j = i[g], j[g]
+        i, j, k, c = i[g], j[g], k[g], c[g]
         add(j, j, k, c)
         add(i, j, -k, -c)
         add(j, i, -k, -c)

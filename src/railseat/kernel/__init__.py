@@ -44,6 +44,7 @@ from pathlib import Path
 import numpy as np
 
 from railseat.errors import InputError, RuntimeFailure
+from railseat.kernel.structs import CLASSES, STRUCTS
 
 __all__ = ["SIGNATURES", "Kernel", "KernelBuildError", "NotPositiveDefinite", "build",
            "cache_dir", "cho_solve_banded", "cholesky_banded", "entry_points", "module_path",
@@ -56,22 +57,13 @@ log = logging.getLogger("railseat.kernel")
 #: 2-d array. The one statement of the kernel's calling convention: the compiled module is
 #: built with it and every call is checked against it.
 SIGNATURES: dict[str, tuple[tuple[str, str], ...]] = {
+    # a type named after a structure of railseat.kernel.structs: that named tuple, its
+    # fields typed as STRUCTS states
     "run_chunk": tuple(tuple(a.split(":", 1)) for a in (
-        "n_steps:i8 dt:f8 alpha:f8 beta:f8 gamma:f8 Kb:f8[:,::1] Cb:f8[:,::1] "
-        "doff:i8[::1] sp_i:i8[::1] sp_j:i8[::1] sp_K:f8[::1] sp_C:f8[::1] "
-        "cval:f8[::1] cptr:i8[::1] cfirst:i8[::1] rval:f8[::1] rptr:i8[::1] rlast:i8[::1] "
-        "bP:f8[:,::1] bD:f8[:,::1] bQ:f8[:,::1] brow:i8[::1] "
-        "perm_inv:i8[::1] Xw:f8[:,::1] Xrow:i8[::1] W:i8 Xpad:i8 rail_x0:f8 L:f8 phi:f8 "
-        "u:f8[::1] v:f8[::1] a:f8[::1] Kv:f8[:,::1] Cv:f8[:,::1] Sv_inv:f8[:,::1] gv:f8[::1] "
-        "wheel_dof:i8[::1] u_v:f8[::1] v_v:f8[::1] a_v:f8[::1] "
-        "vk_ptr:i8[::1] vk_col:i8[::1] vs_ptr:i8[::1] vs_col:i8[::1] vw_ptr:i8[::1] "
-        "vw_j:i8[::1] x_wheel0:f8[::1] speed:f8 "
-        "Gc:f8[::1] moving_loads:b1 p:f8[::1] p_prev_dofs:i8[:,::1] p_prev_N:f8[:,::1] "
-        "x0g:f8 dxg:f8 zg:f8[::1] ramp:f8 win:f8[::1] win_period:f8 win_trigger:f8 "
-        "win_bays:i8 shift_src:i8[::1] shift_dst:i8[::1] x_rear0:f8 out_every:i8 kf:f8 "
-        "cf:f8 meas_g:i8[::1] fast_rail:i8[::1] fast_base:i8[::1] out_F:f8[:,::1] "
-        "out_P:f8[:,::1] out_wr:f8[:,::1] out_zv:f8[:,::1] out_eta:f8[:,::1] out_i0:i8 "
-        "stats:f8[::1] newton_max_iter:i8 step0:i8").split()),
+        "n_steps:i8 step0:i8 out_i0:i8 scheme:Scheme track:TrackSystem "
+        "track_state:TrackState vehicle:VehicleSystem vehicle_state:VehicleState "
+        "wheels:Wheels contact:ContactState window:Window probes:Probes "
+        "records:Records").split()),
     "fill_windows": tuple(tuple(a.split(":", 1)) for a in (
         "cval:f8[::1] cptr:i8[::1] cfirst:i8[::1] rval:f8[::1] rptr:i8[::1] rlast:i8[::1] "
         "bP:f8[:,::1] bD:f8[:,::1] bQ:f8[:,::1] brow:i8[::1] rail_perm:i8[::1] W:i8 "
@@ -114,12 +106,12 @@ class Kernel:
     origin: str  # the module's file, or "numba JIT"
 
 
-def _check_band_layout(args: dict) -> None:
+def _check_band_layout(track) -> None:
     """The layout of K and C that the step's mat-vec trusts (it reads past an array's end
     otherwise): Kb one row a diagonal of doff (the main one first), Cb the first 1 …
     doff.size of them, as long as Kb's; the sparse entries' four arrays alike, K's values a
     prefix of them (:func:`railseat.solver.split_diagonals` makes them so)."""
-    Kb, Cb, doff = args["Kb"], args["Cb"], args["doff"]
+    Kb, Cb, doff = track.Kb, track.Cb, track.doff
     problems = []
     if not (doff.size >= 1 and doff[0] == 0 and Kb.shape[0] == doff.size):
         problems.append(f"Kb has {Kb.shape[0]} rows for {doff.size} diagonals doff (the "
@@ -127,43 +119,67 @@ def _check_band_layout(args: dict) -> None:
     if not (1 <= Cb.shape[0] <= doff.size and Cb.shape[1] == Kb.shape[1]):
         problems.append(f"Cb is {Cb.shape[0]} × {Cb.shape[1]}: it needs 1 … {doff.size} rows "
                         f"of Kb's length {Kb.shape[1]}")
-    n_sp = args["sp_i"].size
-    if not (args["sp_j"].size == args["sp_C"].size == n_sp and args["sp_K"].size <= n_sp):
-        problems.append(f"the sparse entries sp_i, sp_j, sp_C ({n_sp}, {args['sp_j'].size}, "
-                        f"{args['sp_C'].size}) must be alike, sp_K ({args['sp_K'].size}) "
+    n_sp = track.sp_i.size
+    if not (track.sp_j.size == track.sp_C.size == n_sp and track.sp_K.size <= n_sp):
+        problems.append(f"the sparse entries sp_i, sp_j, sp_C ({n_sp}, {track.sp_j.size}, "
+                        f"{track.sp_C.size}) must be alike, sp_K ({track.sp_K.size}) "
                         "no longer")
     if problems:
         raise ValueError("kernel run_chunk: " + "; ".join(problems))
+
+
+def _check_probes(probes, track) -> None:
+    """Each model fastening has its rail and support DOF, stiffness and damping (the
+    output loop reads them by the same index)."""
+    nf = probes.fast_rail.size
+    sizes = (probes.fast_base.size, probes.fast_k.size, probes.fast_c.size)
+    if any(n != nf for n in sizes):
+        raise ValueError(f"kernel run_chunk: the probes' fast_rail, fast_base, fast_k, "
+                         f"fast_c must be alike, got {(nf, *sizes)}")
+
+
+_CONV = {"i8": int, "f8": float, "b1": bool}
+
+
+def _checked_value(where: str, arg: str, code: str, value):
+    """``value`` checked against the type ``code`` (a scalar converted to it)."""
+    if code in STRUCTS:
+        cls = CLASSES[code]
+        if not isinstance(value, cls):
+            raise TypeError(f"{where}: argument {arg} must be a railseat.kernel.structs."
+                            f"{code}, got {type(value).__name__}")
+        return cls(*(_checked_value(where, f"{arg}.{f}", c, x)
+                     for (f, c), x in zip(STRUCTS[code], value, strict=True)))
+    if "[" in code:
+        dtype, ndim = _DTYPES[code[:2]], code.count(",") + 1
+        if not (isinstance(value, np.ndarray) and value.dtype == dtype
+                and value.ndim == ndim and value.flags.c_contiguous):
+            got = (f"{value.dtype} {value.ndim}-d array, C-contiguous: "
+                   f"{value.flags.c_contiguous}" if isinstance(value, np.ndarray)
+                   else type(value).__name__)
+            raise TypeError(f"{where}: argument {arg} must be a C-contiguous "
+                            f"{ndim}-d {dtype} array, got {got}")
+        return value
+    if code == "i8" and isinstance(value, (float, np.floating)):
+        raise TypeError(f"{where}: argument {arg} must be an integer, got {value!r}")
+    return _CONV[code](value)
 
 
 def _checked(name: str, fn: Callable) -> Callable:
     """``fn`` with its arguments checked against :data:`SIGNATURES` ``[name]``: arrays must
     match exactly (dtype, dimensions, C order), scalars are converted to the stated type."""
     spec = SIGNATURES[name]
-    conv = {"i8": int, "f8": float, "b1": bool}
+    where = f"kernel {name}"
 
     def call(*args):
         if len(args) != len(spec):
-            raise TypeError(f"kernel {name}: {len(args)} arguments, expected {len(spec)}")
-        out = []
-        for (arg, code), value in zip(spec, args, strict=True):
-            if "[" in code:
-                dtype, ndim = _DTYPES[code[:2]], code.count(",") + 1
-                if not (isinstance(value, np.ndarray) and value.dtype == dtype
-                        and value.ndim == ndim and value.flags.c_contiguous):
-                    got = (f"{value.dtype} {value.ndim}-d array, C-contiguous: "
-                           f"{value.flags.c_contiguous}" if isinstance(value, np.ndarray)
-                           else type(value).__name__)
-                    raise TypeError(f"kernel {name}: argument {arg} must be a C-contiguous "
-                                    f"{ndim}-d {dtype} array, got {got}")
-                out.append(value)
-            else:
-                if code == "i8" and isinstance(value, (float, np.floating)):
-                    raise TypeError(f"kernel {name}: argument {arg} must be an integer, got "
-                                    f"{value!r}")
-                out.append(conv[code](value))
+            raise TypeError(f"{where}: {len(args)} arguments, expected {len(spec)}")
+        out = [_checked_value(where, arg, code, value)
+               for (arg, code), value in zip(spec, args, strict=True)]
         if name == "run_chunk":
-            _check_band_layout(dict(zip((a for a, _ in spec), out, strict=True)))
+            given = dict(zip((a for a, _ in spec), out, strict=True))
+            _check_band_layout(given["track"])
+            _check_probes(given["probes"], given["track"])
         return fn(*out)
 
     call.__name__ = name
@@ -203,7 +219,8 @@ def _module_key(source: bytes | None = None) -> str:
     h = hashlib.sha256()
     h.update(source if source is not None else Path(__file__).with_name("source.py")
              .read_bytes())
-    h.update(repr((SIGNATURES, RETURNS, SOURCE_FUNCTIONS, COMPILER_OPTIONS)).encode())
+    h.update(repr((SIGNATURES, STRUCTS, RETURNS, SOURCE_FUNCTIONS, COMPILER_OPTIONS))
+             .encode())
     cpu = _cpu_id()
     for part in (_numba_version(), np.__version__, sys.implementation.cache_tag,
                  sys.platform, os.uname().machine if hasattr(os, "uname") else "",
@@ -259,6 +276,8 @@ def _numba_signature(name: str):
     scalar = {"i8": types.int64, "f8": types.float64, "b1": types.boolean, "none": types.void}
 
     def t(code: str):
+        if code in STRUCTS:
+            return types.NamedTuple(tuple(t(c) for _, c in STRUCTS[code]), CLASSES[code])
         if code in scalar:
             return scalar[code]
         base = scalar[code[:2]]

@@ -472,30 +472,26 @@ def _shift(x, src, tmp):
 
 
 @numba.njit(cache=True)
-def _run_chunk(
-    n_steps, dt, alpha, beta, gamma,
-    # track (permuted ordering)
-    Kb, Cb, doff, sp_i, sp_j, sp_K, sp_C, cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ,
-    brow, perm_inv, Xw, Xrow, W, Xpad,
-    rail_x0, L, phi,
-    u, v, a,
-    # vehicle
-    Kv, Cv, Sv_inv, gv, wheel_dof, u_v, v_v, a_v,
-    # the vehicle matrices' non-zero columns, row by row (the sums skip exact zeros only:
-    # the same terms in the same order, the same result to the bit): of K_v or C_v, of
-    # S_v⁻¹, and the wheels j with S_v⁻¹[i, wheel_dof[j]] ≠ 0
-    vk_ptr, vk_col, vs_ptr, vs_col, vw_ptr, vw_j,
-    # contact
-    x_wheel0, speed, Gc, moving_loads, p, p_prev_dofs, p_prev_N,
-    # irregularity
-    x0g, dxg, zg, ramp,
-    # moving window of track: state [left end x, track index of the model's fastening 0],
-    # period, trigger, bays per period, DOF maps, rear wheel's initial position
-    win, win_period, win_trigger, win_bays, shift_src, shift_dst, x_rear0,
-    # output: global fastening indices, permuted rail / support DOF of each model fastening
-    out_every, kf, cf, meas_g, fast_rail, fast_base,
-    out_F, out_P, out_wr, out_zv, out_eta, out_i0, stats, newton_max_iter, step0,
-):
+def _run_chunk(n_steps, step0, out_i0, scheme, track, track_state, vehicle, vehicle_state,
+               wheels, contact, window, probes, records):
+    """Advance the coupled system ``n_steps`` steps from step ``step0``; store every
+    ``probes.out_every``-th step in ``records`` from row ``out_i0``; return the next row.
+
+    The arguments are the structures of :mod:`railseat.kernel.structs` (what each field
+    is, its type and unit are stated there); the states, ``window.win``, the records and
+    ``records.stats`` are written in place."""
+    dt, alpha, beta, gamma, newton_max_iter = scheme
+    (Kb, Cb, doff, sp_i, sp_j, sp_K, sp_C, cval, cptr, cfirst, rval, rptr, rlast, bP, bD, bQ,
+     brow, perm_inv, Xw, Xrow, W, Xpad, rail_x0, L, phi) = track
+    u, v, a = track_state
+    (Kv, Cv, Sv_inv, gv, wheel_dof, vk_ptr, vk_col, vs_ptr, vs_col, vw_ptr, vw_j,
+     moving_loads) = vehicle
+    u_v, v_v, a_v = vehicle_state
+    x_wheel0, speed, Gc, x0g, dxg, zg, ramp = wheels
+    p, p_prev_dofs, p_prev_N = contact
+    win, win_period, win_trigger, win_bays, shift_src, shift_dst, x_rear0 = window
+    out_every, meas_g, fast_rail, fast_base, fast_k, fast_c = probes
+    out_F, out_P, out_wr, out_zv, out_eta, stats = records
     n = u.size
     nw = x_wheel0.size
     nv = u_v.size
@@ -724,7 +720,8 @@ def _run_chunk(
                 if fast_base[fl] >= 0:
                     rel -= u[fast_base[fl]]
                     relv -= v[fast_base[fl]]
-                out_F[k_out, m] = kf * rel + cf * relv
+                # the fastening's own element: its stiffness and damping as assembled
+                out_F[k_out, m] = fast_k[fl] * rel + fast_c[fl] * relv
                 out_wr[k_out, m] = u[fast_rail[fl]]
             for j in range(nw):
                 out_P[k_out, j] = p[j]

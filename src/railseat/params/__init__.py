@@ -105,6 +105,13 @@ class StrictModel(BaseModel):
         data.update(changes)
         return validate(type(self), data, f"{type(self).__name__}")
 
+    @functools.cached_property
+    def content_key(self) -> str:
+        """The set's every value as JSON text, formed once per object: what a memo of
+        what is built from it is keyed by (equal values, equal key; a frozen set's values
+        never change)."""
+        return self.model_dump_json()
+
     def model_copy(self, *, update=None, deep: bool = False):
         """As pydantic's, but a copy with ``update`` is validated again (pydantic's own
         skips validation: a speed of 500 m/s or ``dt = -1`` would get through)."""
