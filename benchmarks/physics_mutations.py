@@ -25,8 +25,8 @@ ROOT = Path(__file__).resolve().parent.parent
 # name: (file, text, replacement, what it changes)
 MUTATIONS = {
     "fastening_damping": (
-        "src/railseat/track.py", "_kelvin(add, fast_rail, fast_base, f.stiffness, f.damping)",
-        "_kelvin(add, fast_rail, fast_base, f.stiffness, 0.0 * f.damping)",
+        "src/railseat/track.py", "fast_c = np.full(n_bays + 1, float(f.damping))",
+        "fast_c = np.full(n_bays + 1, 0.0 * float(f.damping))",
         "fastening damping removed (every base)"),
     "trackbed_damping": (
         "src/railseat/track.py", "add(r, c, kv, al * mv + be * kv, mv)",
