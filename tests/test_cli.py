@@ -72,19 +72,26 @@ def test_simulate_bad_run_file(tmp_path):
 
 
 def test_a_long_zone_runs_on_the_window_but_too_many_stored_steps_are_refused(tmp_path):
-    # 3 000 measured fastenings (1.8 km) stored every step would be ≈ 7.5 GiB: refused
-    # before any work, naming what to change; every 10th step fits
+    # 3 000 measured fastenings (1.8 km) on the whole track stored every step would be
+    # ≈ 7.5 GiB: refused before any work, naming what to change
     run = tmp_path / "run.toml"
-    run.write_text("n_measured = 3000\nirregularity = []\n", encoding="utf-8")
+    run.write_text("n_measured = 3000\nirregularity = []\nmoving_window = false\n",
+                   encoding="utf-8")
     r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "x.nc")])
     assert r.exit_code == 2, r.output
     assert "GiB" in r.output and "output_every ≥" in r.output and "n_measured" in r.output
     assert not (tmp_path / "x.nc").exists()
+    # on the moving window the same zone is the same window of track, and its stored
+    # histories are the band of fastenings the window holds: ≈ 0.3 GiB, not 7.5
     from railseat.simulation import RunConfig, prepare_run
 
     small = prepare_run(RunConfig(n_measured=10, irregularity=()))
     long = prepare_run(RunConfig(n_measured=3000, irregularity=()))
-    assert long.model.n_dof == small.model.n_dof  # the same window of track
+    assert long.model.n_dof == small.model.n_dof
+    band = long.system.band_width
+    assert band < 200 and band == long.model.fastening_x.size
+    n_rows = long.n_steps
+    assert 8 * n_rows * (2 * band + 3 * 4 + 10) < 0.5 * 2**30
 
 
 def test_lsr_command(tmp_path):

@@ -20,10 +20,15 @@ import uuid
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from railseat.errors import InputError, RuntimeFailure
 
-__all__ = ["RESULT_FORMAT_VERSION", "RESULT_TITLE", "RSL_TITLE", "ArrayDataset", "atomic_write",
+if TYPE_CHECKING:  # numpy is imported where it is used (this module is read at start-up)
+    import numpy as np
+
+__all__ = ["RESULT_FORMAT_VERSION", "RESULT_TITLE", "RSL_TITLE", "ArrayDataset", "BandedArray",
+           "atomic_write",
            "atomic_write_text", "check_distinct_outputs", "check_output", "check_output_dir",
            "open_result", "read_arrays", "write_netcdf"]
 
@@ -254,6 +259,82 @@ _NETCDF_LOCK = threading.Lock()
 
 
 @dataclass(frozen=True)
+class BandedArray:
+    """A (rows, n_columns) array whose row r is zero outside the ``data.shape[1]`` columns
+    from ``first[r]`` on, stored as that band: ``data`` (rows, width) and ``first`` (rows,).
+
+    The history of many stored fastenings under a moving window of track: at each step the
+    model holds a band of them, the others are at rest (zero), so the band grows with the
+    run's length only, not with the number of fastenings stored (1 000 fastenings on a
+    one-car run: ≈ 100 MB where the full array is ≈ 430 MB). Read as a numpy array (the
+    full one, formed on demand), row blocks by :meth:`rows`, column extremes without
+    forming it by :meth:`column_max`; written to netCDF chunk by chunk, its zeros never
+    stored (:func:`write_netcdf`)."""
+
+    data: np.ndarray
+    first: np.ndarray
+    n_columns: int
+
+    def __post_init__(self):
+        rows, width = self.data.shape
+        if self.first.shape != (rows,) or width > self.n_columns or (
+                rows and (self.first.min() < 0 or self.first.max() + width > self.n_columns)):
+            raise ValueError(f"BandedArray: a band {self.data.shape} from first "
+                             f"{self.first.shape} must lie within {self.n_columns} columns")
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.data.shape[0], int(self.n_columns))
+
+    @property
+    def dtype(self):
+        return self.data.dtype
+
+    @property
+    def ndim(self) -> int:
+        return 2
+
+    def rows(self, r0: int, r1: int) -> np.ndarray:
+        """Rows r0 … r1 − 1 as a full (r1 − r0, n_columns) array."""
+        import numpy as np
+
+        block = self.data[r0:r1]
+        out = np.zeros((block.shape[0], self.n_columns), dtype=block.dtype)
+        cols = self.first[r0:r1, None] + np.arange(block.shape[1])[None, :]
+        np.put_along_axis(out, cols, block, axis=1)
+        return out
+
+    def column_max(self) -> np.ndarray:
+        """Each column's largest value (zero included where the band leaves it)."""
+        import numpy as np
+
+        width, first = self.data.shape[1], self.first
+        out = np.full(self.n_columns, -np.inf)
+        # the rows of each band position at once: runs of equal first (a run's rows, in
+        # which the band moves on step by step, are such runs)
+        starts = np.flatnonzero(np.r_[True, first[1:] != first[:-1]])
+        for r0, r1 in zip(starts, np.r_[starts[1:], first.size], strict=True):
+            f = first[r0]
+            out[f:f + width] = np.maximum(out[f:f + width], self.data[r0:r1].max(axis=0))
+        if self.data.shape[0]:
+            # a column outside some row's band is zero there: covered by every row are
+            # the columns from the last band's start to the first band's end
+            c = np.arange(self.n_columns)
+            some_left_out = (c < self.first.max()) | (c >= self.first.min() + width)
+            out[some_left_out] = np.maximum(out[some_left_out], 0.0)
+        return out
+
+    def __array__(self, dtype=None, copy=None):
+        full = self.rows(0, self.data.shape[0])
+        return full if dtype is None else full.astype(dtype)
+
+    def __getitem__(self, key):
+        import numpy as np
+
+        return np.asarray(self)[key]
+
+
+@dataclass(frozen=True)
 class ArrayDataset:
     """A dataset as numpy arrays, before xarray: ``data_vars`` and ``coords`` map each name
     to ``(dims, data, attrs)``; ``attrs`` are the global attributes. What a simulation
@@ -441,10 +522,19 @@ def _write_arrays(ds: ArrayDataset, path: Path) -> None:
             v.make_scale(_NOT_A_VARIABLE + b"%10d" % n)
             scales[d] = v
         for name, (dims, data, attrs) in (*ds.data_vars.items(), *ds.coords.items()):
-            data = np.asarray(data)
+            band = data if isinstance(data, BandedArray) and \
+                data.data.shape[1] < data.n_columns else None
+            data = np.asarray(data) if band is None else None
             attrs = dict(attrs)
             kw: dict = {}
-            if data.dtype.kind == "f":
+            if band is not None:
+                # chunked; the chunks the band never enters are not stored (read back as
+                # the fill value, zero: no _FillValue, as xarray writes a variable encoded
+                # with _FillValue None)
+                kw = {"shape": band.shape, "dtype": band.dtype, "fillvalue": 0.0,
+                      "chunks": (min(BAND_CHUNK_ROWS, max(band.shape[0], 1)),
+                                 min(BAND_CHUNK_COLUMNS, band.shape[1]))}
+            elif data.dtype.kind == "f":
                 kw["fillvalue"] = np.array(np.nan, dtype=data.dtype)
             elif data.dtype.kind == "b":
                 data = data.astype(np.int8)
@@ -463,7 +553,12 @@ def _write_arrays(ds: ArrayDataset, path: Path) -> None:
                 for var, k in refs:
                     var.dims[k].detach_scale(old)
                 del f[name]
-            v = f.create_dataset(name, data=data, track_order=True, **kw)
+            if band is None:
+                v = f.create_dataset(name, data=data, track_order=True, **kw)
+            else:
+                v = f.create_dataset(name, track_order=True, **kw)
+                _write_band(v, band)
+                kw.pop("fillvalue")
             if dims == (name,):
                 v.attrs["_Netcdf4Dimid"] = dimid[name]
                 v.make_scale(name)
@@ -488,6 +583,26 @@ def _write_arrays(ds: ArrayDataset, path: Path) -> None:
                  f"h5py={h5py.__version__}")
         f.attrs["_NCProperties"] = np.array(
             props, dtype=h5py.string_dtype(encoding="ascii", length=len(props)))
+
+
+#: Chunk of a :class:`BandedArray` variable in the file: rows (stored steps) × columns
+#: (stored fastenings). Uncompressed: measured on a one-car run storing 1 000 fastenings
+#: (a band of 97), 512 × 16 writes a history in 0.28 s and 55 MB (the band itself is
+#: 44 MB; 1024 × 32 chunks 66 MB), reads back in 0.43 s; gzip (level 1, shuffled) makes
+#: it 40 MB but takes 2.6 s to write, longer than the run.
+BAND_CHUNK_ROWS = 512
+BAND_CHUNK_COLUMNS = 16
+
+
+def _write_band(v, band: BandedArray) -> None:
+    """Write a :class:`BandedArray` into the chunked dataset ``v``, a block of rows at a
+    time, the columns its band covers there only (memory: one block)."""
+    width = band.data.shape[1]
+    for r0 in range(0, band.shape[0], BAND_CHUNK_ROWS):
+        r1 = min(band.shape[0], r0 + BAND_CHUNK_ROWS)
+        first = band.first[r0:r1]
+        c0, c1 = int(first.min()), int(first.max()) + width
+        v[r0:r1, c0:c1] = band.rows(r0, r1)[:, c0:c1]
 
 
 def _dask_array_probe() -> dict | None:

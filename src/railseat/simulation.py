@@ -41,7 +41,13 @@ from pydantic import BeforeValidator, Field, ModelWrapValidatorHandler, model_va
 from railseat import solver as S
 from railseat._memo import remember
 from railseat.errors import InputError
-from railseat.io import RESULT_FORMAT_VERSION, RESULT_TITLE, ArrayDataset, write_netcdf
+from railseat.io import (
+    RESULT_FORMAT_VERSION,
+    RESULT_TITLE,
+    ArrayDataset,
+    BandedArray,
+    write_netcdf,
+)
 from railseat.irregularity import (
     IrregularityComponent,
     Profile,
@@ -613,16 +619,27 @@ class PreparedRun:
     def output_arrays(self) -> dict[str, np.ndarray]:
         """The kernel's output arrays for the whole run, zeros, a row each
         ``output_every`` steps (refused first if they would not fit: MAX_OUTPUT_BYTES):
-        F the stored fastenings' forces [N], wr the rail's displacement there [m], P the
-        contact forces [N], zv the vehicle's displacements [m or rad], eta the irregularity
-        at each wheel [m]."""
+        F the stored fastenings' forces [N], wr the rail's displacement there [m] — each
+        row the band of stored fastenings the model can hold, from the stored fastening
+        first[row] on (:class:`railseat.kernel.structs.Records`: every stored fastening
+        where the model holds them all) —, P the contact forces [N], zv the vehicle's
+        displacements [m or rad], eta the irregularity at each wheel [m]."""
         cfg = self.config
-        n_out, m = self.n_steps // cfg.output_every, self.stored.size
+        n_out, band = self.n_steps // cfg.output_every, self.system.band_width
         nw, nv = self.offsets.size, self.system.u_v.size
-        _check_output_size(n_out, m, nw, nv, cfg)
-        return {"F": np.zeros((n_out, m)), "P": np.zeros((n_out, nw)),
-                "wr": np.zeros((n_out, m)), "zv": np.zeros((n_out, nv)),
-                "eta": np.zeros((n_out, nw))}
+        _check_output_size(n_out, band, nw, nv, cfg)
+        return {"F": np.zeros((n_out, band)), "P": np.zeros((n_out, nw)),
+                "wr": np.zeros((n_out, band)), "zv": np.zeros((n_out, nv)),
+                "eta": np.zeros((n_out, nw)), "first": np.zeros(n_out, dtype=np.int64)}
+
+    def fastening_history(self, out: dict, name: str, n_out: int):
+        """The stored fastenings' history ``name`` (F or wr) of ``out`` over its first
+        n_out rows: the numpy array, or a :class:`railseat.io.BandedArray` where a moving
+        window holds fewer fastenings than are stored."""
+        data, m = out[name][:n_out], self.stored.size
+        if data.shape[1] == m:
+            return data
+        return BandedArray(data, out["first"][:n_out], m)
 
 
 #: Track models built in this process: see :func:`track_model`.
@@ -819,9 +836,9 @@ def simulate_arrays(config: RunConfig | None = None,
     t = cfg.time_step * cfg.output_every * np.arange(1, n_out + 1)
     x_w = x_wheel0[None, :] + cfg.speed * t[:, None]
     data_vars = {
-        "fastening_force": (("time", "fastening"), out["F"][:n_out],
+        "fastening_force": (("time", "fastening"), run.fastening_history(out, "F", n_out),
                             {"units": "N", "long_name": "rail seat load (compression +)"}),
-        "rail_displacement": (("time", "fastening"), out["wr"][:n_out],
+        "rail_displacement": (("time", "fastening"), run.fastening_history(out, "wr", n_out),
                               {"units": "m", "long_name": "rail deflection at fastening "
                                "(downward +)"}),
         "wheel_rail_force": (("time", "wheel"), out["P"][:n_out],
@@ -884,7 +901,7 @@ def _check_output_size(n_out: int, n_stored: int, nw: int, nv: int, cfg: RunConf
         every = math.ceil(size / MAX_OUTPUT_BYTES * cfg.output_every)
         raise ParameterError(
             f"the stored histories of this run would take {size / 2**30:.1f} GiB "
-            f"({n_out} stored steps × {n_stored} fastenings; limit "
+            f"({n_out} stored steps × {n_stored} fastenings a step; limit "
             f"{MAX_OUTPUT_BYTES / 2**30:g} GiB): store fewer steps (output_every ≥ {every}) "
             "or fewer fastenings (n_measured, measure_all = false)")
 
@@ -948,7 +965,10 @@ def result_summary(ds: xr.Dataset | ArrayDataset) -> dict:
     # numpy selections: xarray's where() would import dask.array to ask whether these are
     # dask arrays (0.45 s of a `railseat simulate` here)
     val = _values(ds)
-    F = val("fastening_force")[:, val("in_zone")]
+    F = val("fastening_force")
+    # the peak over the measured zone: column by column (a banded history is not formed)
+    peak_F = float((F.column_max() if isinstance(F, BandedArray) else F.max(axis=0))[
+        val("in_zone")].max())
     P = val("wheel_rail_force")
     cfg = json.loads(ds.attrs["config"])
     warnings = []
@@ -979,7 +999,7 @@ def result_summary(ds: xr.Dataset | ArrayDataset) -> dict:
         "dt_s": float(ds.attrs["dt"]), "simulated_time_s": float(val("time")[-1]),
         "n_dof_track": int(ds.attrs["n_dof_track"]), "n_steps": int(ds.attrs["n_steps"]),
         "static_wheel_load_N": float(val("static_wheel_load").max()),
-        "peak_fastening_force_N": float(F.max()),
+        "peak_fastening_force_N": peak_F,
         "peak_wheel_rail_force_N": float(P.max()), "min_wheel_rail_force_N": float(P.min()),
         "lost_contact_wheel_steps": n_lost,
         "newton_iterations_per_step": float(ds.attrs["newton_iterations_per_step"]),

@@ -852,14 +852,28 @@ class CoupledSystem:
         inv = self.layouts.perm_inv
         return tuple(x[inv] for x in self.state.track)
 
+    @property
+    def band_width(self) -> int:
+        """How many stored fastenings a stored step can have off rest: those the model
+        holds (a moving window of fewer fastenings than are stored holds a band of them,
+        :class:`railseat.kernel.structs.Records`), or all the stored ones."""
+        return int(min(self.measured.size, self.layouts.fast_rail.size)) \
+            if self.window is not None else int(self.measured.size)
+
     def run(self, n_steps: int, out_every: int, outputs: dict, i0: int) -> int:
         """Advance n_steps; write every out_every-th step into ``outputs`` (arrays F, P,
-        wr, zv, eta) from row i0; return the next row."""
+        wr, zv, eta, and first: F's and wr's band of stored fastenings, from the stored
+        fastening first[row] on, :class:`railseat.kernel.structs.Records`; without
+        ``first`` F and wr hold every stored fastening) from row i0; return the next
+        row."""
         st, lay = self.state, self.layouts
         probes = structs.Probes(int(out_every), self.measured, lay.fast_rail, lay.fast_base,
                                 lay.fast_k, lay.fast_c)
+        first = outputs.get("first")
+        if first is None:
+            first = np.zeros(outputs["F"].shape[0], dtype=np.int64)
         records = structs.Records(outputs["F"], outputs["P"], outputs["wr"], outputs["zv"],
-                                  outputs["eta"], st.stats)
+                                  outputs["eta"], first, st.stats)
         k = kernel.entry_points().run_chunk(
             int(n_steps), int(st.steps_done), int(i0), self.scheme, self.track, st.track,
             self.vehicle, st.vehicle, self.wheels, st.contact, self._window(), probes,

@@ -128,14 +128,25 @@ def _check_band_layout(track) -> None:
         raise ValueError("kernel run_chunk: " + "; ".join(problems))
 
 
-def _check_probes(probes, track) -> None:
+def _check_probes(probes, records) -> None:
     """Each model fastening has its rail and support DOF, stiffness and damping (the
-    output loop reads them by the same index)."""
+    output loop reads them by the same index); the stored fastenings ascend, and the
+    records' band of them is no wider than they are, F and wr alike, a first index a
+    row."""
     nf = probes.fast_rail.size
     sizes = (probes.fast_base.size, probes.fast_k.size, probes.fast_c.size)
     if any(n != nf for n in sizes):
         raise ValueError(f"kernel run_chunk: the probes' fast_rail, fast_base, fast_k, "
                          f"fast_c must be alike, got {(nf, *sizes)}")
+    g = probes.meas_g
+    if g.size and not np.all(g[1:] > g[:-1]):
+        raise ValueError("kernel run_chunk: the stored fastenings meas_g must ascend")
+    F, wr, first = records.F, records.wr, records.first
+    if not (F.shape == wr.shape and F.shape[1] <= g.size and first.size == F.shape[0]
+            and (F.shape[1] > 0 or g.size == 0)):
+        raise ValueError(f"kernel run_chunk: records F {F.shape} and wr {wr.shape} must be "
+                         f"alike, at most {g.size} (the stored fastenings) wide, with "
+                         f"first one a row ({first.size})")
 
 
 _CONV = {"i8": int, "f8": float, "b1": bool}
@@ -179,7 +190,7 @@ def _checked(name: str, fn: Callable) -> Callable:
         if name == "run_chunk":
             given = dict(zip((a for a, _ in spec), out, strict=True))
             _check_band_layout(given["track"])
-            _check_probes(given["probes"], given["track"])
+            _check_probes(given["probes"], given["records"])
         return fn(*out)
 
     call.__name__ = name

@@ -491,7 +491,7 @@ def _run_chunk(n_steps, step0, out_i0, scheme, track, track_state, vehicle, vehi
     p, p_prev_dofs, p_prev_N = contact
     win, win_period, win_trigger, win_bays, shift_src, shift_dst, x_rear0 = window
     out_every, meas_g, fast_rail, fast_base, fast_k, fast_c = probes
-    out_F, out_P, out_wr, out_zv, out_eta, stats = records
+    out_F, out_P, out_wr, out_zv, out_eta, out_first, stats = records
     n = u.size
     nw = x_wheel0.size
     nv = u_v.size
@@ -522,6 +522,7 @@ def _run_chunk(n_steps, step0, out_i0, scheme, track, track_state, vehicle, vehi
     dp = np.empty(nw)
     nm = meas_g.size
     nf = fast_rail.size
+    band = out_F.shape[1]  # stored fastenings a row (≤ nm)
     k_out = out_i0
     c1 = (1 + alpha) * beta * dt * dt
     for step in range(n_steps):
@@ -709,11 +710,16 @@ def _run_chunk(n_steps, step0, out_i0, scheme, track, track_state, vehicle, vehi
                 p_prev_N[j, q] = Ns[j, q]
         # ---- output
         if (step + 1) % out_every == 0:
-            for m in range(nm):
+            # the band of stored fastenings written: from the first the model holds now
+            # (meas_g ascending), as many as the records are wide, within the stored ones
+            lo0 = min(np.searchsorted(meas_g, f_shift), nm - band)
+            out_first[k_out] = lo0
+            for jb in range(band):
+                m = lo0 + jb
                 fl = meas_g[m] - f_shift  # the fastening in the model (outside: at rest)
                 if fl < 0 or fl >= nf:
-                    out_F[k_out, m] = 0.0
-                    out_wr[k_out, m] = 0.0
+                    out_F[k_out, jb] = 0.0
+                    out_wr[k_out, jb] = 0.0
                     continue
                 rel = u[fast_rail[fl]]
                 relv = v[fast_rail[fl]]
@@ -721,8 +727,8 @@ def _run_chunk(n_steps, step0, out_i0, scheme, track, track_state, vehicle, vehi
                     rel -= u[fast_base[fl]]
                     relv -= v[fast_base[fl]]
                 # the fastening's own element: its stiffness and damping as assembled
-                out_F[k_out, m] = fast_k[fl] * rel + fast_c[fl] * relv
-                out_wr[k_out, m] = u[fast_rail[fl]]
+                out_F[k_out, jb] = fast_k[fl] * rel + fast_c[fl] * relv
+                out_wr[k_out, jb] = u[fast_rail[fl]]
             for j in range(nw):
                 out_P[k_out, j] = p[j]
                 out_eta[k_out, j] = eta[j]

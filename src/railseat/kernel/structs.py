@@ -72,9 +72,13 @@ STRUCTS: dict[str, tuple[tuple[str, str], ...]] = {
                       "fast_k:f8[::1] fast_c:f8[::1]"),
     # where it is written, a row per stored step: rail seat loads [N], contact forces
     # [N], rail deflections at the fastenings [m], vehicle displacements, irregularity
-    # under each wheel [m]; and the kernel's counters (railseat.solver.STAT_*)
+    # under each wheel [m]; and the kernel's counters (railseat.solver.STAT_*). F and wr
+    # hold a band of F.shape[1] consecutive stored fastenings a row, from the stored
+    # fastening first[row] on: those the model holds at that step (every other stored
+    # fastening is outside the moving window, at rest: zero); where the band is as wide
+    # as meas_g, first is 0 and the rows hold every stored fastening
     "Records": _fields("F:f8[:,::1] P:f8[:,::1] wr:f8[:,::1] zv:f8[:,::1] eta:f8[:,::1] "
-                       "stats:f8[::1]"),
+                       "first:i8[::1] stats:f8[::1]"),
 }
 
 Scheme = namedtuple("Scheme", [f for f, _ in STRUCTS["Scheme"]])
