@@ -23,3 +23,15 @@ def pools(monkeypatch) -> list:
 
     monkeypatch.setattr(study_runner, "executor", counted)
     return started
+
+
+@pytest.fixture(params=["compiled", pytest.param("jit", marks=pytest.mark.slow)])
+def kernel_mode(request, monkeypatch) -> str:
+    """The time-stepping kernel a test runs, "compiled" and "jit" in turn
+    (RAILSEAT_KERNEL, read when the kernel is first loaded in the process and kept per
+    mode): a check against an independent reference runs against both. The JIT variant is
+    marked slow (it compiles the kernel through numba on first use); "compiled" fails
+    where the module cannot be built, rather than compare JIT with JIT. A test asserts
+    ``railseat.kernel.entry_points().kind == kernel_mode`` after its run."""
+    monkeypatch.setenv("RAILSEAT_KERNEL", request.param)
+    return request.param

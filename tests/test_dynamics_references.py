@@ -9,11 +9,27 @@
 - the car's natural frequencies against an eigen-analysis of the published masses and
   suspension, assembled here independently of railseat.vehicle;
 - the pinned–pinned frequency of the rail on discrete supports.
+
+The references are railseat.reference's (numpy/scipy only, no code shared with the model);
+the checks that run the time integration run it with the compiled and the JIT kernel alike
+(the ``kernel_mode`` fixture of conftest.py).
 """
 
 import numpy as np
 import pytest
 
+from railseat import kernel
+from railseat.reference import (
+    damped_eigenvalues,
+    half_car_damped_eigenvalues,
+    hht_algorithmic_damping,
+    hht_free_vibration,
+    hht_principal_eigenvalue,
+    moving_load_steady_state,
+    pinned_pinned_frequency,
+    trapezoidal_phase,
+    winkler_critical_speed,
+)
 from railseat.simulation import RunConfig, simulate
 from railseat.units import without_plausibility_checks
 
@@ -29,18 +45,16 @@ K_F = 1.3e5
 K_W = K_F / A_SP
 ZETA = 0.2
 C_W = 2 * ZETA * np.sqrt(K_W * M_RAIL)
-C_CR = (4 * K_W * EI / M_RAIL**2) ** 0.25
+C_CR = winkler_critical_speed(EI, M_RAIL, K_W)
 P_LOAD = 10e3
 
 
 def fryba_steady_state(xi, v):
-    """w(ξ) of EI w'''' + m ẅ + c ẇ + k w = P δ(x − vt), ξ = x − vt (down +):
-    w = (P/π) ∫₀^∞ Re[e^{iqξ} / (EI q⁴ − m v² q² + k − i c v q)] dq (Frýba 1999, §5)."""
-    beta = (K_W / (4 * EI)) ** 0.25
-    q = np.linspace(0, 60 * beta, 40001)
-    D = EI * q**4 - M_RAIL * v**2 * q**2 + K_W - 1j * C_W * v * q
-    integrand = np.exp(1j * np.outer(xi, q)) / D
-    return P_LOAD / np.pi * np.trapezoid(integrand.real, q, axis=1)
+    """w(ξ) of EI w⁗ + m ẅ + c ẇ + k w = P δ(x − vt), ξ = x − vt (down +), by Frýba's
+    Fourier integral (railseat.reference.moving_load_steady_state)."""
+    return moving_load_steady_state(xi, v, bending_stiffness=EI, mass_per_length=M_RAIL,
+                                    foundation_stiffness=K_W, foundation_damping=C_W,
+                                    load=P_LOAD)
 
 
 @pytest.fixture(scope="module")
@@ -53,13 +67,14 @@ def soft_track(tmp_path_factory):
 
 
 @pytest.mark.parametrize("ratio", [0.3, 0.5, 0.8])
-def test_moving_load_on_winkler_beam_matches_fryba(soft_track, ratio):
+def test_moving_load_on_winkler_beam_matches_fryba(soft_track, ratio, kernel_mode):
     v = ratio * C_CR
     with without_plausibility_checks():  # a foundation far softer than any track
         cfg = RunConfig(vehicle="moving-loads", moving_loads=(P_LOAD,), track=soft_track,
                         speed=v, irregularity=(), rail_model="euler", margin=40.0,
                         ramp_length=80.0, n_measured=5)  # start transient decays
         ds = simulate(cfg)
+    assert kernel.entry_points().kind == kernel_mode
     w = ds.rail_displacement.where(ds.in_zone, drop=True).values  # (t, 5)
     xf = ds.fastening_x.where(ds.in_zone, drop=True).values
     xi = ds.wheel_position.values[:, :1] - xf[None, :]  # load ahead of the fastening: ξ > 0
@@ -89,19 +104,6 @@ def test_moving_load_on_winkler_beam_matches_fryba(soft_track, ratio):
 
 
 # --------------------------------------------------------------------------- HHT-α
-def hht_amplification(omega_dt: float, alpha: float) -> np.ndarray:
-    """Amplification matrix of HHT-α for ü + ω²u = 0 on the state (u, Δt·v, Δt²·a),
-    written from the scheme of Hilber, Hughes & Taylor (1977):
-    a₁ + (1+α)ω²u₁ − αω²u₀ = 0, u₁ = u₀ + Δt v₀ + Δt²((½−β)a₀ + βa₁),
-    v₁ = v₀ + Δt((1−γ)a₀ + γa₁), β = (1−α)²/4, γ = ½ − α."""
-    beta, gamma = (1 - alpha) ** 2 / 4, 0.5 - alpha
-    W = omega_dt**2
-    # unknowns x₁ = (u₁, Δt v₁, Δt² a₁): L x₁ = R x₀
-    L = np.array([[1.0, 0.0, -beta], [0.0, 1.0, -gamma], [(1 + alpha) * W, 0.0, 1.0]])
-    R = np.array([[1.0, 1.0, 0.5 - beta], [0.0, 1.0, 1 - gamma], [alpha * W, 0.0, 0.0]])
-    return np.linalg.solve(L, R)
-
-
 def _sdof_bank(omegas, dt, alpha, n_steps):
     """Run railseat's time-stepping kernel on uncoupled single-DOF oscillators: the matrices
     of a small rigid-base track replaced by diagonal ones (one ω per DOF), no load."""
@@ -139,33 +141,25 @@ def _sdof_bank(omegas, dt, alpha, n_steps):
 
 
 @pytest.mark.parametrize("alpha", [0.0, -0.05, -0.3])
-def test_hht_kernel_follows_the_amplification_matrix(alpha):
+def test_hht_kernel_follows_the_amplification_matrix(alpha, kernel_mode):
     dt, n_steps = 1e-3, 400
     omegas = 2 * np.pi * np.array([5.0, 40.0, 160.0])  # Ω = ωΔt = 0.03 … 1.0
     w, u = _sdof_bank(omegas, dt, alpha, n_steps)
+    assert kernel.entry_points().kind == kernel_mode
     for j, om in enumerate(w):
-        A = hht_amplification(om * dt, alpha)
-        x = np.array([1.0, 0.0, -(om * dt) ** 2])
-        ref = []
-        for _ in range(n_steps):
-            x = A @ x
-            ref.append(x[0])
-        assert np.max(np.abs(u[:, j] - np.array(ref))) < 1e-9, (alpha, om)
+        ref = hht_free_vibration(om * dt, alpha, n_steps)  # the amplification matrix's
+        assert np.max(np.abs(u[:, j] - ref)) < 1e-9, (alpha, om)
 
 
 @pytest.mark.parametrize("omega_dt", [0.05, 0.3, 1.0])
-def test_hht_period_error_and_numerical_damping(omega_dt):
+def test_hht_period_error_and_numerical_damping(omega_dt, kernel_mode):
     # α = 0 is the trapezoidal rule: |λ| = 1 and arg λ = 2·arctan(Ω/2) (closed form)
-    lam = np.linalg.eigvals(hht_amplification(omega_dt, 0.0))
-    principal = lam[np.argmax(np.abs(lam.imag))]
+    principal = hht_principal_eigenvalue(omega_dt, 0.0)
     assert abs(principal) == pytest.approx(1.0, abs=1e-12)
-    assert abs(np.angle(principal)) == pytest.approx(2 * np.arctan(omega_dt / 2), rel=1e-12)
+    assert abs(np.angle(principal)) == pytest.approx(trapezoidal_phase(omega_dt), rel=1e-12)
     # α < 0 damps: the algorithmic damping ratio ξ̄ = −ln|λ|/arg λ is positive and, the
     # method being second-order accurate, grows as Ω³ for small Ω (Hilber et al. 1977)
-    def xi_bar(o, alpha):
-        lam = np.linalg.eigvals(hht_amplification(o, alpha))
-        p = lam[np.argmax(np.abs(lam.imag))]
-        return -np.log(abs(p)) / abs(np.angle(p))
+    xi_bar = hht_algorithmic_damping
 
     for alpha in (-0.05, -0.3):
         assert xi_bar(omega_dt, alpha) > 0
@@ -180,11 +174,11 @@ def test_hht_period_error_and_numerical_damping(omega_dt):
     n = 10 * per
     _, u0 = _sdof_bank([om], dt, 0.0, n)
     _, u1 = _sdof_bank([om], dt, -0.3, n)
+    assert kernel.entry_points().kind == kernel_mode
     # no decay with α = 0 (peaks sampled to within (πΩ/… )² of the crest) …
     assert np.max(np.abs(u0[-per:, 0])) == pytest.approx(1.0, abs=0.5 * omega_dt ** 2)
     # … and with α = −0.3 the decay of the amplification matrix over the 10 periods
-    lam = np.linalg.eigvals(hht_amplification(omega_dt, -0.3))
-    rho = np.abs(lam[np.argmax(np.abs(lam.imag))])
+    rho = np.abs(hht_principal_eigenvalue(omega_dt, -0.3))
     assert np.max(np.abs(u1[-per:, 0])) == pytest.approx(rho ** (n - per / 2), rel=0.05)
 
 
@@ -193,8 +187,7 @@ def test_vehicle_damped_modes_against_independent_assembly():
     # the damped (complex) modes of the half car with the wheels held, against the same
     # symmetric/antisymmetric decomposition as the undamped check in test_vehicle_contact,
     # with the dashpots c1 (per axle box) and c2 (per bogie side) in place of the springs
-    from scipy.linalg import eig
-
+    # (railseat.reference.half_car_damped_eigenvalues)
     from railseat.params import load_vehicle
     from railseat.vehicle import build_vehicle
 
@@ -202,36 +195,8 @@ def test_vehicle_damped_modes_against_independent_assembly():
     veh = build_vehicle(v)
     free = np.setdiff1d(np.arange(veh.M.shape[0]), veh.wheel_dofs)
     M, C, K = (X[np.ix_(free, free)] for X in (veh.M, veh.C, veh.K))
-
-    def modes(M, C, K):
-        n = M.shape[0]
-        A = np.block([[np.zeros((n, n)), np.eye(n)],
-                      [-np.linalg.solve(M, K), -np.linalg.solve(M, C)]])
-        lam = eig(A, right=False)
-        lam = lam[lam.imag > 0]
-        return np.sort_complex(lam)
-
-    k1, k2, c1, c2 = (v.primary_stiffness, v.secondary_stiffness, v.primary_damping,
-                      v.secondary_damping)
-    lc, lt = v.bogie_centre_distance / 2, v.wheelbase / 2
-    Mc, Jc, Mt, Jt = (v.carbody_mass / 2, v.carbody_pitch_inertia / 2, v.bogie_mass / 2,
-                      v.bogie_pitch_inertia / 2)
-
-    def two(m1, m2, a11, a12, a22):
-        return np.diag([m1, m2]), np.array([[a11, a12], [a12, a22]])
-
-    parts = []
-    Mb, Kb = two(Mc, 2 * Mt, 2 * k2, -2 * k2, 2 * k2 + 4 * k1)
-    _, Cb = two(Mc, 2 * Mt, 2 * c2, -2 * c2, 2 * c2 + 4 * c1)
-    parts.append(modes(Mb, Cb, Kb))
-    Mp, Kp = two(Jc, 2 * Mt * lc**2, 2 * k2 * lc**2, -2 * k2 * lc**2, 2 * (k2 + 2 * k1) * lc**2)
-    _, Cp = two(Jc, 2 * Mt * lc**2, 2 * c2 * lc**2, -2 * c2 * lc**2, 2 * (c2 + 2 * c1) * lc**2)
-    parts.append(modes(Mp, Cp, Kp))
-    for _ in range(2):  # bogie pitch, each bogie
-        parts.append(modes(np.array([[Jt]]), np.array([[2 * c1 * lt**2]]),
-                           np.array([[2 * k1 * lt**2]])))
-    expected = np.sort_complex(np.concatenate(parts))
-    got = modes(M, C, K)
+    expected = half_car_damped_eigenvalues(v)
+    got = damped_eigenvalues(M, C, K)
     assert np.allclose(got, expected, rtol=1e-8)
 
 
@@ -284,16 +249,11 @@ def test_pinned_pinned_frequency(rail_model):
     keep = np.setdiff1d(np.arange(model.K.shape[0]), [0, 2 * (model.rail_x.size - 1)])
     K = model.K.toarray()[np.ix_(keep, keep)]
     M = model.M.toarray()[np.ix_(keep, keep)]
-    k = np.pi / a
-    EI, rA, GA = r.bending_stiffness, r.mass_per_length, r.shear_stiffness
+    # railseat.reference.pinned_pinned_frequency: ω² = EI k⁴/(ρA + ρI k²), or the lower
+    # root of ρIρA/κGA ω⁴ − (ρA + ρI k² + EIρA k²/κGA) ω² + EI k⁴ = 0 (Timoshenko)
     rI = 0.0 if rail_model == "euler" else r.rotary_inertia
-    if rail_model == "timoshenko":
-        # ρIρA/κGA ω⁴ − (ρA + ρI k² + EIρA k²/κGA) ω² + EI k⁴ = 0, lower root
-        c4, c2, c0 = rI * rA / GA, -(rA + rI * k**2 + EI * rA * k**2 / GA), EI * k**4
-        w2 = (-c2 - np.sqrt(c2**2 - 4 * c4 * c0)) / (2 * c4)
-    else:
-        w2 = EI * k**4 / (rA + rI * k**2)
-    f_pp = np.sqrt(w2) / (2 * np.pi)
+    GA = r.shear_stiffness if rail_model == "timoshenko" else None
+    f_pp = pinned_pinned_frequency(a, r.bending_stiffness, r.mass_per_length, rI, GA)
     lam, vec = sla.eigh(K, M)
     f = np.sqrt(np.abs(lam)) / (2 * np.pi)
     i = int(np.argmin(np.abs(f - f_pp)))

@@ -2,16 +2,16 @@
 
 Independent references: closed-form cantilever deflection (element check), the Winkler
 closed form (βa small), and an Euler–Bernoulli flexibility solution on discrete springs
-written separately in tests/_greens.py.
+(railseat.reference.discrete_support_reactions, which shares no code with railseat.track).
 """
 
 import numpy as np
 import pytest
-from _greens import discrete_support_reactions
 
 from railseat.lsr.classical import winkler_beta, winkler_rail_seat_lsr
 from railseat.lsr.static import static_curve, static_lsr, static_reactions
 from railseat.params import load_track
+from railseat.reference import discrete_support_reactions
 from railseat.track import build_track, timoshenko_element, timoshenko_shape
 from railseat.units import without_plausibility_checks
 

@@ -1,14 +1,23 @@
 """Track layers beyond the monolithic trackbed: ballasted track (Zhai's five-parameter
 ballast model) and floating slab track, each checked against a reference that shares no
-code with railseat.track (references: tests/REFERENCES.md, "Track layers")."""
+code with railseat.track (railseat.reference; sources: tests/REFERENCES.md, "Track
+layers")."""
 
 import numpy as np
 import pytest
 import scipy.linalg as sla
-from _greens import free_beam_on_springs_flexibility, layered_support_reactions
 
 from railseat.lsr.static import static_lsr
 from railseat.params import ParameterError, load_track
+from railseat.reference import (
+    ballast_flexibility,
+    ballasted_track_matrices,
+    double_beam_critical_speed,
+    double_beam_steady_state,
+    layered_support_reactions,
+    point_receptance,
+    segmented_slab_flexibility,
+)
 from railseat.track import build_track
 
 N_BAYS = 60
@@ -16,44 +25,21 @@ N_BAYS = 60
 
 def _ballast_flexibility(track, n):
     """Flexibility at the sleepers of n sleepers on ballast blocks with shear coupling on
-    the subgrade, from a dense stiffness matrix written here (static: masses play no part)."""
+    the subgrade (railseat.reference.ballast_flexibility)."""
     b, s = track.ballast, track.subsoil
-    K = np.zeros((2 * n, 2 * n))
-    sl, bl = np.arange(n), n + np.arange(n)
-    for i in range(n):
-        _spring(K, sl[i], bl[i], b.stiffness)
-        _spring(K, bl[i], None, s.stiffness)
-        if i + 1 < n:
-            _spring(K, bl[i], bl[i + 1], b.shear_stiffness)
-    return np.linalg.inv(K)[:n, :n]
-
-
-def _spring(A, i, j, value):
-    """A spring (or dashpot) of ``value`` between DOFs i and j (None: the ground) into A."""
-    A[i, i] += value
-    if j is not None:
-        A[j, j] += value
-        A[i, j] -= value
-        A[j, i] -= value
+    return ballast_flexibility(n, b.stiffness, b.shear_stiffness, s.stiffness)
 
 
 def _slab_flexibility(track, offsets, centre_index):
     """Block-diagonal flexibility at the fastenings of free slab segments on isolators
-    (transfer-matrix method per segment); joints at x = (k·n − ½)·a as documented."""
+    (railseat.reference.segmented_slab_flexibility); joints at x = (k·n − ½)·a as
+    documented."""
     a = track.fastening.spacing
     slab, iso = track.slab, track.isolator
-    n_per = round(slab.segment_length / a)
-    n_iso = round(slab.segment_length / iso.spacing)
     idx = np.rint(offsets / a).astype(int) + centre_index  # model fastening numbers
-    D = np.zeros((idx.size, idx.size))
     EI = slab.youngs_modulus * slab.width * slab.depth**3 / 12
-    for seg in np.unique(idx // n_per):
-        sel = np.flatnonzero(idx // n_per == seg)
-        pts = a * (0.5 + (idx[sel] - seg * n_per))  # from the segment's left end
-        sx = iso.spacing * (0.5 + np.arange(n_iso))
-        D[np.ix_(sel, sel)] = free_beam_on_springs_flexibility(
-            EI, slab.segment_length, sx, np.full(n_iso, iso.stiffness), pts)
-    return D
+    return segmented_slab_flexibility(idx, a, slab.segment_length, EI, iso.spacing,
+                                      iso.stiffness)
 
 
 def _fe_and_reference(track, positions, support):
@@ -174,55 +160,6 @@ def test_floating_slab_bounce_and_pitch_two_mass_systems():
                                rtol=0.01)
 
 
-def _dense_ballasted_model(track, n_bays, epb):
-    """Euler–Bernoulli rail (Hermite elements) on pads, sleepers, ballast blocks with shear
-    coupling, subgrade: K, C, M assembled here independently; DOFs rail (w, θ) per node,
-    then sleepers, then blocks."""
-    r, fa, sl, bl, sg = track.rail, track.fastening, track.sleeper, track.ballast, track.subsoil
-    L = fa.spacing / epb
-    n_el = n_bays * epb
-    nr = 2 * (n_el + 1)
-    n = n_bays + 1
-    N = nr + 2 * n
-    K, C, M = (np.zeros((N, N)) for _ in range(3))
-    EI, m = r.bending_stiffness, r.mass_per_length
-    ke = EI / L**3 * np.array([[12, 6 * L, -12, 6 * L], [6 * L, 4 * L * L, -6 * L, 2 * L * L],
-                               [-12, -6 * L, 12, -6 * L], [6 * L, 2 * L * L, -6 * L, 4 * L * L]])
-    me = m * L / 420 * np.array([[156, 22 * L, 54, -13 * L],
-                                 [22 * L, 4 * L * L, 13 * L, -3 * L * L],
-                                 [54, 13 * L, 156, -22 * L],
-                                 [-13 * L, -3 * L * L, -22 * L, 4 * L * L]])
-    for e in range(n_el):
-        d = slice(2 * e, 2 * e + 4)
-        K[d, d] += ke
-        M[d, d] += me
-
-    def kelvin(i, j, k, c):
-        _spring(K, i, j, k)
-        _spring(C, i, j, c)
-
-    for i in range(n):
-        s_dof, b_dof = nr + i, nr + n + i
-        kelvin(2 * epb * i, s_dof, fa.stiffness, fa.damping)
-        kelvin(s_dof, b_dof, bl.stiffness, bl.damping)
-        kelvin(b_dof, None, sg.stiffness, sg.damping)
-        if i + 1 < n:
-            kelvin(b_dof, b_dof + 1, bl.shear_stiffness, bl.shear_damping)
-        M[s_dof, s_dof] += sl.mass
-        M[b_dof, b_dof] += bl.mass
-    return K, C, M
-
-
-def _receptance(K, C, M, dof, freqs):
-    out = []
-    for fr in freqs:
-        w = 2 * np.pi * fr
-        F = np.zeros(K.shape[0])
-        F[dof] = 1.0
-        out.append(np.linalg.solve(K - w * w * M + 1j * w * C, F)[dof])
-    return np.abs(np.asarray(out))
-
-
 def test_ballasted_receptance_matches_independent_assembly():
     """Point receptance above the central sleeper, 20–1500 Hz: railseat's assembled model
     against one written here, and its two peaks against a lumped chain of masses."""
@@ -230,11 +167,11 @@ def test_ballasted_receptance_matches_independent_assembly():
     n_bays, epb = 30, 4
     model = build_track(track, n_bays=n_bays, elements_per_bay=epb, rail_model="euler")
     Kr, Cr, Mr = model.K.toarray(), model.C.toarray(), model.M.toarray()
-    K, C, M = _dense_ballasted_model(track, n_bays, epb)
+    K, C, M = ballasted_track_matrices(track, n_bays, epb)
     freqs = np.geomspace(20, 1500, 400)
     dof = 2 * epb * (n_bays // 2)
-    ours = _receptance(Kr, Cr, Mr, model.fastening_rail_dof[n_bays // 2], freqs)
-    ref = _receptance(K, C, M, dof, freqs)
+    ours = point_receptance(Kr, Cr, Mr, model.fastening_rail_dof[n_bays // 2], freqs)
+    ref = point_receptance(K, C, M, dof, freqs)
     np.testing.assert_allclose(ours, ref, rtol=1e-6)
     # the peaks against a lumped model of one rail seat: rail (m_r·a) on the pad on the
     # sleeper on the ballast on the subgrade, three masses in a chain (no rail bending, no
@@ -280,37 +217,25 @@ FST = dict(kf=40.73e6, cf=9.9e3, ki=3e6, ci=9.2e3, E=32.5e9, b=1.5, h=0.3, rho=2
 EI_R, M_R = 2.059e11 * 3.217e-5, 60.64
 
 
-def _double_beam(xi, v, what, P=50e3):
-    """Rail deflection ('w') or fastening force ('F' = k_f·Δw + c_f·dΔw/dt) at ξ = x − vt."""
+def _layers():
     p = FST
-    EIs, ms = p["E"] * p["b"] * p["h"] ** 3 / 12, p["rho"] * p["b"] * p["h"]
-    k1, c1, k2, c2 = p["kf"] / p["a"], p["cf"] / p["a"], p["ki"] / p["a"], p["ci"] / p["a"]
-    q = np.linspace(1e-6, 30.0, 30001)
-    d_dt = -1j * v * q  # ∂/∂t of e^{iqξ}
-    D11 = EI_R * q**4 - M_R * v**2 * q**2 + k1 + c1 * d_dt
-    D12 = -(k1 + c1 * d_dt)
-    D22 = EIs * q**4 - ms * v**2 * q**2 + k1 + k2 + (c1 + c2) * d_dt
-    det = D11 * D22 - D12**2
-    G11, G21 = D22 / det, -D12 / det
-    H = G11 if what == "w" else (p["kf"] + p["cf"] * d_dt) * (G11 - G21)
-    xi = np.atleast_1d(xi)
-    out = np.empty(xi.size)
-    for i in range(0, xi.size, 40):  # in chunks: (40, 30001) complex at a time
-        e = np.exp(1j * np.outer(xi[i:i + 40], q))
-        out[i:i + 40] = P / np.pi * np.trapezoid((e * H).real, q, axis=1)
-    return out
+    return dict(rail_bending_stiffness=EI_R, rail_mass=M_R,
+                slab_bending_stiffness=p["E"] * p["b"] * p["h"] ** 3 / 12,
+                slab_mass=p["rho"] * p["b"] * p["h"], upper_stiffness=p["kf"] / p["a"],
+                lower_stiffness=p["ki"] / p["a"])
+
+
+def _double_beam(xi, v, what, P=50e3):
+    """Rail deflection ('w') or fastening force ('F' = k_f·Δw + c_f·dΔw/dt) at ξ = x − vt
+    (railseat.reference.double_beam_steady_state)."""
+    p = FST
+    return double_beam_steady_state(
+        xi, v, **_layers(), upper_damping=p["cf"] / p["a"], lower_damping=p["ci"] / p["a"],
+        load=P, quantity="rail" if what == "w" else "layer force", spacing=p["a"])
 
 
 def _critical_speed():
-    p = FST
-    EIs, ms = p["E"] * p["b"] * p["h"] ** 3 / 12, p["rho"] * p["b"] * p["h"]
-    k1, k2 = p["kf"] / p["a"], p["ki"] / p["a"]
-    speeds = []
-    for q in np.linspace(0.05, 5, 2000):
-        K = np.array([[EI_R * q**4 + k1, -k1], [-k1, EIs * q**4 + k1 + k2]])
-        lam = sla.eigh(K, np.diag([M_R, ms]), eigvals_only=True)[0]
-        speeds.append(np.sqrt(lam) / q)
-    return min(speeds)
+    return double_beam_critical_speed(**_layers())
 
 
 @pytest.fixture(scope="module")
@@ -327,7 +252,9 @@ def long_slab(tmp_path_factory):
 
 
 @pytest.mark.parametrize("ratio", [0.5, 0.8])
-def test_floating_slab_moving_load_matches_double_beam_steady_state(long_slab, ratio):
+def test_floating_slab_moving_load_matches_double_beam_steady_state(long_slab, ratio,
+                                                                    kernel_mode):
+    from railseat import kernel
     from railseat.simulation import RunConfig, simulate
     from railseat.units import without_plausibility_checks
 
@@ -339,6 +266,7 @@ def test_floating_slab_moving_load_matches_double_beam_steady_state(long_slab, r
                         speed=v, irregularity=(), rail_model="euler", margin=40.0,
                         ramp_length=80.0, n_measured=3)
         ds = simulate(cfg)
+    assert kernel.entry_points().kind == kernel_mode
     zone = ds.in_zone.values
     w = ds.rail_displacement.values[:, zone]
     F = ds.fastening_force.values[:, zone]

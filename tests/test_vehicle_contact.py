@@ -5,6 +5,7 @@ import pytest
 
 from railseat.contact import hertz_compression, hertz_constant, hertz_force, hertz_stiffness
 from railseat.params import load_consist, load_vehicle
+from railseat.reference import half_car_natural_frequencies
 from railseat.vehicle import GRAVITY, MovingLoads, build_vehicle
 
 
@@ -41,25 +42,13 @@ def test_eigenfrequencies_on_rigid_track(name):
     v = load_vehicle(name)
     veh = build_vehicle(v)
     f = np.sort(veh.natural_frequencies())
-    # Closed forms (wheels fixed, half car): by symmetry the bounce modes are those of
-    # the 2-DOF system [carbody M_c/2 on 2k2] + [both bogies M_t on 2k2 + 4k1]; the pitch
-    # modes of [J_c/2 on 2k2 l_c²] + [bogies M_t/2 each, antisymmetric, on k2 + 2k1];
-    # bogie pitch J_t/2 on 2k1 l_t² (each bogie).
-    k1, k2 = v.primary_stiffness, v.secondary_stiffness
-    lc, lt = v.bogie_centre_distance / 2, v.wheelbase / 2
-    Mc, Jc, Mt, Jt = v.carbody_mass / 2, v.carbody_pitch_inertia / 2, v.bogie_mass / 2, \
-        v.bogie_pitch_inertia / 2
-
-    def two_dof(m1, m2, k11, k12, k22):
-        K = np.array([[k11, k12], [k12, k22]])
-        lam = np.linalg.eigvals(np.linalg.solve(np.diag([m1, m2]), K))
-        return np.sqrt(np.sort(lam.real)) / (2 * np.pi)
-
-    bounce = two_dof(Mc, 2 * Mt, 2 * k2, -2 * k2, 2 * k2 + 4 * k1)
-    pitch = two_dof(Jc, 2 * Mt * lc**2, 2 * k2 * lc**2, -2 * k2 * lc**2,
-                    2 * (k2 + 2 * k1) * lc**2)
-    bogie_pitch = np.sqrt(2 * k1 * lt**2 / Jt) / (2 * np.pi)
-    expected = np.sort(np.r_[bounce, pitch, bogie_pitch, bogie_pitch])
+    # Closed forms (wheels fixed, half car; railseat.reference.half_car_natural_frequencies):
+    # by symmetry the bounce modes are those of the 2-DOF system [carbody M_c/2 on 2k2] +
+    # [both bogies M_t on 2k2 + 4k1]; the pitch modes of [J_c/2 on 2k2 l_c²] + [bogies M_t/2
+    # each, antisymmetric, on k2 + 2k1]; bogie pitch J_t/2 on 2k1 l_t² (each bogie).
+    modes = half_car_natural_frequencies(v)
+    bounce = modes["bounce"]
+    expected = np.sort(np.concatenate(list(modes.values())))
     assert np.allclose(f, expected, rtol=1e-9)
     if name != "a-type-metro":
         # carbody bounce: a passenger car on air springs 0.5–1.2 Hz, a loaded freight
