@@ -266,6 +266,14 @@ TASKS = {
         ("DesignLoad", "railseat.design_load"), ("peak_statistics", "railseat.extremes"),
         ("psd", "railseat.spectra"), ("sweep_model", "railseat.sweep"),
         ("sweep_simulations", "railseat.sweep")],
+    "Check a model against independent references": [
+        ("discrete_support_reactions", "railseat.reference"),
+        ("layered_support_reactions", "railseat.reference"),
+        ("moving_load_steady_state", "railseat.reference"),
+        ("double_beam_steady_state", "railseat.reference"),
+        ("pinned_pinned_frequency", "railseat.reference"),
+        ("hht_amplification", "railseat.reference"),
+        ("half_car_natural_frequencies", "railseat.reference")],
 }
 
 #: One reference page per area: the modules on it (each shows its ``__all__`` only).
@@ -289,6 +297,7 @@ API = {
     "design": ("Rail seat loads, design values, exports",
                ["railseat.rsl", "railseat.design_load", "railseat.extremes", "railseat.sweep",
                 "railseat.export", "railseat.spectra"]),
+    "reference": ("Independent references", ["railseat.reference"]),
     "case-study": ("The paper's case study", ["railseat.cases.liu2021",
                                               "railseat.cases.liu2021_report"]),
     "internals": ("Internals (for contributors)", ["railseat.solver", "railseat.kernel"]),

@@ -45,9 +45,9 @@ def hht_free_vibration(omega_dt: float, alpha: float, n_steps: int, u0: float = 
 
 
 def hht_principal_eigenvalue(omega_dt: float, alpha: float) -> complex:
-    """The principal (oscillating) eigenvalue λ of :func:`hht_amplification`: the one of
-    largest imaginary part. |λ| is the amplitude ratio per step, arg λ the phase per step
-    (the discrete ω̄Δt)."""
+    """The principal (oscillating) eigenvalue λ (dimensionless) of
+    :func:`hht_amplification`: the one of largest imaginary part. |λ| is the amplitude
+    ratio per step, arg λ the phase per step (the discrete ω̄Δt)."""
     lam = np.linalg.eigvals(hht_amplification(omega_dt, alpha))
     return lam[np.argmax(np.abs(lam.imag))]
 
