@@ -99,10 +99,13 @@ def test_rail_mesh_convergence_of_the_dynamic_response():
     assert abs(fit4.A - fit8.A) < 1e-3 and abs(fit4.B - fit8.B) < 1e-3
 
 
-def test_kernel_agrees_with_reference_integration():
-    # the compiled kernel and a plain numpy/scipy implementation of the same scheme
-    # (monolithic fsolve per step) agree to 1e-7 of the static wheel load; on the whole
-    # length run over (the moving window is tested against it in test_moving_window.py)
+def test_kernel_agrees_with_reference_integration(kernel_mode):
+    # the compiled kernel (and the JIT one) and a plain numpy/scipy implementation of the
+    # same scheme (monolithic fsolve per step) agree to 1e-7 of the static wheel load; on
+    # the whole length run over (the moving window is tested against it in
+    # test_moving_window.py)
+    from railseat import kernel
+
     cfg = RunConfig(n_measured=2, margin=4.0, measure_all=True, ramp_length=0.5,
                     moving_window=False,
                     irregularity=(IrregularityComponent(spectrum="sato", A=5e-7),))
@@ -112,6 +115,7 @@ def test_kernel_agrees_with_reference_integration():
            "wr": np.zeros((n, run.stored.size)), "zv": np.zeros((n, 10)),
            "eta": np.zeros((n, 4))}
     run.system.run(n, 1, out, 0)
+    assert kernel.entry_points().kind == kernel_mode
     u0, v0, a0, uv0, vv0, av0, p0, _, _ = run.state0
     t, F, P = integrate_reference(run.model, run.vehicle, dt=cfg.time_step, speed=cfg.speed,
                                   x_wheel0=run.x_wheel0, n_steps=n, alpha=cfg.alpha,
