@@ -164,8 +164,8 @@ def segmented_slab_flexibility(fastening_numbers, fastening_spacing, segment_len
     ``fastening_numbers``: integer numbers of the fastenings, counted along the track from
     the first fastening of a segment; a segment holds n = ``segment_length`` /
     ``fastening_spacing`` fastenings, the k-th segment fastenings k·n … k·n + n − 1, its
-    joints at x = (k·n − ½)·a from fastening 0 (so each fastening sits half a spacing in from
-    a joint or mid-way between its neighbours). Each segment, of bending stiffness
+    joints at x = (k·n − ½)·a from fastening 0 (the end fastenings of a segment half a
+    spacing from its ends). Each segment, of bending stiffness
     ``slab_bending_stiffness`` [N·m²], rests on isolators of ``isolator_stiffness`` [N/m]
     at ``isolator_spacing`` [m], the first half a spacing from its left end. Fastenings on
     different segments do not interact (no shear across a joint). Lengths in m.
