@@ -3,8 +3,9 @@ from each fastening element's own stiffness and damping, as assembled into K and
 
 Independent reference: an Euler–Bernoulli rail on discrete springs of *different*
 stiffness k_j, by the flexibility method (the rail's Green's function on a vanishing
-Winkler foundation, as in tests/_greens.py, with w_i = Σ G(x_i − s)P − Σ_j G(x_i − x_j) k_j w_j);
-it shares no code with railseat.track or the kernel.
+Winkler foundation, as railseat.reference.static.discrete_support_reactions does for one
+stiffness, with w_i = Σ G(x_i − s)P − Σ_j G(x_i − x_j) k_j w_j); it shares no code with
+railseat.track or the kernel.
 """
 
 import numpy as np
