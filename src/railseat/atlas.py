@@ -22,13 +22,15 @@ from pathlib import Path
 
 import pandas as pd
 
-from railseat.io import atomic_write_text
+from railseat._results import ByKey
+from railseat.atlas_report import atlas_markdown, write_atlas  # (their old home)
 from railseat.lsr.fit import sharing_count
 from railseat.model_builder import ModelBuild, build_models
 from railseat.simulation import RunConfig
 
-__all__ = ["REBUILD_RTOL", "AtlasEntry", "atlas_entries", "build_atlas", "compare_with_shipped",
-           "comparison_table", "shipped_model_names", "write_atlas"]
+__all__ = ["REBUILD_RTOL", "Atlas", "AtlasEntry", "atlas_entries", "atlas_markdown",
+           "build_atlas", "compare_with_shipped", "comparison_table", "shipped_model_names",
+           "write_atlas"]
 
 _DATA = files("railseat") / "data" / "atlas"
 
@@ -99,12 +101,55 @@ def comparison_table(rows: list[dict]) -> pd.DataFrame:
     return pd.DataFrame(rows).set_index("name")
 
 
+@dataclass(frozen=True, eq=False)
+class Atlas(ByKey):
+    """The rebuilt atlas (:func:`build_atlas`): the comparison ``table`` (one row per
+    entry, :func:`comparison_row`) and the ``builds`` (name → :class:`ModelBuild`).
+
+    Unpacks as the pair it was, ``table, builds = build_atlas(...)``."""
+
+    table: pd.DataFrame
+    builds: dict
+
+    def __iter__(self):
+        return iter((self.table, self.builds))
+
+    def to_frame(self) -> pd.DataFrame:
+        """The comparison table, indexed by atlas name."""
+        return self.table
+
+    def difference_from_shipped(self) -> dict:
+        """:func:`compare_with_shipped` of the builds."""
+        return compare_with_shipped(self.builds)
+
+    def to_dict(self, directory: str | Path | None = None) -> dict:
+        """The comparison as plain data (``railseat atlas --json``)."""
+        return {"comparison": json.loads(self.table.to_json(orient="index")),
+                "difference_from_shipped": self.difference_from_shipped(),
+                "atlas": None if directory is None else str(Path(directory) / "atlas.md")}
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """Write each entry's model (``<name>/<name>.json``), ``comparison.csv``, the
+        figure and ``atlas.md`` into ``directory`` (:func:`railseat.atlas_report.
+        write_atlas`); returns the files."""
+        directory = Path(directory)
+        files = [b.model.save(directory / n / f"{n}.json") for n, b in self.builds.items()]
+        return files + write_atlas(self.table, directory)
+
+    def report(self) -> str:
+        """The comparison in Markdown (:func:`railseat.atlas_report.atlas_markdown`), each
+        entry's report linked as ``<name>/report.md``."""
+        return atlas_markdown(self.table, figure="atlas_comparison.png",
+                              reports={n: f"{n}/report.md" for n in self.table.index})
+
+
 def build_atlas(outdir: str | Path, names: list[str] | None = None, progress=None,
-                **runner) -> tuple[pd.DataFrame, dict[str, ModelBuild]]:
+                save: bool = True, **runner) -> Atlas:
     """Build every (or the named) atlas model under ``outdir/<name>`` and compare them.
 
-    Returns the comparison table and the builds; writes ``comparison.csv``,
-    ``atlas.md`` and ``atlas_comparison.png`` (see :func:`write_atlas`).
+    Returns an :class:`Atlas` (the comparison table and the builds; ``table, builds =
+    build_atlas(...)`` unpacks it); with ``save`` writes each model's JSON,
+    ``comparison.csv``, ``atlas.md`` and ``atlas_comparison.png`` (:meth:`Atlas.save`).
     """
     outdir = Path(outdir)
     entries = atlas_entries(names)
@@ -115,69 +160,11 @@ def build_atlas(outdir: str | Path, names: list[str] | None = None, progress=Non
     for e in entries:
         b = builds[e.name]
         b.model.provenance.update({"atlas_entry": e.name, "description": e.description})
-        b.model.save(outdir / e.name / f"{e.name}.json")
         rows.append(comparison_row(e, b))
-    table = comparison_table(rows)
-    write_atlas(table, outdir)
-    return table, builds
-
-
-def write_atlas(table: pd.DataFrame, outdir: str | Path) -> list[Path]:
-    """``comparison.csv``, the figure and ``atlas.md`` (the table, the figure inline, what
-    the numbers say, each model's report linked)."""
-    from railseat import plots
-
-    outdir = Path(outdir)
-    outdir.mkdir(parents=True, exist_ok=True)
-    csv = outdir / "comparison.csv"
-    atomic_write_text(csv, table.to_csv())
-    fig = plots.save(plots.atlas_comparison(table), outdir / "atlas_comparison.png")
-    md = outdir / "atlas.md"
-    atomic_write_text(md, atlas_markdown(table, figure="atlas_comparison.png",
-                                         reports={n: f"{n}/report.md" for n in table.index}))
-    return [csv, fig, md]
-
-
-def atlas_markdown(table: pd.DataFrame, figure: str | None = None,
-                   reports: dict[str, str] | None = None) -> str:
-    """The comparison as Markdown, with conclusions computed from the table."""
-    # two tables, the case and the results: one of eleven columns did not fit a page
-    lines = ["| model | vehicle | track | speed [km/h] |", "|---|---|---|---:|"]
-    label = {name: f"[{name}]({reports[name]})" if reports else f"`{name}`"
-             for name in table.index}
-    for name, r in table.iterrows():
-        lines.append(f"| {label[name]} | {r['vehicle']} | {r['track']} | "
-                     f"{r['speed_km_per_h']:.0f} |")
-    lines += ["", "| model | A | B | peak LSR fit / simulated [%] | fastenings > 1 % | "
-              "main factors | mean R² of the fits | max curve error [% of P] |",
-              "|---|---:|---:|---:|---:|---|---:|---:|"]
-    for name, r in table.iterrows():
-        lines.append(
-            f"| {label[name]} | {r['A']:.3f} | {r['B']:.3f} | "
-            f"{r['peak_lsr_fit_percent']:.1f} / {r['peak_lsr_simulated_percent']:.1f} | "
-            f"{int(r['fastenings_over_1_percent'])} | "
-            f"{r['main_factors'].replace('_', ' ')} | {r['design_mean_r_squared']:.2f} | "
-            f"{r['curve_max_error_percent']:.1f} |")
-    if figure:
-        lines += ["", f"![A, B, peak LSR and sharing across the atlas]({figure})"]
-    hi = table["peak_lsr_simulated_percent"].idxmax()
-    lo = table["peak_lsr_simulated_percent"].idxmin()
-    poor = table.index[table["design_mean_r_squared"] < 0.9].tolist()
-    lines += ["", f"- Highest simulated peak LSR: **{hi}** "
-              f"({table.loc[hi, 'peak_lsr_simulated_percent']:.1f} %); lowest: **{lo}** "
-              f"({table.loc[lo, 'peak_lsr_simulated_percent']:.1f} %).",
-              f"- Fastenings sharing one wheel load (> 1 %): "
-              f"{int(table['fastenings_over_1_percent'].min())} to "
-              f"{int(table['fastenings_over_1_percent'].max())}.",
-              "- Main factors chosen by the rule: "
-              + "; ".join(f"{n}: {r['main_factors'].replace('_', ' ')}"
-                          for n, r in table.iterrows()) + "."]
-    if poor:
-        lines.append(f"- The Gaussian form γ = exp(A − Bx²)·1 % fits poorly (mean R² < 0.9) "
-                     f"for {', '.join(poor)}: there the LSR depends on more than the "
-                     "wheel–fastening distance (on a floating slab, on where the fastening "
-                     "sits on its segment), and the model's curve is an average.")
-    return "\n".join(lines) + "\n"
+    atlas = Atlas(comparison_table(rows), builds)
+    if save:
+        atlas.save(outdir)
+    return atlas
 
 
 #: A rebuilt model matches the shipped one where its coefficients are within this of them

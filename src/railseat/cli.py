@@ -15,7 +15,6 @@ import sys
 from pathlib import Path
 from typing import Annotated
 
-import numpy as np
 import typer
 from rich.console import Console
 from rich.table import Table
@@ -132,19 +131,9 @@ def command(typer_app: typer.Typer, name: str):
 
 
 def _jsonable(obj):
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, float) and not np.isfinite(obj):
-        return None
-    if isinstance(obj, Path):
-        return str(obj)
-    return obj
+    from railseat.io import jsonable
+
+    return jsonable(obj)
 
 
 def _df_table(df, title: str, fmt: str = "{:.4g}") -> Table:
@@ -260,80 +249,40 @@ def reproduce_liu2021(
 
         t0 = time.perf_counter()
         check_output_dir(outdir)
-        from railseat.cases.liu2021_report import write_report
-
         with _Progress("liu2021 runs") as prog:
             res = liu2021.reproduce(outdir, quick=quick, progress=prog,
                                     **_executor_options(workers, dask_local, scheduler))
-        res["report"] = write_report(res)
+        report = res.save()
         wall = time.perf_counter() - t0
-        des, sens = res["design"], res["sensitivity"]
         if as_json:
-            out = {
-                "report": str(res["report"]), "wall_time_s": wall, "quick": quick,
-                "verification": {k: res["verification"][k] for k in
-                                 ("max_relative_difference", "max_absolute_difference",
-                                  "sharing")},
-                "sensitivity_ranking": sens["sensitivity"].ranking(),
-                "table5": json.loads(des["table"][["z1", "z2", "A", "B", "R2"]]
-                                     .to_json(orient="records")),
-                "regressions": {k: s.summary() for k, s in des["surfaces"].items()},
-                "prediction_model": str(outdir / "design" / "prediction_model.json"),
-            }
+            out = {"report": str(report), "wall_time_s": wall, **res.to_dict()}
             typer.echo(json.dumps(_jsonable(out), indent=2))
             return
-        console.print(Path(res["report"]).read_text(encoding="utf-8"))
-        console.print(f"wrote {res['report']} and, self-contained with its figures, "
-                      f"{Path(res['report']).with_suffix('.html')} ({wall:.1f} s)")
+        console.print(report.read_text(encoding="utf-8"))
+        console.print(f"wrote {report} and, self-contained with its figures, "
+                      f"{report.with_suffix('.html')} ({wall:.1f} s)")
         return
 
     check_output_dir(outdir)
     res = liu2021.reproduce_from_table(outdir)
-    surfaces = res["surfaces"]
     if as_json:
-        out = {
-            "citation": liu2021.CITATION,
-            "gamma": res["design"].gamma,
-            "coding": json.loads(res["coding"].to_json(orient="index")),
-            "regressions": {k: s.summary() for k, s in surfaces.items()},
-            "actual_units": {
-                k: {"equation": s.to_actual_units().equation(),
-                    "terms": {"*".join(map(str, e)): c
-                              for e, c in s.to_actual_units().terms.items()}}
-                for k, s in surfaces.items()
-            },
-            "relative_errors": {
-                k: res["errors"][k]["relative_error"].tolist() for k in surfaces
-            },
-            "files": [str(p) for p in res["files"]],
-        }
-        typer.echo(json.dumps(_jsonable(out), indent=2))
+        typer.echo(json.dumps(_jsonable(res.to_dict()), indent=2))
         return
-    console.print(f"Liu et al. 2021 — {liu2021.CITATION}")
-    d = res["design"]
-    console.print(f"Orthogonal design: m = {d.m}, m_c = {d.n_runs - 2 * d.m - d.center_runs}, "
-                  f"m_0 = {d.center_runs}, N = {d.n_runs}, star arm γ = {d.gamma:.4f} (eq. 5)")
-    console.print(_df_table(res["coding"], "Table 4 — factor level coding (rebuilt)"))
-    for name, s in surfaces.items():
-        console.print(f"eq. 7{'a' if name == 'A' else 'b'}  {s.equation()}"
-                      f"  (adj. R² = {s.adj_r_squared:.3f})")
-    pub7 = res["published"]["eq7"]
-    for name in surfaces:
-        console.print(f"   paper: {name}^ = " + ", ".join(
-            f"{c}: {pub7.loc[name, c]:g}" for c in pub7.columns))
-    for name, s in surfaces.items():
-        console.print(f"eq. 8{'a' if name == 'A' else 'b'}  "
-                      f"{s.to_actual_units().equation(digits=4)}")
-    err = res["errors"].xs("relative_error", axis=1, level=1) * 100
+    from railseat.cases.liu2021_report import table_reproduction_parts
+
+    parts = table_reproduction_parts(res)
+    for line in parts["head"]:
+        console.print(line)
+    console.print(_df_table(res.coding, "Table 4 — factor level coding (rebuilt)"))
+    for line in parts["equations"]:
+        console.print(line)
+    err = res.errors.xs("relative_error", axis=1, level=1) * 100
     err.columns = [f"δ{c} [%]" for c in err.columns]
     console.print(_df_table(err, "Relative error of the regression at each run (Fig. 11a)",
                             "{:+.2f}"))
-    for name, s in surfaces.items():
-        lof = s.lack_of_fit
-        if lof:
-            console.print(f"lack of fit of {name}: F = {lof['F']:.3g} "
-                          f"(df {lof['df_lof']}, {lof['df_pe']}), p = {lof['p']:.3g}")
-    for p in res["files"]:
+    for line in parts["lack_of_fit"]:
+        console.print(line)
+    for p in res.files:
         console.print(f"wrote {p}")
 
 
@@ -376,24 +325,19 @@ def sensitivity_cmd(
     res = _run_study_command("sensitivity runs", sensitivity_study, sc.base, out,
                              change=sc.change, parameters=sc.parameters, method=sc.method,
                              **_executor_options(workers, dask_local, scheduler))
-    t = res["sensitivity"].table.sort_values("rank")
-    _study_messages(res["study"])
+    _study_messages(res.study)
     if as_json:
-        typer.echo(json.dumps(_jsonable({
-            "coefficients": json.loads(res["coefficients"].to_json(orient="index")),
-            "sensitivity": json.loads(t.to_json(orient="index")),
-            "ranking": res["sensitivity"].ranking(),
-            "failed": res["failed"], "files": res["files"]}), indent=2))
+        typer.echo(json.dumps(_jsonable(res.to_dict()), indent=2))
     else:
-        console.print(_df_table(res["coefficients"], "A and B of each condition"))
-        console.print(_df_table(t, "Sensitivity of A and B (eq. 3), ranked"))
-        for p in res["files"]:
+        console.print(_df_table(res.coefficients, "A and B of each condition"))
+        console.print(_df_table(res.to_frame(), "Sensitivity of A and B (eq. 3), ranked"))
+        for p in res.files:
             console.print(f"wrote {p}")
-    if res["failed"]:
+    if res.failed:
         from railseat.study.runner import StudyRunsFailed
 
         raise StudyRunsFailed("sensitivity study (the tables mark the missing conditions)",
-                              res["failed"])
+                              res.failed)
 
 
 @command(app, "design")
@@ -412,20 +356,17 @@ def design_cmd(
                              factors=list(sc.factors),
                              center_runs=sc.center_runs, fraction=sc.fraction, method=sc.method,
                              **_executor_options(workers, dask_local, scheduler))
-    _study_messages(res["study"])
+    _study_messages(res.study)
     if as_json:
-        typer.echo(json.dumps(_jsonable({
-            "table": json.loads(res["table"].drop(columns="kind").to_json(orient="records")),
-            "regressions": {k: s.summary() for k, s in res["surfaces"].items()},
-            "model": str(out / "prediction_model.json"), "files": res["files"]}), indent=2))
+        typer.echo(json.dumps(_jsonable(res.to_dict(out)), indent=2))
         return
-    console.print(_df_table(res["design"].coding_table(), "factor level coding (Table 4)"))
-    console.print(_df_table(res["table"].drop(columns=["kind", "hash"]),
+    console.print(_df_table(res.design.coding_table(), "factor level coding (Table 4)"))
+    console.print(_df_table(res.table.drop(columns=["kind", "hash"]),
                             "design and results (Table 5)"))
-    for s in res["surfaces"].values():
+    for s in res.surfaces.values():
         console.print(s.equation())
         console.print("   " + s.to_actual_units().equation())
-    for p in res["files"]:
+    for p in res.files:
         console.print(f"wrote {p}")
 
 
@@ -437,26 +378,9 @@ def _model_or_exit(model: str):
 
 def _factor_values(model, stiffness: str | None, spacing: str | None, extra: list[str] | None,
                    track: str | None) -> dict:
-    """Factor values [SI] of ``model`` from the options (see
-    :meth:`railseat.prediction.PredictionModel.factor_values`); a factor given twice (an
-    option and --factor) is refused."""
-    for opt, name, v in (("--fastening-stiffness", "fastening_stiffness", stiffness),
-                         ("--fastening-spacing", "fastening_spacing", spacing)):
-        if v is not None and any(str(e).split("=", 1)[0].strip() == name
-                                 for e in (extra or [])):
-            raise InputError(f"{name} is given twice, by {opt} and by --factor {name}=…: "
-                             "give it once")
-    given = {}
-    if stiffness is not None:
-        given["fastening_stiffness"] = stiffness
-    if spacing is not None:
-        given["fastening_spacing"] = spacing
-    for item in extra or []:
-        if "=" not in item:
-            raise InputError(f"--factor wants NAME=VALUE, got {item!r}")
-        k, v = item.split("=", 1)
-        given[k.strip()] = v.strip()
-    return model.factor_values(given, track)
+    from railseat.prediction import option_factor_values
+
+    return option_factor_values(model, stiffness, spacing, extra, track)
 
 
 ModelArg = Annotated[str, typer.Argument(help="prediction model: a JSON file (build-model "
@@ -475,15 +399,9 @@ ExtrapolateOpt = Annotated[bool, typer.Option(
 
 def _check_model_use(m, model: str, track: str | None = None,
                      consist: str | None = None) -> None:
-    """Refuse a prediction model built for another track type or vehicle than the one
-    the command was given (``--track``, ``--consist``)."""
-    from railseat.params import load_consist, load_track
+    from railseat.prediction import check_model_use
 
-    why = m.mismatch(load_track(track) if track else None,
-                     load_consist(consist) if consist else None)
-    if why:
-        raise InputError(f"prediction model {model!r} does not answer for this case: "
-                         + "; ".join(why) + " (build one for it: railseat build-model)")
+    check_model_use(m, model, track, consist)
 
 
 TrackOpt = Annotated[str | None, typer.Option("--track", help="track set giving defaults "
@@ -537,38 +455,27 @@ def predict_cmd(
     m = _model_or_exit(model)
     _check_model_use(m, model, track, consist)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
-    load_note = None
-    if axle_load is None:  # the axle load of the vehicle the model was built for
-        vehicle = m.built_for()["vehicle"]
-        if vehicle is not None:
-            from railseat.params import load_consist
+    from railseat.prediction import default_axle_load
 
-            axle_load = load_consist(vehicle).cars[0].axle_load
-            load_note = (f"axle load {axle_load / 1e3:.2f} t: the model's vehicle {vehicle} "
-                         "(--axle-load to change it)")
-        elif dynamic_factor != 1.0:
-            raise InputError(f"--dynamic-factor {dynamic_factor:g} multiplies a wheel load: "
-                             f"model {model!r} does not name its vehicle, so give --axle-load")
+    axle_load, load_source = default_axle_load(m, model, axle_load, dynamic_factor)
+    load_note = None if load_source in (None, "--axle-load") else load_source
     p, caught = _domain_warnings(lambda: m.predict(**vals, axle_load=axle_load,
                                                    dynamic_factor=dynamic_factor,
                                                    extrapolate=extrapolate))
     out = m.summary(vals, p)
     out["warnings"] = caught
-    out["axle_load_source"] = load_note or ("--axle-load" if axle_load is not None else None)
+    out["axle_load_source"] = load_source
     if plot is not None:
         from railseat import plots
 
-        train = history = None
+        history = None
         if consist is not None:
-            from railseat.params import load_consist
-            from railseat.rsl import rsl_history
-            from railseat.vehicle import build_vehicle
+            from railseat.rsl import consist_history
 
             v = _cli_speed(speed)
-            train = build_vehicle(load_consist(consist))
-            a = vals.get("fastening_spacing") or _track_spacing(track)
-            history = rsl_history(float(p.A), float(p.B), a, train.wheel_offsets, v,
-                                  train.static_wheel_loads(), dt=min(1e-3, a / (10 * v)))
+            history = consist_history(float(p.A), float(p.B),
+                                      vals.get("fastening_spacing") or _track_spacing(track),
+                                      consist, v)
             out["max_rail_seat_load_history_N"] = float(history.rail_seat_load.max())
         title = f"prediction model {model}: " + ", ".join(
             f"{f.symbol} = {vals[f.name] / f.si_per_unit:g} {f.unit}" for f in m.factors)
@@ -590,76 +497,6 @@ def predict_cmd(
         console.print(f"max rail seat load = {float(p.max_rail_seat_load) / 1e3:.2f} kN "
                       f"(wheel load {p.wheel_load / 1e3:.2f} kN × dynamic factor "
                       f"{dynamic_factor:g})" + (f"; {load_note}" if load_note else ""))
-
-
-#: Relative tolerance when a simulation's speed or fastening spacing is compared with the
-#: options of ``rsl --wheel-loads``.
-_MATCH_TOL = 1e-6
-
-
-def _rsl_wheel_load_route(static_wheel_loads: bool, wheel_loads: Path | None,
-                          dt: str | None, seed: int | None) -> str:
-    """Which wheel loads ``rsl`` uses — "simulated" (the default), "file" or "static" —
-    refusing options that contradict it."""
-    if static_wheel_loads and wheel_loads is not None:
-        raise InputError("give --static-wheel-loads or --wheel-loads FILE, not both")
-    route = "static" if static_wheel_loads else "file" if wheel_loads is not None \
-        else "simulated"
-    if dt is not None and route != "static":
-        raise InputError(
-            "--dt sets the time step of a history with static wheel loads "
-            "(--static-wheel-loads); " + (
-                "the simulated wheel loads keep their simulation's step (11 mm of travel, "
-                "at most 0.5 ms): add --static-wheel-loads or leave --dt out"
-                if route == "simulated" else
-                "the wheel loads of --wheel-loads keep that run's step: leave --dt out"))
-    if seed is not None and route != "simulated":
-        raise InputError(f"--seed is the irregularity seed of the simulated wheel loads; "
-                         f"--{'static-wheel-loads' if route == 'static' else 'wheel-loads'}"
-                         " uses none: leave --seed out")
-    return route
-
-
-def _rsl_simulated_loads(m, model: str, vals: dict, consist: str, track: str | None,
-                         speed: float, seed: int, n_fastenings: int,
-                         allow_overspeed: bool = False):
-    """The wheel–rail forces of ``consist`` simulated at ``speed`` on the model's track
-    (``track``, else the one it was built for) with the model's factor values as track
-    overrides, over the passage of ``n_fastenings`` fastenings: (time, wheel offsets,
-    forces, start margin, spacing, statement for the ``wheel_loads`` attribute)."""
-    from railseat.rsl import wheel_loads_over_zone
-    from railseat.simulation import RunConfig, result_summary
-    from railseat.study.parameters import PARAMETERS, apply
-
-    track_set = track or m.built_for()["track"]
-    if track_set is None:
-        raise InputError(f"prediction model {model!r} does not say which track it was built "
-                         "on, so its wheel loads cannot be simulated: pass --track TRACK "
-                         "(the track set to simulate on), or --wheel-loads RESULT.nc (a "
-                         "simulation's wheel–rail forces), or --static-wheel-loads")
-    from railseat.params import validate
-
-    cfg = validate(RunConfig, {"vehicle": consist, "track": track_set,
-                               "speed": f"{speed!r} m/s", "seed": seed,
-                               "n_measured": n_fastenings, "allow_overspeed": allow_overspeed},
-                   "rsl")
-    for name, value in vals.items():  # the model's factors (k_f, a, …) are the track's
-        if name in PARAMETERS and name != "speed":
-            cfg = apply(cfg, name, value)
-    sim = _run_with_progress(cfg, f"simulating the wheel loads ({consist}, "
-                                  f"{speed * 3.6:g} km/h)")
-    for w in result_summary(sim)["warnings"]:
-        _warn(w)
-    t, off, P, start = wheel_loads_over_zone(sim, n_fastenings)
-    tr = cfg.track_set()
-    given = [f"{name} = {value:g}" for name, value in sorted(vals.items())
-             if name in PARAMETERS and name not in ("speed", "fastening_stiffness",
-                                                    "fastening_spacing")]
-    statement = ("dynamic: simulated wheel–rail forces ("
-                 + ", ".join([consist, f"{speed * 3.6:g} km/h", str(track_set),
-                              f"k_f {tr.fastening.stiffness / 1e6:g} MN/m",
-                              f"a {tr.fastening.spacing:g} m", *given, f"seed {seed}"]) + ")")
-    return t, off, P, start, tr.fastening.spacing, statement
 
 
 @command(app, "rsl")
@@ -702,105 +539,33 @@ def rsl_cmd(
     on the model's track (default irregularity, --seed), or those of a simulation result
     (--wheel-loads), or static (--static-wheel-loads); the attribute (netCDF) or column
     (CSV) wheel_loads says which."""
-    from railseat.io import atomic_write_text, open_result
-    from railseat.params import load_consist
-    from railseat.result_checks import check_simulation_result
-    from railseat.rsl import STATIC_WHEEL_LOADS, rsl_history, wheel_loads_from_simulation
-    from railseat.simulation import write_netcdf
-    from railseat.units import to_si
-    from railseat.vehicle import build_vehicle
+    from railseat.io import check_distinct_outputs
+    from railseat.rsl import from_model, wheel_load_route
 
     check_output(output, (".nc", ".csv"), "--output")
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
-    from railseat.io import check_distinct_outputs
-
     check_distinct_outputs({"--output": output, "--plot": plot},
                            {"--wheel-loads": wheel_loads})
-    route = _rsl_wheel_load_route(static_wheel_loads, wheel_loads, dt, seed)
+    route = wheel_load_route(static_wheel_loads, wheel_loads, dt, seed)
     m = _model_or_exit(model)
     _check_model_use(m, model, track, consist)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
     p, _ = _domain_warnings(lambda: m.predict(**vals, extrapolate=extrapolate))
-    if route == "file":
-        sim = open_result(wheel_loads, "--wheel-loads")
-        check_simulation_result(sim, f"--wheel-loads {wheel_loads}")
-        if int(sim.attrs.get("lost_contact_wheel_steps", 0)):
-            _warn(f"--wheel-loads {wheel_loads}: the run lost wheel–rail contact in "
-                  f"{100 * float(sim.attrs.get('lost_contact_fraction', 0)):.2g} % of its "
-                  "wheel-steps; its wheel loads are beyond what a rail seat load rests on")
-        spacing = vals.get("fastening_spacing") or _track_spacing(track)
-        v_sim, a_sim = float(sim.attrs["speed"]), float(sim.attrs["fastening_spacing"])
-        v = v_sim if speed is None else _cli_speed(speed)
-        if abs(v - v_sim) > _MATCH_TOL * v_sim:
-            raise InputError(f"--speed {v:g} m/s differs from the speed of the "
-                             f"--wheel-loads run, {v_sim:g} m/s")
-        if abs(spacing - a_sim) > _MATCH_TOL * a_sim:
-            raise InputError(f"fastening spacing {spacing:g} m differs from the "
-                             f"spacing of the --wheel-loads run, {a_sim:g} m")
-        k_sim = json.loads(sim.attrs["track_parameters"])["fastening"]["stiffness"]
-        k_opt = vals.get("fastening_stiffness", k_sim)
-        if abs(k_opt - k_sim) > _MATCH_TOL * k_sim:
-            raise InputError(f"fastening stiffness {k_opt / 1e6:g} MN/m differs from the "
-                             f"track of the --wheel-loads run, {k_sim / 1e6:g} MN/m")
-        v_built = m.built_for()["speed_m_per_s"]
-        if v_built and "speed" not in {f.name for f in m.factors} \
-                and abs(v_sim - v_built) > 0.01 * v_built:
-            _warn(f"--wheel-loads {wheel_loads} ran at {v_sim * 3.6:.0f} km/h; model {model!r} "
-                  f"was built at {v_built * 3.6:.0f} km/h and has no speed factor: its LSR "
-                  "curve is the one of that speed")
-        t, off, P = wheel_loads_from_simulation(sim)
-        if consist is not None:  # the same wheels (a file's path may be written otherwise)
-            off_opt = np.asarray(build_vehicle(load_consist(consist)).wheel_offsets, float)
-            if off_opt.shape != off.shape or not np.allclose(off_opt, off, rtol=0,
-                                                             atol=1e-9):
-                raise InputError(f"--consist {consist} is not the vehicle of the "
-                                 f"--wheel-loads run ({sim.attrs.get('vehicle', '?')}): "
-                                 "its wheels are elsewhere; leave --consist out")
-        ds = rsl_history(float(p.A), float(p.B), spacing, off, v, P, time=t,
-                         n_fastenings=n_fastenings)
-        ds.attrs["wheel_loads"] = f"dynamic: from {wheel_loads}"
-    elif route == "simulated":
-        v = _cli_speed(speed if speed is not None else "80 km/h")
-        consist = consist or "a-type-6car"
-        t, off, P, start, spacing, statement = _rsl_simulated_loads(
-            m, model, vals, consist, track, v, 0 if seed is None else seed, n_fastenings,
-            allow_overspeed)
-        ds = rsl_history(float(p.A), float(p.B), spacing, off, v, P, time=t,
-                         n_fastenings=n_fastenings, margin=start)
-        ds.attrs["wheel_loads"] = statement
-    else:
-        spacing = vals.get("fastening_spacing") or _track_spacing(track)
-        v = _cli_speed(speed if speed is not None else "80 km/h")
-        step = to_si(dt if dt is not None else "1 ms", "time", name="--dt")
-        cars = load_consist(consist or "a-type-6car")
-        limit = cars.speed_limit()
-        if limit and v > limit[0] * (1 + 1e-9) and not allow_overspeed:
-            raise InputError(f"--speed {v * 3.6:.4g} km/h is above the maximum operating speed "
-                             f"of {limit[1].name!r} in {cars.name}, {limit[0] * 3.6:.4g} km/h; "
-                             "--allow-overspeed to compute it anyway")
-        veh = build_vehicle(cars)
-        ds = rsl_history(float(p.A), float(p.B), spacing, veh.wheel_offsets, v,
-                         veh.static_wheel_loads(), n_fastenings=n_fastenings, dt=step)
-        ds.attrs["wheel_loads"] = STATIC_WHEEL_LOADS
-    if output.suffix.lower() == ".csv":
-        df = ds.rail_seat_load.to_pandas()
-        df.columns = [f"fastening_{c}_N" for c in df.columns]
-        df.index.name = "time_s"
-        from railseat.export import with_wheel_loads
-
-        atomic_write_text(output, with_wheel_loads(df, ds.attrs["wheel_loads"]).to_csv())
-    else:
-        write_netcdf(ds, output)
+    res = from_model(m, p.A, p.B, vals, model_name=model, route=route, consist=consist,
+                     speed=None if speed is None else _cli_speed(speed), track=track,
+                     wheel_loads=wheel_loads, seed=seed, n_fastenings=n_fastenings, dt=dt,
+                     allow_overspeed=allow_overspeed, simulate=_run_with_progress, warn=_warn)
+    res.save(output)
     if plot is not None:
         from railseat import plots
 
-        plots.save(plots.rsl_figure(ds), plot)
-    R = ds.rail_seat_load.values
-    summary = {"output": str(output), "A": float(p.A), "B": float(p.B), "spacing_m": spacing,
-               "speed_m_per_s": v, "wheels": int(ds.sizes["wheel"]),
-               "duration_s": float(ds.time[-1]), "max_rail_seat_load_N": float(R.max()),
-               "wheel_loads": ds.attrs["wheel_loads"]}
+        plots.save(plots.rsl_figure(res.history), plot)
+    _print_summary(res.summary(output), as_json)
+
+
+def _print_summary(summary: dict, as_json: bool) -> None:
+    """A summary as JSON, or one "key: value" line each."""
     if as_json:
         typer.echo(json.dumps(_jsonable(summary), indent=2))
         return
@@ -835,33 +600,18 @@ def static_cmd(
                                               "and the shares to this PNG file.")] = None,
 ) -> None:
     """Static loading method: fastening shares under a static wheel load."""
-    from railseat.lsr.static import static_curve, static_lsr
+    from railseat.lsr.static import load_cases, static_curve
+    from railseat.params import load_track
     from railseat.units import to_si
 
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
-    from railseat.params import load_track
-
     tr = load_track(track)
     if rigid:
         tr = tr.rigid()
     a = tr.fastening.spacing
-    extra = [to_si(p, "length", name="--position") for p in position or []]
-    for p in extra:
-        if abs(p) > 10 * a:
-            raise InputError(f"--position {p:g} m is more than 10 fastening spacings "
-                                     f"({10 * a:g} m) from the fastening")
-    positions = [0.0, a / 2] + extra
-    res = static_lsr(tr, positions)
-    labels = ["above a fastening", "mid-span"] + [f"D = {p:g} m" for p in positions[2:]]
-    data = []
-    for j, lab in enumerate(labels):
-        data.append({
-            "load_position": lab, "position_m": positions[j],
-            "shares": res.shares(j, threshold=1e-4),
-            "fastenings_over_1_percent": res.sharing_count(j, 0.01),
-            "sum": float(res.total()[j]),
-        })
+    labels, res, data = load_cases(tr, [to_si(p, "length", name="--position")
+                                        for p in position or []])
     if plot is not None:
         from railseat import plots
 
@@ -1101,29 +851,17 @@ def reproduce_verification(
     check_output_dir(outdir)
     res = liu2021.verification(outdir, speed_kmh=v * 3.6, irregularity=irregularity)
     if as_json:
-        out = {k: res[k] for k in ("max_relative_difference", "max_absolute_difference",
-                                   "sharing", "paper")}
-        out["table"] = json.loads(res["table"].to_json(orient="records"))
-        out["files"] = res["files"]
-        out["fit"] = res["curve"].fit.as_dict() if res["curve"].fit else None
-        typer.echo(json.dumps(_jsonable(out), indent=2))
+        typer.echo(json.dumps(_jsonable(res.to_dict()), indent=2))
         return
-    tab = res["table"].copy()
-    for c in ("static", "moving", "abs_diff"):
+    tab = res.table.copy()
+    for c in ("static", "moving", "abs_diff", "rel_diff"):
         tab[c] = 100 * tab[c]
-    tab["rel_diff"] = 100 * tab["rel_diff"]
     tab = tab.set_index("load")
-    tab.index.name = "load"
     console.print(_df_table(tab, "Fig. 4 — LSR [%] per fastening, moving vs static",
                             "{:.2f}"))
-    console.print(f"max relative difference {100 * res['max_relative_difference']:.1f} % "
-                  f"(paper ≈ 18 %), max absolute difference "
-                  f"{100 * res['max_absolute_difference']:.2f} % of the wheel load "
-                  "(paper ≈ 1.7 %)")
-    for lab, d in res["sharing"].items():
-        console.print(f"load {lab}: {d['moving']} fastenings > 1 % (moving), "
-                      f"{d['static']} (static); paper: {res['paper']['sharing'][lab]}")
-    for p in res["files"]:
+    for line in res.report().splitlines():
+        console.print(line)
+    for p in res.files:
         console.print(f"wrote {p}")
 
 
@@ -1241,24 +979,16 @@ def build_model_cmd(
     main factors by a stated rule, the orthogonal design on them, the regressions, the
     prediction model JSON and a report with its errors.
     """
-    from railseat.model_builder import build_model, check_ranges
+    from railseat.model_builder import (
+        build_model,
+        check_build_options,
+        check_ranges,
+        parse_ranges,
+    )
     from railseat.simulation import load_run
-    from railseat.study.design import Factor
-    from railseat.sweep import parse_range
 
-    if not 1 <= center_runs <= 20:
-        raise InputError(f"--center-runs = {center_runs}: allowed 1…20")
-    if n_factors not in (2, 3):
-        raise InputError(f"--factors = {n_factors}: a design of 2 or 3 main factors")
-    from railseat.lsr.extract import METHODS
-
-    if method not in METHODS:
-        raise InputError(f"--method = {method!r}: one of {', '.join(METHODS)}")
-    given = {}
-    for text in ranges or []:
-        r = parse_range(text, 2, what="--range")
-        lo, hi = (float(v) for v in r.display()[[0, -1]])
-        given[r.name] = Factor(r.name, r.display_unit, lo, hi)
+    check_build_options(n_factors, center_runs, method)
+    given = parse_ranges(ranges)
     base = load_run(run_file)
     check_ranges(base, given)  # before the folder is made
     check_output_dir(outdir)
@@ -1266,25 +996,13 @@ def build_model_cmd(
         b = build_model(base, outdir, n_factors=n_factors, ranges=given,
                         center_runs=center_runs, method=method, progress=prog,
                         **_executor_options(workers, dask_local, scheduler))
-    for name in b.unused_ranges:
-        _warn(f"--range {name}: not used — the sensitivity step did not choose {name} as a "
-              f"main factor ({b.rule}); the design varies "
-              f"{', '.join(f.name for f in b.factors)}")
+    for message in b.unused_range_messages():
+        _warn(message)
     if as_json:
-        typer.echo(json.dumps(_jsonable({
-            "case": b.case, "rule": b.rule,
-            "ranking": b.sensitivity["sensitivity"].ranking(),
-            "factors": [{"name": f.name, "unit": f.unit, "lower": f.lower, "upper": f.upper}
-                        for f in b.factors],
-            "regressions": {k: s.summary() for k, s in b.design["surfaces"].items()},
-            "model": str(outdir / "design" / "prediction_model.json"),
-            "report": str(outdir / "report.md")}), indent=2))
+        typer.echo(json.dumps(_jsonable(b.to_dict(outdir)), indent=2))
         return
-    from railseat.model_builder import sensitivity_table
-
     console.print(f"LSR prediction model — {b.case}")
-    console.print(_df_table(sensitivity_table(b)[["S_A", "S_B", "importance", "rank"]],
-                            "sensitivity of A and B (eq. 3), ranked"))
+    console.print(_df_table(b.to_frame(), "sensitivity of A and B (eq. 3), ranked"))
     console.print(f"main factors ({b.rule}): " + ", ".join(
         f"{f.name} {f.lower:g}–{f.upper:g} {f.unit}" for f in b.factors))
     for s_ in b.design["surfaces"].values():
@@ -1310,22 +1028,19 @@ def atlas_cmd(
     with the models shipped in the package (loadable by name, e.g. `railseat predict
     b-type-floating-slab`; `railseat list models` names them).
     """
-    from railseat.atlas import build_atlas, compare_with_shipped
+    from railseat.atlas import build_atlas
 
     check_output_dir(outdir)
     with _Progress("atlas runs") as prog:
-        table, builds = build_atlas(outdir, names or None, progress=prog,
-                                    **_executor_options(workers, dask_local, scheduler))
-    diff = compare_with_shipped(builds)
+        atlas = build_atlas(outdir, names or None, progress=prog,
+                            **_executor_options(workers, dask_local, scheduler))
     if as_json:
-        typer.echo(json.dumps(_jsonable({
-            "comparison": json.loads(table.to_json(orient="index")),
-            "difference_from_shipped": diff, "atlas": str(outdir / "atlas.md")}), indent=2))
+        typer.echo(json.dumps(_jsonable(atlas.to_dict(outdir)), indent=2))
         return
     cols = ["vehicle", "track", "A", "B", "peak_lsr_simulated_percent",
             "fastenings_over_1_percent", "main_factors", "design_mean_r_squared"]
-    console.print(_df_table(table[cols], "LSR atlas"))
-    for n, d in diff.items():
+    console.print(_df_table(atlas.table[cols], "LSR atlas"))
+    for n, d in atlas.difference_from_shipped().items():
         console.print(f"{n}: " + ("no shipped model" if d is None else
                                   f"largest relative difference from the shipped model "
                                   f"{d:.2g}"))
@@ -1357,9 +1072,7 @@ def sweep_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print the table as JSON.")] = False,
 ) -> None:
     """Peak LSR, A, B and maximum rail seat load against one or two factors."""
-    from railseat import plots
-    from railseat.io import atomic_write_text
-    from railseat.sweep import parse_range, sweep_figure, sweep_model, sweep_simulations
+    from railseat.sweep import parse_range, save_sweep, sweep_model, sweep_simulations
 
     rs_ = [parse_range(r, points) for r in ranges]
     if outdir.exists() and not outdir.is_dir():
@@ -1389,18 +1102,14 @@ def sweep_cmd(
                                    **_executor_options(workers, dask_local, scheduler))
         title = f"simulated: {base.vehicle} at {base.speed * 3.6:.0f} km/h on {base.track}"
     check_output_dir(outdir)  # made once the inputs were accepted
-    atomic_write_text(outdir / "sweep.csv", df.to_csv(index=False))
-    atomic_write_text(outdir / "sweep.json", df.to_json(orient="records", indent=1))
-    plots.save(sweep_figure(df, rs_, title), outdir / "sweep.png")
+    files = save_sweep(df, rs_, title, outdir)
     if as_json:
         typer.echo(json.dumps(_jsonable({"table": json.loads(df.to_json(orient="records")),
-                                         "files": [str(outdir / n) for n in
-                                                   ("sweep.csv", "sweep.json",
-                                                    "sweep.png")]}), indent=2))
+                                         "files": [str(f) for f in files]}), indent=2))
     else:
         console.print(_df_table(df.set_index(df.columns[0]), f"sweep — {title}"))
-        for n in ("sweep.csv", "sweep.json", "sweep.png"):
-            console.print(f"wrote {outdir / n}")
+        for f in files:
+            console.print(f"wrote {f}")
     if df.attrs.get("failures"):
         from railseat.study.runner import StudyRunsFailed
 
@@ -1473,9 +1182,7 @@ def design_load_cmd(
     the number of samples and the rule that chose it), and every other route beside it.
     Refuses (exit 1) when a run lost contact, an LSR exceeds 100 % or the speed nears the
     track's critical speed."""
-    from railseat.design_load import design_load, track_conditions
-    from railseat.io import atomic_write_text
-    from railseat.irregularity import IrregularityComponent
+    from railseat.design_load import design_load, fra_irregularity, track_overrides
     from railseat.units import to_si
 
     if output is not None:
@@ -1486,96 +1193,39 @@ def design_load_cmd(
                              "runs' study folder, which railseat owns): write it elsewhere")
     check_output_dir(runs, "--runs")
     speed = _cli_speed(speed)
-    over: dict = {}
-    if fastening_stiffness is not None:
-        over.setdefault("fastening", {})["stiffness"] = fastening_stiffness
-    if fastening_spacing is not None:
-        over.setdefault("fastening", {})["spacing"] = fastening_spacing
-    if settings:
-        from railseat.params import Track
-        from railseat.simulation import apply_settings
-
-        for text in settings:
-            if text.partition("=")[0].split(".")[0].strip() not in Track.model_fields:
-                raise InputError(f"--set {text!r}: design-load's --set changes the track "
-                                 "(TABLE.KEY=VALUE, e.g. isolator.stiffness=\"10 MN/m\"); "
-                                 "the speed, vehicle and axle load have their own options")
-        over = apply_settings({"track_overrides": over}, settings)["track_overrides"]
-    irr = None
-    if fra_class is not None:
-        sato = track_conditions()["very good"].irregularity[1]
-        irr = (IrregularityComponent(spectrum="fra", track_class=fra_class), sato)
+    over = track_overrides(fastening_stiffness, fastening_spacing, settings)
     dh = to_si(cant_deficiency, "length", name="--cant-deficiency")
     with _Progress("design-load: replicate runs to compute") as progress:
         res = design_load(track, track_overrides=over, vehicle=vehicle,
                           speed=f"{speed!r} m/s",  # with its unit: not a bare number's slip
-                          axle_load=axle_load, condition=track_condition, irregularity=irr,
+                          axle_load=axle_load, condition=track_condition,
+                          irregularity=fra_irregularity(fra_class),
                           replicates=replicates, n_measured=n_measured, seed=seed,
                           probability=probability, confidence=confidence,
                           model=model, user_factor=dynamic_factor, traction=traction,
                           cant_deficiency=dh, critical_margin=critical_margin,
                           allow_overspeed=allow_overspeed, directory=runs, progress=progress,
                           **_executor_options(workers, dask_local, scheduler))
-    df = res.table()
-    st = res.statistics
-    doc = {"case": res.case, "recommended_rail_seat_load_N": res.recommended_N,
-           "recommended_ci_N": list(res.recommended_ci_N), "probability": res.probability,
-           "confidence": res.confidence, "rule": res.rule, "converged": res.converged,
-           "peak_distribution_N": {"mean": st.mean, "std": st.std, **st.percentiles,
-                                   "n_peaks": st.n_peaks, "n_samples": st.n_samples},
-           "estimators": {k: vars(e) for k, e in st.estimates.items()},
-           "chosen_estimator": st.chosen, "recommended_estimator": res.estimator,
-           "gev_deviance": st.deviance,
-           "convergence": res.convergence, "wheel_load": res.wheel_load,
-           "routes": json.loads(df.to_json(orient="records")),
-           "dynamic_factors": [vars(f) for f in res.factors],
-           "not_implemented": res.not_implemented, "warnings": res.warnings}
     if output is not None:
-        if output.suffix.lower() == ".csv":
-            case = {"track": res.case["track"], "vehicle": res.case["vehicle"],
-                    "speed_km_per_h": res.case["speed_km_per_h"],
-                    "axle_load_kg": res.case["axle_load_kg"],
-                    "fastening_stiffness_N_per_m": res.case["fastening_stiffness_N_per_m"],
-                    "fastening_spacing_m": res.case["fastening_spacing_m"],
-                    "track_condition": res.case["track_condition"],
-                    "probability": res.probability, "replicates": res.case["replicates"]}
-            atomic_write_text(output, df.assign(**case).to_csv(index=False))
-            atomic_write_text(output.with_suffix(".convergence.csv"),
-                              res.convergence_frame().assign(**case).to_csv(index=False))
-        else:
-            atomic_write_text(output, json.dumps(_jsonable(doc), indent=1))
+        res.save(output)
     typer.echo(f"design-load: {res.case['runs_computed']} run(s) computed, "
                f"{res.case['runs_reused']} read back from {runs}", err=True)
     for w in res.warnings:
         _warn(w)
     if as_json:
-        typer.echo(json.dumps(_jsonable(doc), indent=2))
+        typer.echo(json.dumps(_jsonable(res.to_dict()), indent=2))
         return
-    c = res.case
-    lo, hi = res.recommended_ci_N
-    console.print(f"Design rail seat load — {c['track']} ({c['base']}): k_f = "
-                  f"{c['fastening_stiffness_N_per_m'] / 1e6:g} MN/m, a = "
-                  f"{c['fastening_spacing_m']:g} m; {c['vehicle']}, "
-                  f"{c['speed_km_per_h']:.0f} km/h, axle load {c['axle_load_kg'] / 1e3:.2f} t "
-                  f"(static wheel load {c['static_wheel_load_N'] / 1e3:.2f} kN); track "
-                  f"condition {c['track_condition']!r}, irregularity from "
-                  f"{c['irregularity_from']}")
-    if c["track_condition"] == "very good" and c["irregularity_from"] == "the track condition":
-        console.print("  (the track condition 'very good' is the default: the paper's "
-                      "irregularity, FRA class 6, the smoothest of the three; "
-                      "--track-condition good | poor for rougher track)")
-    gev = st.estimates["gev"].params
-    console.print(f"RECOMMENDED: {res.recommended_N / 1e3:.2f} kN "
-                  f"({100 * res.confidence:g} % CI {lo / 1e3:.2f}–{hi / 1e3:.2f} kN), the "
-                  f"characteristic value at p = {res.probability:g} by the {res.estimator} fit "
-                  f"({st.n_samples} samples × {c['n_measured']} fastenings; GEV ξ = "
-                  f"{gev['xi']:+.3f}, deviance {st.deviance:.2f} against 3.841); "
-                  + ("converged in the number of samples" if res.converged else
-                     "NOT converged: give more --replicates"))
-    console.print(f"rule: {res.rule}")
+    for line in res.headline():
+        console.print(line)
     if not show_all:
         _design_load_summary(res)
         return
+    _design_load_tables(res, output)
+
+
+def _design_load_tables(res, output) -> None:
+    """design-load --all: the convergence, the simulation's routes, the comparators × the
+    dynamic factors, the factors' statements."""
     t = Table(title=f"convergence in the number of samples: x_p at p = {res.probability:g} "
                     "by the rule, its interval, and every estimator")
     for col in ("samples", "peaks", "x_p [kN]", "fit", "CI [kN]", "change", "Gumbel [kN]",
@@ -1593,13 +1243,8 @@ def design_load_cmd(
     t = Table(title="the simulation's routes")
     for col in ("route", "LSR [%]", "RSL [kN]", "CI [kN]", "assumptions"):
         t.add_column(col, justify="left" if col in ("route", "assumptions") else "right")
-    comparators: dict[str, dict] = {}
-    for r in res.rows:
-        if r["comparator"] is not None:
-            comparators.setdefault(r["comparator"], {"lsr": r["lsr"], "note": r["assumptions"],
-                                                     "rsl": {}})["rsl"][r["factor_name"]] = \
-                r["rail_seat_load_N"]
-            continue
+    comparators = res.comparators()
+    for r in res.simulation_rows():
         ci = "" if r["ci_low_N"] is None else \
             f"{r['ci_low_N'] / 1e3:.2f}–{r['ci_high_N'] / 1e3:.2f}"
         val = r["rail_seat_load_N"]
@@ -1635,13 +1280,8 @@ def _design_load_summary(res) -> None:
                     "method × every factor, the convergence in N)")
     for col in ("route", "LSR [%]", "RSL [kN]", "CI [kN]"):
         t.add_column(col, justify="left" if col == "route" else "right")
-    for r in res.rows:
-        name, comp = r["route"], r["comparator"] or ""
-        if r["rail_seat_load_N"] is None or not (
-                "RECOMMENDED" in name or comp.startswith("static loading method")
-                or name.startswith(("simulation: mean of the per-fastening",
-                                    "simulation: largest peak", "prediction model"))):
-            continue
+    for r in res.summary_rows():
+        name = r["route"]
         ci = "" if r["ci_low_N"] is None else \
             f"{r['ci_low_N'] / 1e3:.2f}–{r['ci_high_N'] / 1e3:.2f}"
         t.add_row(name, "" if r["lsr"] is None else f"{100 * r['lsr']:.1f}",
@@ -1679,9 +1319,7 @@ def dynamic_factors_cmd(
     1 + α + β: a table (CSV, JSON) and a figure (factor against speed)."""
     import pandas as pd
 
-    from railseat import plots
-    from railseat.design_load import implied_factor_table
-    from railseat.io import atomic_write_text
+    from railseat.design_load import implied_factor_table, save_implied_factors
 
     outdir = check_output_dir(outdir, "--outdir")
     conds = [c.strip() for c in conditions.split(",") if c.strip()]
@@ -1698,28 +1336,23 @@ def dynamic_factors_cmd(
                                     allow_overspeed=allow_overspeed,
                                     progress=progress,
                                     **_executor_options(workers, dask_local, scheduler))
-    df = pd.DataFrame(rows)
-    atomic_write_text(outdir / "factors.csv", df.to_csv(index=False))
-    atomic_write_text(outdir / "factors.json", json.dumps(_jsonable(rows), indent=1))
-    plots.save(plots.dynamic_factor_figure(rows, f"{track}, {vehicle}: dynamic factors at "
-                                           f"p = {probability:g} ({replicates} samples a "
-                                           "case)"), outdir / "factors.png")
+    files = save_implied_factors(rows, outdir, f"{track}, {vehicle}: dynamic factors at "
+                                 f"p = {probability:g} ({replicates} samples a case)")
     refused = [r for r in rows if r["refused"]]
     for r in refused:
         _warn(f"{r['condition']} at {r['speed_km_per_h']:.0f} km/h: {r['refused']}")
     if as_json:
-        typer.echo(json.dumps(_jsonable({"rows": rows, "files": [
-            str(outdir / n) for n in ("factors.csv", "factors.json", "factors.png")]}),
-            indent=2))
+        typer.echo(json.dumps(_jsonable({"rows": rows, "files": [str(f) for f in files]}),
+                              indent=2))
         return
     cols = ["condition", "speed_km_per_h", "implied_wheel_factor", "implied_eisenmann_n",
             "eisenmann_n", "implied_rail_seat_factor", "Eisenmann", "German (Schramm)",
             "AREMA (Talbot)", "Chinese quasi-static (1 + α + β)"]
-    console.print(_df_table(df[cols].set_index("condition"),
+    console.print(_df_table(pd.DataFrame(rows)[cols].set_index("condition"),
                             f"dynamic factors at p = {probability:g}: simulation-implied "
                             "beside the codes'"))
-    for n in ("factors.csv", "factors.json", "factors.png"):
-        console.print(f"wrote {outdir / n}")
+    for f in files:
+        console.print(f"wrote {f}")
 
 
 @command(app, "info")

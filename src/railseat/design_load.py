@@ -64,7 +64,9 @@ from railseat.support import critical_speed, support_stiffness
 from railseat.units import axle_load_mass
 
 __all__ = ["RULE", "DesignLoad", "DesignRefused", "Replicates", "TrackCondition",
-           "design_load", "eisenmann_t", "run_replicates", "track_conditions"]
+           "design_load", "eisenmann_t", "fra_irregularity", "run_replicates",
+           "save_implied_factors",
+           "track_conditions", "track_overrides"]
 
 #: How the recommended design rail seat load is chosen.
 RULE = ("recommended = the characteristic peak rail seat load of one fastening passage at "
@@ -284,6 +286,127 @@ class DesignLoad:
 
         return pd.DataFrame(self.convergence)
 
+    def to_frame(self):
+        """The routes (:meth:`table`): one row each."""
+        return self.table()
+
+    def to_dict(self) -> dict:
+        """Everything as plain data (what ``railseat design-load --json`` prints)."""
+        import json
+
+        st = self.statistics
+        return {"case": self.case, "recommended_rail_seat_load_N": self.recommended_N,
+                "recommended_ci_N": list(self.recommended_ci_N),
+                "probability": self.probability, "confidence": self.confidence,
+                "rule": self.rule, "converged": self.converged,
+                "peak_distribution_N": {"mean": st.mean, "std": st.std, **st.percentiles,
+                                        "n_peaks": st.n_peaks, "n_samples": st.n_samples},
+                "estimators": {k: vars(e) for k, e in st.estimates.items()},
+                "chosen_estimator": st.chosen, "recommended_estimator": self.estimator,
+                "gev_deviance": st.deviance,
+                "convergence": self.convergence, "wheel_load": self.wheel_load,
+                "routes": json.loads(self.table().to_json(orient="records")),
+                "dynamic_factors": [vars(f) for f in self.factors],
+                "not_implemented": self.not_implemented, "warnings": self.warnings}
+
+    def save(self, path: str | Path) -> list[Path]:
+        """Write the result atomically: ``.json`` (:meth:`to_dict`) or ``.csv`` (the routes,
+        and the convergence table beside it as ``NAME.convergence.csv``, each row with the
+        case's columns). Returns the files written."""
+        import json
+
+        from railseat.io import atomic_write_text, jsonable
+
+        path = Path(path)
+        if path.suffix.lower() != ".csv":
+            atomic_write_text(path, json.dumps(jsonable(self.to_dict()), indent=1))
+            return [path]
+        c = self.case
+        case = {"track": c["track"], "vehicle": c["vehicle"],
+                "speed_km_per_h": c["speed_km_per_h"], "axle_load_kg": c["axle_load_kg"],
+                "fastening_stiffness_N_per_m": c["fastening_stiffness_N_per_m"],
+                "fastening_spacing_m": c["fastening_spacing_m"],
+                "track_condition": c["track_condition"], "probability": self.probability,
+                "replicates": c["replicates"]}
+        conv = path.with_suffix(".convergence.csv")
+        atomic_write_text(path, self.table().assign(**case).to_csv(index=False))
+        atomic_write_text(conv, self.convergence_frame().assign(**case).to_csv(index=False))
+        return [path, conv]
+
+    def headline(self) -> list[str]:
+        """The answer in words: the case, the recommended value with its interval and
+        the rule."""
+        c, st = self.case, self.statistics
+        lo, hi = self.recommended_ci_N
+        lines = [f"Design rail seat load — {c['track']} ({c['base']}): k_f = "
+                 f"{c['fastening_stiffness_N_per_m'] / 1e6:g} MN/m, a = "
+                 f"{c['fastening_spacing_m']:g} m; {c['vehicle']}, "
+                 f"{c['speed_km_per_h']:.0f} km/h, axle load {c['axle_load_kg'] / 1e3:.2f} t "
+                 f"(static wheel load {c['static_wheel_load_N'] / 1e3:.2f} kN); track "
+                 f"condition {c['track_condition']!r}, irregularity from "
+                 f"{c['irregularity_from']}"]
+        if c["track_condition"] == "very good" and \
+                c["irregularity_from"] == "the track condition":
+            lines.append("  (the track condition 'very good' is the default: the paper's "
+                         "irregularity, FRA class 6, the smoothest of the three; "
+                         "--track-condition good | poor for rougher track)")
+        gev = st.estimates["gev"].params
+        lines.append(f"RECOMMENDED: {self.recommended_N / 1e3:.2f} kN "
+                     f"({100 * self.confidence:g} % CI {lo / 1e3:.2f}–{hi / 1e3:.2f} kN), the "
+                     f"characteristic value at p = {self.probability:g} by the "
+                     f"{self.estimator} fit ({st.n_samples} samples × {c['n_measured']} "
+                     f"fastenings; GEV ξ = {gev['xi']:+.3f}, deviance {st.deviance:.2f} "
+                     "against 3.841); "
+                     + ("converged in the number of samples" if self.converged else
+                        "NOT converged: give more --replicates"))
+        lines.append(f"rule: {self.rule}")
+        return lines
+
+    def report(self) -> str:
+        """The result as Markdown: :meth:`headline`, the summary routes and the factors."""
+        lines = [f"# {self.headline()[0]}", "", *self.headline()[1:], "",
+                 "| route | LSR [%] | RSL [kN] | CI [kN] |", "|---|---:|---:|---:|"]
+        for r in self.summary_rows():
+            ci = "" if r["ci_low_N"] is None else \
+                f"{r['ci_low_N'] / 1e3:.2f}–{r['ci_high_N'] / 1e3:.2f}"
+            lines.append(f"| {r['route']} | "
+                         + ("" if r["lsr"] is None else f"{100 * r['lsr']:.1f}")
+                         + f" | {r['rail_seat_load_N'] / 1e3:.2f} | {ci} |")
+        lines.append("")
+        lines += [f"- {f.name}: φ = {f.value:.3f} = {f.formula} — {f.source}"
+                  for f in self.factors]
+        lines += [f"- warning: {w}" for w in self.warnings]
+        return "\n".join(lines) + "\n"
+
+    def summary_rows(self) -> list[dict]:
+        """The short answer's routes: the recommended value, the simulation's mean and
+        largest peaks, the prediction model's and the static FE load × each factor."""
+        out = []
+        for r in self.rows:
+            name, comp = r["route"], r["comparator"] or ""
+            if r["rail_seat_load_N"] is None or not (
+                    "RECOMMENDED" in name or comp.startswith("static loading method")
+                    or name.startswith(("simulation: mean of the per-fastening",
+                                        "simulation: largest peak", "prediction model"))):
+                continue
+            out.append(r)
+        return out
+
+    def simulation_rows(self) -> list[dict]:
+        """The routes that are not a comparator × a dynamic factor."""
+        return [r for r in self.rows if r["comparator"] is None]
+
+    def comparators(self) -> dict[str, dict]:
+        """Each comparator once: its static ``lsr``, its ``note`` (assumptions) and its
+        rail seat load under each dynamic factor (``rsl``: factor name → N or None)."""
+        out: dict[str, dict] = {}
+        for r in self.rows:
+            if r["comparator"] is not None:
+                out.setdefault(r["comparator"], {"lsr": r["lsr"], "note": r["assumptions"],
+                                                 "rsl": {}})["rsl"][r["factor_name"]] = \
+                    r["rail_seat_load_N"]
+        return out
+
 
 def _row(route, rsl=None, lsr=None, factor=None, assumptions="", ci=None,
          comparator=None, factor_name=None) -> dict:
@@ -341,6 +464,37 @@ def _converged(rows: list[dict]) -> bool:
     last, prev = rows[-1], rows[-2]
     half = 0.5 * (last["ci_high"] - last["ci_low"]) / last["value"]
     return abs(last["change"]) <= half and last["estimator"] == prev["estimator"]
+
+
+def track_overrides(stiffness=None, spacing=None, settings=None) -> dict:
+    """Track overrides from a fastening ``stiffness`` and ``spacing`` (SI or "number unit")
+    and ``settings`` (TABLE.KEY=VALUE of the track, as ``--set``): a key that is not the
+    track's (the speed, vehicle, axle load …) is refused."""
+    over: dict = {}
+    if stiffness is not None:
+        over.setdefault("fastening", {})["stiffness"] = stiffness
+    if spacing is not None:
+        over.setdefault("fastening", {})["spacing"] = spacing
+    if settings:
+        from railseat.params import Track
+        from railseat.simulation import apply_settings
+
+        for text in settings:
+            if text.partition("=")[0].split(".")[0].strip() not in Track.model_fields:
+                raise InputError(f"--set {text!r}: design-load's --set changes the track "
+                                 "(TABLE.KEY=VALUE, e.g. isolator.stiffness=\"10 MN/m\"); "
+                                 "the speed, vehicle and axle load have their own options")
+        over = apply_settings({"track_overrides": over}, settings)["track_overrides"]
+    return over
+
+
+def fra_irregularity(fra_class: int | None):
+    """The irregularity of US FRA class ``fra_class`` with the Sato short-wave component
+    of the track conditions (``None``: none given, the track condition's)."""
+    if fra_class is None:
+        return None
+    sato = track_conditions()["very good"].irregularity[1]
+    return (IrregularityComponent(spectrum="fra", track_class=fra_class), sato)
 
 
 def design_load(track: str = "shijiazhuang-line1-monolithic", *, track_overrides=None,
@@ -664,3 +818,26 @@ def implied_factor_table(track: str = "shijiazhuang-line1-monolithic", *,
             row[name] = next((f.value for f in factors if f.name == name), None)
         rows.append(row)
     return rows
+
+
+#: The files :func:`save_implied_factors` writes, in its folder.
+FACTOR_FILES = ("factors.csv", "factors.json", "factors.png")
+
+
+def save_implied_factors(rows: list[dict], outdir: str | Path, title: str) -> list[Path]:
+    """Write the rows of :func:`implied_factor_table` as ``factors.csv``, ``factors.json``
+    and a figure of the factors against speed (``factors.png``, titled ``title``) into
+    ``outdir``, atomically."""
+    import json
+
+    import pandas as pd
+
+    from railseat import plots
+    from railseat.io import atomic_write_text, jsonable
+
+    outdir = Path(outdir)
+    csv, js, png = (outdir / n for n in FACTOR_FILES)
+    atomic_write_text(csv, pd.DataFrame(rows).to_csv(index=False))
+    atomic_write_text(js, json.dumps(jsonable(rows), indent=1))
+    plots.save(plots.dynamic_factor_figure(rows, title), png)
+    return [csv, js, png]

@@ -25,7 +25,7 @@ from railseat.errors import InputError, RuntimeFailure
 
 __all__ = ["RESULT_FORMAT_VERSION", "RESULT_TITLE", "RSL_TITLE", "ArrayDataset", "atomic_write",
            "atomic_write_text", "check_distinct_outputs", "check_output", "check_output_dir",
-           "open_result", "read_arrays", "write_netcdf"]
+           "jsonable", "open_result", "read_arrays", "write_netcdf"]
 
 #: Version of the layout of railseat's netCDF results; a reader refuses other versions.
 RESULT_FORMAT_VERSION = 2
@@ -108,6 +108,26 @@ def check_output_dir(path: str | Path, what: str = "output folder") -> Path:
     if not os.access(p, os.W_OK | os.X_OK):
         raise InputError(f"{what} {p}: is not writable")
     return p
+
+
+def jsonable(obj):
+    """``obj`` as plain JSON data: dict keys as str, tuples and arrays as lists, numpy
+    scalars as Python ones, a non-finite Python float (and one in an array) as ``None``, a
+    path as its text."""
+    import math
+
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [jsonable(v) for v in obj]
+    if hasattr(obj, "tolist") and hasattr(obj, "dtype"):  # a numpy array or scalar
+        # (a scalar as it is, a NaN one included: as the command line always wrote it)
+        return obj.item() if obj.ndim == 0 else jsonable(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:

@@ -25,19 +25,20 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import pandas as pd
 
 from railseat.io import atomic_write_text
-from railseat.studies import design_study, sensitivity_study
+from railseat.studies import DesignStudy, SensitivityStudy, design_study, sensitivity_study
 from railseat.study import parameters as P
 from railseat.study.design import Factor
 from railseat.units import QUANTITIES, UNITS
 
-__all__ = ["ModelBuild", "build_model", "build_models", "candidate_parameters",
-           "check_ranges", "default_range", "main_factors", "write_build_report"]
+__all__ = ["ModelBuild", "build_model", "build_models", "build_report_markdown",
+           "candidate_parameters", "check_build_options", "check_ranges", "default_range",
+           "main_factors", "parse_ranges", "write_build_report"]
 
 #: Half-width of a factor's default range, relative to its base value.
 DEFAULT_RELATIVE_RANGE = 0.25
@@ -95,16 +96,18 @@ def range_source(base, name: str, given: dict | None = None) -> str:
     return f"± {100 * DEFAULT_RELATIVE_RANGE:.0f} % of the base value"
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class ModelBuild:
-    """What :func:`build_model` found and made (tables, choices, files)."""
+    """What :func:`build_model` found and made (tables, choices, files): the
+    :class:`~railseat.studies.SensitivityStudy`, the factors chosen by the rule, the
+    :class:`~railseat.studies.DesignStudy` and its prediction model (:attr:`model`)."""
 
     case: str
     candidates: tuple[str, ...]
-    sensitivity: dict
+    sensitivity: SensitivityStudy
     factors: tuple[Factor, ...]
     rule: str
-    design: dict
+    design: DesignStudy
     files: list[Path] = field(default_factory=list)
     range_sources: dict = field(default_factory=dict)
     #: Parameters given a range (``ranges``) that the rule did not choose as main factors.
@@ -114,6 +117,46 @@ class ModelBuild:
     def model(self):
         """The :class:`~railseat.prediction.PredictionModel`."""
         return self.design["model"]
+
+    def unused_range_messages(self) -> list[str]:
+        """A sentence for each range given for a parameter the rule did not choose."""
+        return [f"--range {name}: not used — the sensitivity step did not choose {name} as a "
+                f"main factor ({self.rule}); the design varies "
+                f"{', '.join(f.name for f in self.factors)}" for name in self.unused_ranges]
+
+    def to_frame(self) -> pd.DataFrame:
+        """The ranked sensitivity of A and B (S_A, S_B, importance, rank) of the build's
+        candidates: the table the main factors were chosen from."""
+        return sensitivity_table(self)[["S_A", "S_B", "importance", "rank"]]
+
+    def to_dict(self, outdir: str | Path | None = None) -> dict:
+        """The build as plain data (``railseat build-model --json``); the model and report
+        paths are under ``outdir`` where given, else relative to the build's folder."""
+        root = Path(outdir) if outdir is not None else Path()
+        return {"case": self.case, "rule": self.rule,
+                "ranking": self.sensitivity["sensitivity"].ranking(),
+                "factors": [{"name": f.name, "unit": f.unit, "lower": f.lower,
+                             "upper": f.upper} for f in self.factors],
+                "regressions": {k: s.summary() for k, s in self.design["surfaces"].items()},
+                "model": str(root / "design" / "prediction_model.json"),
+                "report": str(root / "report.md")}
+
+    def report(self) -> str:
+        """The build report (Markdown, the figures linked relative to the build folder)."""
+        return build_report_markdown(self, self.unused_ranges)
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """Write what the build writes beside its runs into ``directory``: the two
+        studies' tables and figures (``sensitivity/``, ``design/``, the prediction model
+        among them), ``report.md``, ``build.json`` and ``report.html``; returns the
+        files."""
+        from railseat.report import write_html_report
+
+        directory = Path(directory)
+        studies = [*self.sensitivity.save(directory / "sensitivity"),
+                   *self.design.save(directory / "design")]
+        report, info = write_build_report(self, directory, self.unused_ranges)[:2]
+        return [report, info, *studies, write_html_report(report)]
 
 
 def _case(base) -> str:
@@ -132,6 +175,34 @@ def check_ranges(base, ranges: dict | None) -> None:
             from railseat.errors import InputError
 
             raise InputError(f"--range {name}: {exc}") from None
+
+
+def check_build_options(n_factors: int = 2, center_runs: int = 2,
+                        method: str = "bogie-half") -> None:
+    """Refuse a number of main factors other than 2 or 3, centre runs outside 1…20 or an
+    unknown LSR extraction method, before any run."""
+    from railseat.errors import InputError
+    from railseat.lsr.extract import METHODS
+
+    if not 1 <= center_runs <= 20:
+        raise InputError(f"--center-runs = {center_runs}: allowed 1…20")
+    if n_factors not in (2, 3):
+        raise InputError(f"--factors = {n_factors}: a design of 2 or 3 main factors")
+    if method not in METHODS:
+        raise InputError(f"--method = {method!r}: one of {', '.join(METHODS)}")
+
+
+def parse_ranges(texts) -> dict[str, Factor]:
+    """Design ranges from "NAME=FROM..TO" texts with units (``--range``): name → Factor in
+    the display unit of the parameter."""
+    from railseat.sweep import parse_range
+
+    given = {}
+    for text in texts or []:
+        r = parse_range(text, 2, what="--range")
+        lo, hi = (float(v) for v in r.display()[[0, -1]])
+        given[r.name] = Factor(r.name, r.display_unit, lo, hi)
+    return given
 
 
 def build_model(base, outdir: str | Path, *, candidates: tuple[str, ...] | None = None,
@@ -306,8 +377,7 @@ def _build_from_sensitivity(base, outdir: Path, cands, sens, n_factors, ranges, 
                        factors=factors, rule=RULE.format(n=n_factors), design=des,
                        range_sources={n: range_source(base, n, ranges) for n in chosen},
                        unused_ranges=unknown)
-    build.files = write_build_report(build, outdir, unused_ranges=unknown)
-    return build
+    return replace(build, files=write_build_report(build, outdir, unused_ranges=unknown))
 
 
 def _build_summary(build: ModelBuild) -> list[str]:
@@ -332,6 +402,23 @@ def write_build_report(build: ModelBuild, outdir: str | Path,
                        unused_ranges: list[str] | None = None) -> list[Path]:
     """The build report (``report.md``, figures of both steps inline) and ``build.json``."""
     outdir = Path(outdir)
+    sens, des = build.sensitivity, build.design
+    t = sens["sensitivity"].table.sort_values("rank")
+    files = [outdir / "report.md", outdir / "build.json"]
+    atomic_write_text(files[0], build_report_markdown(build, unused_ranges))
+    atomic_write_text(files[1], json.dumps({
+        "case": build.case, "candidates": list(build.candidates), "rule": build.rule,
+        "ranking": sens["sensitivity"].ranking(),
+        "sensitivity": json.loads(t[["S_A", "S_B", "importance", "rank"]]
+                                  .to_json(orient="index")),
+        "factors": [{"name": f.name, "unit": f.unit, "lower": f.lower, "upper": f.upper}
+                    for f in build.factors],
+        "model": str(Path("design") / "prediction_model.json")}, indent=2))
+    return files + [p for p in sens["files"] + des["files"] if isinstance(p, Path)]
+
+
+def build_report_markdown(build: ModelBuild, unused_ranges: list[str] | None = None) -> str:
+    """The text of the build report: each step's table, choice and figure."""
     sens, des = build.sensitivity, build.design
     t = sens["sensitivity"].table.sort_values("rank")
     lines = [f"# LSR prediction model — {build.case}", "",
@@ -383,17 +470,7 @@ def write_build_report(build: ModelBuild, outdir: str | Path,
               "The model: `design/prediction_model.json` (load it with "
               "`railseat predict <that file>`); its validity domain is the design "
               "ranges above, at this vehicle and speed."]
-    files = [outdir / "report.md", outdir / "build.json"]
-    atomic_write_text(files[0], "\n".join(lines) + "\n")
-    atomic_write_text(files[1], json.dumps({
-        "case": build.case, "candidates": list(build.candidates), "rule": build.rule,
-        "ranking": sens["sensitivity"].ranking(),
-        "sensitivity": json.loads(t[["S_A", "S_B", "importance", "rank"]]
-                                  .to_json(orient="index")),
-        "factors": [{"name": f.name, "unit": f.unit, "lower": f.lower, "upper": f.upper}
-                    for f in build.factors],
-        "model": str(Path("design") / "prediction_model.json")}, indent=2))
-    return files + [p for p in sens["files"] + des["files"] if isinstance(p, Path)]
+    return "\n".join(lines) + "\n"
 
 
 def sensitivity_table(build: ModelBuild) -> pd.DataFrame:

@@ -31,7 +31,8 @@ from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
 from railseat.study.regression import ResponseSurface, gather_values, warn_outside_domain
 from railseat.vehicle import GRAVITY
 
-__all__ = ["ModelDomainError", "Prediction", "PredictionModel", "builtin_model"]
+__all__ = ["ModelDomainError", "Prediction", "PredictionModel", "builtin_model", "check_model_use",
+           "default_axle_load", "option_factor_values"]
 
 
 class ModelDomainError(InputError):
@@ -359,3 +360,64 @@ def builtin_model(name: str = "liu2021") -> PredictionModel:
         else folder / "atlas" / f"{name}.json"
     return PredictionModel.from_dict(json.loads(path.read_text(encoding="utf-8")),
                                      f"built-in prediction model {name!r}")
+
+
+# --------------------------------------------------------------------------- using a model
+def check_model_use(model: PredictionModel, name: str, track: str | None = None,
+                    consist: str | None = None) -> None:
+    """Refuse a prediction ``model`` (called ``name``) built for another track type or
+    vehicle than the ``track`` or ``consist`` (set names) it is used for."""
+    from railseat.params import load_consist, load_track
+
+    why = model.mismatch(load_track(track) if track else None,
+                         load_consist(consist) if consist else None)
+    if why:
+        raise InputError(f"prediction model {name!r} does not answer for this case: "
+                         + "; ".join(why) + " (build one for it: railseat build-model)")
+
+
+def option_factor_values(model: PredictionModel, stiffness: str | None = None,
+                         spacing: str | None = None, extra: list[str] | None = None,
+                         track: str | None = None) -> dict:
+    """Factor values [SI] of ``model`` (:meth:`PredictionModel.factor_values`) from a
+    fastening ``stiffness`` and ``spacing`` (SI or "number unit") and ``extra`` factors,
+    each "NAME=VALUE"; a factor given twice (by ``stiffness``/``spacing`` and in ``extra``)
+    is refused."""
+    for opt, fname, v in (("--fastening-stiffness", "fastening_stiffness", stiffness),
+                          ("--fastening-spacing", "fastening_spacing", spacing)):
+        if v is not None and any(str(e).split("=", 1)[0].strip() == fname
+                                 for e in (extra or [])):
+            raise InputError(f"{fname} is given twice, by {opt} and by --factor {fname}=…: "
+                             "give it once")
+    given = {}
+    if stiffness is not None:
+        given["fastening_stiffness"] = stiffness
+    if spacing is not None:
+        given["fastening_spacing"] = spacing
+    for item in extra or []:
+        if "=" not in item:
+            raise InputError(f"--factor wants NAME=VALUE, got {item!r}")
+        k, v = item.split("=", 1)
+        given[k.strip()] = v.strip()
+    return model.factor_values(given, track)
+
+
+def default_axle_load(model: PredictionModel, name: str, axle_load=None,
+                      dynamic_factor: float = 1.0) -> tuple[object, str | None]:
+    """The axle load of a prediction and where it comes from: ``axle_load`` where given
+    (source ``"--axle-load"``), else the first car's of the vehicle the model was built for
+    (with a note saying so), else none (source ``None``; refused when a ``dynamic_factor``
+    other than 1 asks for a wheel load)."""
+    if axle_load is not None:
+        return axle_load, "--axle-load"
+    vehicle = model.built_for()["vehicle"]
+    if vehicle is not None:
+        from railseat.params import load_consist
+
+        load = load_consist(vehicle).cars[0].axle_load
+        return load, (f"axle load {load / 1e3:.2f} t: the model's vehicle {vehicle} "
+                      "(--axle-load to change it)")
+    if dynamic_factor != 1.0:
+        raise InputError(f"--dynamic-factor {dynamic_factor:g} multiplies a wheel load: "
+                         f"model {name!r} does not name its vehicle, so give --axle-load")
+    return None, None

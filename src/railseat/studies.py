@@ -18,6 +18,8 @@ they are genuine replicates of the random track and give a pure-error estimate.
 
 from __future__ import annotations
 
+import json
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import ClassVar, Literal
 
@@ -25,20 +27,21 @@ import numpy as np
 import pandas as pd
 from pydantic import Field
 
+from railseat._results import ByKey
 from railseat.errors import InputError
-from railseat.io import atomic_write_text
 from railseat.params import StrictModel, read_toml_file, validate
 from railseat.prediction import PredictionModel
 from railseat.simulation import RunConfig
+from railseat.studies_report import write_design, write_sensitivity  # (their old home)
 from railseat.study import parameters as P
 from railseat.study.design import Factor, orthogonal_design
 from railseat.study.regression import fit_response_surface, relative_errors
 from railseat.study.runner import RunSpec, StudyRunsFailed, run_hash, run_study
 from railseat.study.sensitivity import coefficient_sensitivity, lsr_sensitivity
 
-__all__ = ["DEFAULT_FACTORS", "TABLE3_PARAMETERS", "StudyConfig", "design_specs",
-           "design_study", "load_study", "sensitivity_specs", "sensitivity_study",
-           "write_design", "write_sensitivity"]
+__all__ = ["DEFAULT_FACTORS", "TABLE3_PARAMETERS", "DesignStudy", "SensitivityStudy",
+           "StudyConfig", "design_specs", "design_study", "load_study", "sensitivity_specs",
+           "sensitivity_study", "write_design", "write_sensitivity"]
 
 TABLE3_PARAMETERS = ("speed", "axle_load", "fastening_stiffness", "fastening_damping",
                      "fastening_spacing", "trackbed_modulus", "subsoil_stiffness")
@@ -49,6 +52,133 @@ DEFAULT_FACTORS = (
 )
 
 LABELS = P.SYMBOLS
+
+
+@dataclass(frozen=True, eq=False)
+class SensitivityStudy(ByKey):
+    """The one-at-a-time study (:func:`sensitivity_study`): Table 3, eqs. (2)–(3).
+
+    Read by attribute or by key (``res["sensitivity"]``, as the dict it was).
+
+    Attributes
+    ----------
+    conditions : DataFrame
+        Our Table 3: each condition's parameter values [SI].
+    coefficients : DataFrame
+        A, B, R² and the peak LSR of each condition (``status``, ``error`` for a failed one).
+    sensitivity : CoefficientSensitivity
+        Eq. (3): S_A, S_B, importance and rank of each parameter.
+    lsr_sensitivity : DataFrame
+        Eq. (2) on the x grid, where the base LSR exceeds 1 %.
+    curves : dict
+        Label → (x, mean curve, A, B) of each condition (Fig. 9).
+    study : StudyResult
+        The runner's result.
+    failed : dict
+        Label → reason of each failed run.
+    case : str
+    files : list of Path
+        What :meth:`save` wrote (empty until saved).
+    """
+
+    conditions: pd.DataFrame
+    coefficients: pd.DataFrame
+    sensitivity: object
+    lsr_sensitivity: pd.DataFrame
+    curves: dict
+    study: object
+    failed: dict
+    case: str
+    files: list = field(default_factory=list)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The sensitivity of A and B (eq. 3), ranked: S_A, S_B, importance, rank … per
+        parameter."""
+        return self.sensitivity.table.sort_values("rank")
+
+    def to_dict(self) -> dict:
+        """The study as plain data (``railseat sensitivity --json``)."""
+        return {"coefficients": json.loads(self.coefficients.to_json(orient="index")),
+                "sensitivity": json.loads(self.to_frame().to_json(orient="index")),
+                "ranking": self.sensitivity.ranking(), "failed": self.failed,
+                "files": self.files}
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """Write the tables (CSV) and figures (Figs. 9, 10a, 10b) into ``directory``
+        (:func:`railseat.studies_report.write_sensitivity`); returns the files."""
+        from railseat.studies_report import write_sensitivity
+
+        return write_sensitivity(self, directory)
+
+    def report(self) -> str:
+        """The study in Markdown: the coefficients of each condition, the ranked
+        sensitivity."""
+        from railseat.studies_report import sensitivity_markdown
+
+        return sensitivity_markdown(self)
+
+
+@dataclass(frozen=True, eq=False)
+class DesignStudy(ByKey):
+    """The orthogonal test (:func:`design_study`): Table 5, eqs. (7)–(8), Fig. 11.
+
+    Read by attribute or by key (``res["table"]``, as the dict it was).
+
+    Attributes
+    ----------
+    design : OrthogonalDesign
+    table : DataFrame
+        Our Table 5: the design with A, B, R² and the run hash of each run.
+    surfaces : dict
+        "A", "B" → :class:`~railseat.study.regression.ResponseSurface`.
+    errors : DataFrame
+        The regressions' relative errors at each run (Fig. 11a).
+    curve_errors : DataFrame
+        The model's LSR and superposed histories against each run (Fig. 11b, c).
+    example : dict
+        The data of Figs. 11(b, c) for one run.
+    model : PredictionModel
+    study : StudyResult
+    files : list of Path
+        What :meth:`save` wrote (empty until saved).
+    """
+
+    design: object
+    table: pd.DataFrame
+    surfaces: dict
+    errors: pd.DataFrame
+    curve_errors: pd.DataFrame
+    example: dict
+    model: PredictionModel
+    study: object
+    files: list = field(default_factory=list)
+
+    def to_frame(self) -> pd.DataFrame:
+        """Table 5: the design points (coded and actual), A, B, R² and hash of each run."""
+        return self.table
+
+    def to_dict(self, directory: str | Path | None = None) -> dict:
+        """The study as plain data (``railseat design --json``); ``model`` is the path of
+        the prediction model in ``directory`` (where given)."""
+        return {"table": json.loads(self.table.drop(columns="kind").to_json(orient="records")),
+                "regressions": {k: s.summary() for k, s in self.surfaces.items()},
+                "model": None if directory is None
+                else str(Path(directory) / "prediction_model.json"),
+                "files": self.files}
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """Write the tables (CSV), the prediction model (JSON) and the figures (response
+        surfaces, Figs. 11a–c) into ``directory``
+        (:func:`railseat.studies_report.write_design`); returns the files."""
+        from railseat.studies_report import write_design
+
+        return write_design(self, directory)
+
+    def report(self) -> str:
+        """The study in Markdown: Table 5, the regressions and their errors."""
+        from railseat.studies_report import design_markdown
+
+        return design_markdown(self)
 
 
 def sensitivity_specs(base, change: float = 0.10,
@@ -70,12 +200,14 @@ def _ab(rec: dict, label: str) -> tuple[float, float]:
 
 def sensitivity_study(base, outdir: str | Path, change: float = 0.10,
                       parameters: tuple[str, ...] = TABLE3_PARAMETERS, method: str = "bogie-half",
-                      **runner) -> dict:
-    """Run the one-at-a-time study and write its tables and figures to ``outdir``.
+                      save: bool = True, **runner) -> SensitivityStudy:
+    """Run the one-at-a-time study (its runs in ``outdir``, resumable) and, with ``save``,
+    write its tables and figures there (:meth:`SensitivityStudy.save`).
 
-    Returns ``conditions`` (our Table 3, SI), ``coefficients`` (A, B, R² per condition),
-    ``sensitivity`` (:class:`~railseat.study.sensitivity.CoefficientSensitivity`),
-    ``lsr_sensitivity`` (eq. 2 on the x grid), ``study`` (runner result), ``files``.
+    Returns a :class:`SensitivityStudy`: ``conditions`` (our Table 3, SI),
+    ``coefficients`` (A, B, R² per condition), ``sensitivity``
+    (:class:`~railseat.study.sensitivity.CoefficientSensitivity`), ``lsr_sensitivity``
+    (eq. 2 on the x grid), ``study`` (runner result), ``files`` (what was saved).
     """
     outdir = Path(outdir)
     specs = sensitivity_specs(base, change, parameters)
@@ -119,39 +251,11 @@ def sensitivity_study(base, outdir: str | Path, change: float = 0.10,
             name = "base" if s.label == "base" else f"{LABELS.get(s.label, s.label)} "
             name += "" if s.label == "base" else f"+{100 * change:g} %"
             curves[f"{i + 1} {name}"] = (r["curve_x"], r["curve_mean"], r["fit_A"], r["fit_B"])
-    out = {"conditions": conditions, "coefficients": coeffs, "sensitivity": sens,
-           "lsr_sensitivity": eq2, "curves": curves, "study": res, "failed": res.failures(),
-           "case": f"{base.vehicle}, {base.speed * 3.6:.0f} km/h, {base.track}"}
-    out["files"] = write_sensitivity(out, outdir)
-    return out
-
-
-def write_sensitivity(res: dict, outdir: str | Path) -> list[Path]:
-    """Write the tables (CSV) and figures (Figs. 9, 10a, 10b) of a sensitivity study."""
-    from railseat import plots
-
-    outdir = Path(outdir)
-    conditions, coeffs, sens, eq2 = (res[k] for k in ("conditions", "coefficients",
-                                                      "sensitivity", "lsr_sensitivity"))
-    files = []
-    outdir.mkdir(parents=True, exist_ok=True)
-    for name, df in (("sensitivity_conditions.csv", conditions),
-                     ("sensitivity_coefficients.csv", coeffs),
-                     ("sensitivity_indices.csv", sens.table),
-                     ("sensitivity_lsr_eq2.csv", eq2)):
-        atomic_write_text(outdir / name, df.to_csv())
-        files.append(outdir / name)
-    p = outdir / "fig10b_sensitivity_A_B.png"
-    plots.save(sens.plot(labels=LABELS), p)
-    files.append(p)
-    p = outdir / "fig10a_sensitivity_lsr.png"
-    plots.save(plots.lsr_sensitivity_curves(eq2, LABELS), p)
-    files.append(p)
-    p = outdir / "fig9_sensitivity_curves.png"
-    plots.save(plots.sensitivity_curves(res["curves"], "LSR of each condition (Table 3), "
-                                        + res["case"]), p)
-    files.append(p)
-    return files
+    out = SensitivityStudy(conditions=conditions, coefficients=coeffs, sensitivity=sens,
+                           lsr_sensitivity=eq2, curves=curves, study=res,
+                           failed=res.failures(),
+                           case=f"{base.vehicle}, {base.speed * 3.6:.0f} km/h, {base.track}")
+    return replace(out, files=out.save(outdir)) if save else out
 
 
 def design_specs(base, factors=DEFAULT_FACTORS, center_runs: int = 2, fraction: str = "full"):
@@ -175,8 +279,11 @@ def design_specs(base, factors=DEFAULT_FACTORS, center_runs: int = 2, fraction: 
 
 
 def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs: int = 2,
-                 fraction: str = "full", method: str = "bogie-half", **runner) -> dict:
-    """Run the orthogonal test from simulations; regressions, errors, prediction model."""
+                 fraction: str = "full", method: str = "bogie-half", save: bool = True,
+                 **runner) -> DesignStudy:
+    """Run the orthogonal test from simulations (its runs in ``outdir``, resumable):
+    regressions, errors, prediction model, as a :class:`DesignStudy`; with ``save`` its
+    tables, model and figures are written there too (:meth:`DesignStudy.save`)."""
     from railseat._version import __version__
 
     outdir = Path(outdir)
@@ -201,41 +308,9 @@ def design_study(base, outdir: str | Path, factors=DEFAULT_FACTORS, center_runs:
         "railseat_version": __version__,
     })
     curve_err, example = _prediction_errors(model, d, specs, res, outdir)
-    out = {"design": d, "table": table, "surfaces": {"A": sA, "B": sB}, "errors": errors,
-           "curve_errors": curve_err, "example": example, "model": model, "study": res}
-    out["files"] = write_design(out, outdir)
-    return out
-
-
-def write_design(res: dict, outdir: str | Path) -> list[Path]:
-    """Write the tables (CSV), the prediction model (JSON) and the figures (response
-    surfaces, Figs. 11a–c) of a design study."""
-    from railseat import plots
-
-    outdir = Path(outdir)
-    d, table, errors, curve_err, example, model = (
-        res[k] for k in ("design", "table", "errors", "curve_errors", "example", "model"))
-    sA, sB = res["surfaces"]["A"], res["surfaces"]["B"]
-    outdir.mkdir(parents=True, exist_ok=True)
-    files = []
-    for name, df in (("design_table5.csv", table), ("design_curve_errors.csv", curve_err),
-                     ("design_coding_table4.csv", d.coding_table()),
-                     ("design_errors.csv", errors)):
-        atomic_write_text(outdir / name, df.to_csv())
-        files.append(outdir / name)
-    files.append(model.save(outdir / "prediction_model.json"))
-    case = f"run {example['run']} of the design"
-    for name, fig in (("design_response_surfaces.png", plots.response_surfaces(sA, sB)),
-                      ("fig11a_regression_errors.png", plots.regression_vs_observed(sA, sB)),
-                      ("fig11b_predicted_vs_simulated.png", plots.predicted_vs_simulated_curve(
-                          example["x"], example["g"], example["A"], example["B"],
-                          f"{case}: prediction model against the simulated LSR")),
-                      ("fig11c_superposed_vs_simulated.png",
-                       plots.superposed_vs_simulated_history(
-                           example["t"], example["F"], example["Rd"], example["Rs"],
-                           f"{case}, fastening {example['fastening']}: rail seat load"))):
-        files.append(plots.save(fig, outdir / name))
-    return files
+    out = DesignStudy(design=d, table=table, surfaces={"A": sA, "B": sB}, errors=errors,
+                      curve_errors=curve_err, example=example, model=model, study=res)
+    return replace(out, files=out.save(outdir)) if save else out
 
 
 def _prediction_errors(model, d, specs, res, outdir: Path) -> tuple[pd.DataFrame, dict]:

@@ -21,7 +21,7 @@ from railseat.errors import InputError
 from railseat.study import parameters as P
 from railseat.units import QUANTITIES, UNITS, quantity, to_si
 
-__all__ = ["SweepRange", "parse_range", "sweep_model", "sweep_simulations"]
+__all__ = ["SweepRange", "parse_range", "save_sweep", "sweep_model", "sweep_simulations"]
 
 @dataclass(frozen=True)
 class SweepRange:
@@ -206,3 +206,21 @@ def sweep_figure(df: pd.DataFrame, ranges, title: str):
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     return fig
+
+
+#: The files :func:`save_sweep` writes, in its folder.
+SWEEP_FILES = ("sweep.csv", "sweep.json", "sweep.png")
+
+
+def save_sweep(df: pd.DataFrame, ranges, title: str, outdir: str | Path) -> list[Path]:
+    """Write a sweep's table (``sweep.csv``, ``sweep.json``: one record a point) and its
+    figure (``sweep.png``, :func:`sweep_figure`) into ``outdir``, atomically."""
+    from railseat import plots
+    from railseat.io import atomic_write_text
+
+    outdir = Path(outdir)
+    csv, js, png = (outdir / n for n in SWEEP_FILES)
+    atomic_write_text(csv, df.to_csv(index=False))
+    atomic_write_text(js, df.to_json(orient="records", indent=1))
+    plots.save(sweep_figure(df, ranges, title), png)
+    return [csv, js, png]

@@ -18,66 +18,33 @@ doi:10.1155/2021/5530474, §4, Tables 3–5, eqs. (7)–(8), Fig. 11(a).
 
 from __future__ import annotations
 
-import tomllib
-from importlib.resources import files
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-from railseat.io import atomic_write_text
-from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
+from railseat._results import ByKey
+from railseat.cases.liu2021_data import (  # the paper's data: re-exported here
+    CITATION,
+    FACTORS,
+    PAPER_SENSITIVITY,
+    citation,
+    design,
+    published_eq7,
+    published_eq8,
+    table3,
+    table4,
+    table5,
+)
+from railseat.study.design import OrthogonalDesign
 
 __all__ = [
-    "CITATION", "FACTORS", "citation", "design", "published_eq7", "published_eq8",
-    "reproduce_from_table", "table3", "table4", "table5",
+    "CITATION", "FACTORS", "PAPER_SENSITIVITY", "CaseStudy", "TableReproduction",
+    "Verification", "citation", "design", "published_eq7", "published_eq8", "reproduce",
+    "reproduce_from_table", "table3", "table4", "table5", "verification",
 ]
 
-_DATA = files("railseat") / "data" / "liu2021"
-
-#: The two main factors of the paper's orthogonal test (§4.2), in the units of Table 4.
-FACTORS = (
-    Factor("fastening_stiffness", "MN/m", 20.0, 50.0, symbol="k_f"),
-    Factor("fastening_spacing", "m", 0.50, 0.65, symbol="a"),
-)
-
-
-def citation() -> dict:
-    """Bibliographic record of the paper (title, authors, DOI …)."""
-    return tomllib.loads((_DATA / "citation.toml").read_text(encoding="utf-8"))
-
-
-CITATION = "Liu, Zhang, Jin & Song (2021), Shock and Vibration 5530474, doi:10.1155/2021/5530474"
-
-
-def _csv(name: str, **kw) -> pd.DataFrame:
-    with (_DATA / name).open("r", encoding="utf-8") as fh:
-        return pd.read_csv(fh, **kw)
-
-
-def table3() -> pd.DataFrame:
-    """Table 3: the eight sensitivity conditions (units in the column names)."""
-    return _csv("table3.csv", index_col="condition")
-
-
-def table4() -> pd.DataFrame:
-    """Table 4: factor level coding, as printed."""
-    return _csv("table4.csv", index_col="factor")
-
-
-def table5() -> pd.DataFrame:
-    """Table 5: the design as printed (γ rounded to 1.078) with A, B, R² of each run."""
-    return _csv("table5.csv", index_col="run")
-
-
-def published_eq7() -> pd.DataFrame:
-    """Coefficients of eqs. (7a), (7b) as printed (coded variables)."""
-    return _csv("eq7.csv", index_col="response")
-
-
-def published_eq8() -> pd.DataFrame:
-    """Coefficients of eqs. (8a), (8b) as printed (k_f in MN/m, a in m)."""
-    return _csv("eq8.csv", index_col="response")
 
 
 def table5_prediction_model():
@@ -98,26 +65,76 @@ def table5_prediction_model():
     })
 
 
-def design() -> OrthogonalDesign:
-    """The paper's design: 2 factors, full 2² cube, 4 star runs, 2 centre runs (N = 10)."""
-    return orthogonal_design(FACTORS, center_runs=2)
+@dataclass(frozen=True, eq=False)
+class TableReproduction(ByKey):
+    """Eqs. (7)–(8) and the error analysis rebuilt from Table 5 (:func:`reproduce_from_table`).
+
+    Read by attribute or by key (``res["surfaces"]``, as the dict it was): ``design``,
+    ``coding`` (Table 4), ``surfaces`` ("A", "B" → ResponseSurface), ``errors``,
+    ``published`` (eq. 7/8 as printed), ``files`` (what :meth:`save` wrote)."""
+
+    design: OrthogonalDesign
+    coding: pd.DataFrame
+    surfaces: dict
+    errors: pd.DataFrame
+    published: dict
+    files: list = field(default_factory=list)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The design with Table 5's A and B (``design.csv``)."""
+        frame = self.design.to_dataframe()
+        t5 = table5()
+        frame["A"] = t5["A"].to_numpy()
+        frame["B"] = t5["B"].to_numpy()
+        return frame
+
+    def to_dict(self) -> dict:
+        """The rebuild as plain data (``railseat reproduce liu2021 --from-table --json``)."""
+        import json
+
+        return {
+            "citation": CITATION, "gamma": self.design.gamma,
+            "coding": json.loads(self.coding.to_json(orient="index")),
+            "regressions": {k: s.summary() for k, s in self.surfaces.items()},
+            "actual_units": {
+                k: {"equation": s.to_actual_units().equation(),
+                    "terms": {"*".join(map(str, e)): c
+                              for e, c in s.to_actual_units().terms.items()}}
+                for k, s in self.surfaces.items()},
+            "relative_errors": {k: self.errors[k]["relative_error"].tolist()
+                                for k in self.surfaces},
+            "files": [str(p) for p in self.files]}
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """Write the tables (CSV) and figures (response surfaces, regression against the
+        table) into ``directory``; returns the files."""
+        from railseat.cases.liu2021_report import write_table_reproduction
+
+        return write_table_reproduction(self, directory)
+
+    def report(self) -> str:
+        """The rebuilt equations beside the paper's, as text."""
+        from railseat.cases.liu2021_report import table_reproduction_text
+
+        return table_reproduction_text(self)
 
 
-def reproduce_from_table(outdir: str | Path | None = None) -> dict:
+def reproduce_from_table(outdir: str | Path | None = None) -> TableReproduction:
     """Rebuild eqs. (7)–(8) and the error analysis from the A and B of Table 5.
 
     Parameters
     ----------
     outdir : path, optional
         Where to write figures (response surfaces of A and B over k_f × a; regression
-        against the table) and CSV tables. Nothing is written when ``None``.
+        against the table) and CSV tables (:meth:`TableReproduction.save`). Nothing is
+        written when ``None``.
 
     Returns
     -------
-    dict
+    TableReproduction
         ``design``, ``coding`` (Table 4 DataFrame), ``surfaces`` ({"A", "B"} →
         ResponseSurface), ``errors`` (DataFrame), ``published`` (eq. 7/8 DataFrames),
-        ``files`` (paths written).
+        ``files`` (paths written); read by key as well.
     """
     from railseat.study.regression import fit_response_surface, relative_errors
 
@@ -133,36 +150,54 @@ def reproduce_from_table(outdir: str | Path | None = None) -> dict:
     errors = pd.concat(
         {name: relative_errors(s) for name, s in surfaces.items()}, axis=1
     )
-    out = {
-        "design": d, "coding": d.coding_table(), "surfaces": surfaces, "errors": errors,
-        "published": {"eq7": published_eq7(), "eq8": published_eq8()}, "files": [],
-    }
-    if outdir is not None:
-        from railseat import plots
+    out = TableReproduction(design=d, coding=d.coding_table(), surfaces=surfaces,
+                            errors=errors, published={"eq7": published_eq7(),
+                                                      "eq8": published_eq8()})
+    return out if outdir is None else replace(out, files=out.save(outdir))
 
-        outdir = Path(outdir)
-        outdir.mkdir(parents=True, exist_ok=True)
-        files_written = []
-        p = outdir / "table4_coding.csv"
-        atomic_write_text(p, d.coding_table().to_csv())
-        files_written.append(p)
-        p = outdir / "design.csv"
-        frame = d.to_dataframe()
-        frame["A"] = t5["A"].to_numpy()
-        frame["B"] = t5["B"].to_numpy()
-        atomic_write_text(p, frame.to_csv())
-        files_written.append(p)
-        p = outdir / "regression_errors.csv"
-        atomic_write_text(p, errors.to_csv())
-        files_written.append(p)
-        p = outdir / "response_surfaces.png"
-        plots.save(plots.response_surfaces(surfaces["A"], surfaces["B"]), p)
-        files_written.append(p)
-        p = outdir / "regression_vs_table.png"
-        plots.save(plots.regression_vs_observed(surfaces["A"], surfaces["B"]), p)
-        files_written.append(p)
-        out["files"] = files_written
-    return out
+
+@dataclass(frozen=True, eq=False)
+class Verification(ByKey):
+    """The verification of §2.3 (:func:`verification`): the moving against the static
+    loading method per fastening (``table``), the largest relative and absolute
+    differences, the sharing counts, the paper's values, the moving-method ``curve`` and
+    its run ``config``; ``files`` what :meth:`save` wrote. Read by key as well."""
+
+    config: object
+    curve: object
+    table: pd.DataFrame
+    max_relative_difference: float
+    max_absolute_difference: float
+    sharing: dict
+    paper: dict
+    files: list = field(default_factory=list)
+
+    def to_frame(self) -> pd.DataFrame:
+        """The per-fastening table (``verification_fig4.csv``)."""
+        return self.table
+
+    def to_dict(self) -> dict:
+        """The verification as plain data (``railseat reproduce verification --json``)."""
+        import json
+
+        return {"max_relative_difference": self.max_relative_difference,
+                "max_absolute_difference": self.max_absolute_difference,
+                "sharing": self.sharing, "paper": self.paper,
+                "table": json.loads(self.table.to_json(orient="records")),
+                "files": self.files,
+                "fit": self.curve.fit.as_dict() if self.curve.fit else None}
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """Write the table (CSV) and the figures into ``directory``; returns the files."""
+        from railseat.cases.liu2021_report import write_verification
+
+        return write_verification(self, directory)
+
+    def report(self) -> str:
+        """The differences beside the paper's, as text."""
+        from railseat.cases.liu2021_report import verification_text
+
+        return verification_text(self)
 
 
 def verification(outdir: str | Path | None = None, speed_kmh: float = 100.0,
@@ -174,9 +209,9 @@ def verification(outdir: str | Path | None = None, speed_kmh: float = 100.0,
     is evaluated at the fastenings for a load above a fastening (x = n) and at mid-span
     (x = n − ½) and compared with the static loading method on the same track.
 
-    Returns a dict with the per-fastening table, the maximum relative and absolute
-    differences (over fastenings carrying > 1 %), and the sharing counts; writes a figure
-    and CSV to ``outdir`` when given.
+    Returns a :class:`Verification`: the per-fastening table, the maximum relative and
+    absolute differences (over fastenings carrying > 1 %), and the sharing counts; writes a
+    figure and CSV to ``outdir`` when given (:meth:`Verification.save`).
     """
     from railseat.lsr.extract import extract_lsr
     from railseat.lsr.static import static_lsr
@@ -205,43 +240,71 @@ def verification(outdir: str | Path | None = None, speed_kmh: float = 100.0,
                          "rel_diff": (m_val - s_val) / s_val if abs(s_val) > 0.01 else np.nan})
     table = pd.DataFrame(rows)
     sig = table[np.abs(table["static"]) > 0.01]
-    out = {
-        "config": cfg, "curve": curve, "table": table,
-        "max_relative_difference": float(np.nanmax(np.abs(sig["rel_diff"]))),
-        "max_absolute_difference": float(np.max(np.abs(table["abs_diff"]))),
-        "sharing": {
+    out = Verification(
+        config=cfg, curve=curve, table=table,
+        max_relative_difference=float(np.nanmax(np.abs(sig["rel_diff"]))),
+        max_absolute_difference=float(np.max(np.abs(table["abs_diff"]))),
+        sharing={
             lab: {"static": int((table[(table.load == lab)]["static"] > 0.01).sum()),
                   "moving": int((table[(table.load == lab)]["moving"] > 0.01).sum())}
             for lab in ("above a fastening", "mid-span")},
-        "paper": {"max_relative_difference": 0.18, "max_absolute_difference": 0.017,
-                  "sharing": {"above a fastening": 5, "mid-span": 6}},
-        "files": [],
-    }
-    if outdir is not None:
-        from railseat import plots
-
-        outdir = Path(outdir)
-        outdir.mkdir(parents=True, exist_ok=True)
-        p = outdir / "verification_fig4.csv"
-        atomic_write_text(p, table.to_csv(index=False))
-        out["files"].append(p)
-        p = outdir / "verification_fig4.png"
-        plots.save(plots.verification_figure(table), p)
-        out["files"].append(p)
-        p = outdir / "verification_curve.png"
-        plots.save(curve.plot(), p)
-        out["files"].append(p)
-    return out
+        paper={"max_relative_difference": 0.18, "max_absolute_difference": 0.017,
+               "sharing": {"above a fastening": 5, "mid-span": 6}})
+    return out if outdir is None else replace(out, files=out.save(outdir))
 
 
-#: The paper's printed sensitivity statement (§4.2, conclusion 2), for the report.
-PAPER_SENSITIVITY = ("fastening spacing and fastening stiffness are the primary factors; "
-                     "fastening damping, train speed and axle load have little influence; "
-                     "subsoil stiffness and trackbed modulus have almost no effect")
+@dataclass(frozen=True, eq=False)
+class CaseStudy(ByKey):
+    """The whole case study from simulations (:func:`reproduce`): the
+    :class:`Verification`, the :class:`~railseat.studies.SensitivityStudy` and the
+    :class:`~railseat.studies.DesignStudy`, their ``base`` run, ``quick`` and the
+    ``outdir`` they were written to. Read by key as well (``res["design"]``)."""
+
+    verification: Verification
+    sensitivity: object
+    design: object
+    base: object
+    quick: bool
+    outdir: Path
+
+    def to_frame(self) -> pd.DataFrame:
+        """Our Table 5 (the design study's table)."""
+        return self.design.table
+
+    def to_dict(self) -> dict:
+        """The case study as plain data (``railseat reproduce liu2021 --json``, less the
+        wall time and the report's path)."""
+        import json
+
+        ver, sens, des = self.verification, self.sensitivity, self.design
+        return {
+            "quick": self.quick,
+            "verification": {k: ver[k] for k in ("max_relative_difference",
+                                                 "max_absolute_difference", "sharing")},
+            "sensitivity_ranking": sens.sensitivity.ranking(),
+            "table5": json.loads(des.table[["z1", "z2", "A", "B", "R2"]]
+                                 .to_json(orient="records")),
+            "regressions": {k: s.summary() for k, s in des.surfaces.items()},
+            "prediction_model": str(Path(self.outdir) / "design" / "prediction_model.json"),
+        }
+
+    def report(self) -> str:
+        """The report, Markdown (:func:`railseat.cases.liu2021_report.render_report`)."""
+        from railseat.cases.liu2021_report import render_report
+
+        return render_report(self)
+
+    def save(self, directory: str | Path | None = None) -> Path:
+        """Write ``report.md`` and ``report.html`` into ``directory`` (default the case
+        study's folder, where its studies' figures are); returns the report's path."""
+        from railseat.cases.liu2021_report import write_report
+
+        return write_report(self, directory)
 
 
 def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: int | None = None,
-              kind: str = "local", scheduler: str | None = None, progress=None) -> dict:
+              kind: str = "local", scheduler: str | None = None, progress=None
+              ) -> CaseStudy:
     """The whole case study from simulations: verification, sensitivity and design (their
     tables and figures in ``outdir``); the report is rendered from this result by
     :func:`railseat.cases.liu2021_report.write_report`.
@@ -250,7 +313,7 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
     version measures 40 fastenings. Both use the default time step. Every run of the two
     studies is cached in the study directories, so a rerun (or a resumed interrupted run)
     recomputes none of them that finished; the verification run (one simulation of a few
-    seconds) is recomputed each time.
+    seconds) is recomputed each time. Returns a :class:`CaseStudy`.
     """
     from railseat import plots
     from railseat.simulation import RunConfig
@@ -289,5 +352,5 @@ def reproduce(outdir: str | Path = "out/liu2021", quick: bool = False, workers: 
         des = design_study(base, des_dir, **runner)
         runs.wait(1)
         sens = sensitivity_study(base, sens_dir, **runner)
-    return {"verification": ver, "sensitivity": sens, "design": des, "base": base,
-            "quick": quick, "outdir": outdir}
+    return CaseStudy(verification=ver, sensitivity=sens, design=des, base=base, quick=quick,
+                     outdir=outdir)

@@ -11,10 +11,13 @@ from pathlib import Path
 
 import numpy as np
 
-from railseat.cases.liu2021 import CITATION, PAPER_SENSITIVITY, published_eq7, table5
+from railseat.cases.liu2021_data import CITATION, PAPER_SENSITIVITY, published_eq7, table5
 from railseat.io import atomic_write_text
 
-__all__ = ["PAPER_SENSITIVITY_CLASS", "render_report", "write_report"]
+__all__ = ["PAPER_SENSITIVITY_CLASS", "render_report", "table_reproduction_parts",
+           "table_reproduction_text",
+           "verification_text", "write_report", "write_table_reproduction",
+           "write_verification"]
 
 
 def _fmt_eq(coefs: dict) -> str:
@@ -211,3 +214,81 @@ def write_report(res: dict, outdir: str | Path | None = None) -> Path:
 
     write_html_report(path)  # report.html beside it: the same, figures embedded
     return path
+
+
+# --------------------------------------------------------------------------- the parts
+def write_table_reproduction(res, outdir: str | Path) -> list[Path]:
+    """The files of :func:`railseat.cases.liu2021.reproduce_from_table`: Table 4's coding,
+    the design with Table 5's A and B, the regression errors (CSV), the response surfaces
+    and the regression against the table (PNG)."""
+    from railseat import plots
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    sA, sB = res["surfaces"]["A"], res["surfaces"]["B"]
+    files = []
+    for name, df in (("table4_coding.csv", res["design"].coding_table()),
+                     ("design.csv", res.to_frame()), ("regression_errors.csv", res["errors"])):
+        files.append(atomic_write_text(outdir / name, df.to_csv()))
+    for name, fig in (("response_surfaces.png", plots.response_surfaces(sA, sB)),
+                      ("regression_vs_table.png", plots.regression_vs_observed(sA, sB))):
+        plots.save(fig, outdir / name)
+        files.append(outdir / name)
+    return files
+
+
+def write_verification(res, outdir: str | Path) -> list[Path]:
+    """The files of :func:`railseat.cases.liu2021.verification`: the per-fastening table
+    (CSV), Fig. 4 and the moving-method curve (PNG)."""
+    from railseat import plots
+
+    outdir = Path(outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    files = [atomic_write_text(outdir / "verification_fig4.csv",
+                               res["table"].to_csv(index=False))]
+    for name, fig in (("verification_fig4.png", plots.verification_figure(res["table"])),
+                      ("verification_curve.png", res["curve"].plot())):
+        plots.save(fig, outdir / name)
+        files.append(outdir / name)
+    return files
+
+
+def table_reproduction_parts(res) -> dict[str, list[str]]:
+    """The lines of :func:`table_reproduction_text` in three parts: ``head`` (the citation
+    and the design), ``equations`` (eqs. 7 and 8, the paper's coefficients beside eq. 7)
+    and ``lack_of_fit``."""
+    d = res["design"]
+    head = [f"Liu et al. 2021 — {CITATION}",
+            f"Orthogonal design: m = {d.m}, m_c = {d.n_runs - 2 * d.m - d.center_runs}, "
+            f"m_0 = {d.center_runs}, N = {d.n_runs}, star arm γ = {d.gamma:.4f} (eq. 5)"]
+    surfaces = res["surfaces"]
+    eqs = [f"eq. 7{'a' if name == 'A' else 'b'}  {s.equation()}"
+           f"  (adj. R² = {s.adj_r_squared:.3f})" for name, s in surfaces.items()]
+    pub7 = res["published"]["eq7"]
+    eqs += [f"   paper: {name}^ = " + ", ".join(f"{c}: {pub7.loc[name, c]:g}"
+                                                for c in pub7.columns) for name in surfaces]
+    eqs += [f"eq. 8{'a' if name == 'A' else 'b'}  {s.to_actual_units().equation(digits=4)}"
+            for name, s in surfaces.items()]
+    lof = [f"lack of fit of {name}: F = {s.lack_of_fit['F']:.3g} "
+           f"(df {s.lack_of_fit['df_lof']}, {s.lack_of_fit['df_pe']}), "
+           f"p = {s.lack_of_fit['p']:.3g}" for name, s in surfaces.items() if s.lack_of_fit]
+    return {"head": head, "equations": eqs, "lack_of_fit": lof}
+
+
+def table_reproduction_text(res) -> str:
+    """Eqs. (7) and (8) rebuilt from Table 5, each beside the paper's coefficients, and the
+    lack of fit."""
+    return "\n".join(line for part in table_reproduction_parts(res).values()
+                     for line in part) + "\n"
+
+
+def verification_text(res) -> str:
+    """The verification's differences and sharing counts beside the paper's."""
+    lines = [f"max relative difference {100 * res['max_relative_difference']:.1f} % "
+             f"(paper ≈ 18 %), max absolute difference "
+             f"{100 * res['max_absolute_difference']:.2f} % of the wheel load "
+             "(paper ≈ 1.7 %)"]
+    for lab, d in res["sharing"].items():
+        lines.append(f"load {lab}: {d['moving']} fastenings > 1 % (moving), "
+                     f"{d['static']} (static); paper: {res['paper']['sharing'][lab]}")
+    return "\n".join(lines) + "\n"

@@ -18,8 +18,8 @@ import numpy as np
 from railseat.params import Track
 from railseat.track import TrackModel, build_track
 
-__all__ = ["StaticLSR", "WorstPosition", "static_curve", "static_lsr", "static_reactions",
-           "static_worst_position"]
+__all__ = ["StaticLSR", "WorstPosition", "load_cases", "static_curve", "static_lsr",
+           "static_reactions", "static_worst_position"]
 
 
 def _model(track: Track | TrackModel, **build) -> TrackModel:
@@ -104,6 +104,29 @@ def static_lsr(track: Track | TrackModel, positions, **build) -> StaticLSR:
     R = model.fastening_forces(U)  # (n_f, n_pos)
     return StaticLSR(positions=positions, fastening_offsets=model.fastening_x - centre,
                      ratio=R.T, spacing=model.spacing)
+
+
+def load_cases(track: Track, extra_positions=()) -> tuple[list[str], StaticLSR, list[dict]]:
+    """The static loading method's cases of ``railseat static``: a load above a fastening,
+    at mid-span and at each of ``extra_positions`` [m from a fastening, at most 10
+    spacings]. Returns their labels, the :class:`StaticLSR` and one row each (label,
+    position, shares above 1e-4, fastenings carrying > 1 %, the sum of the shares)."""
+    from railseat.errors import InputError
+
+    a = track.fastening.spacing
+    extra = [float(p) for p in extra_positions]
+    for p in extra:
+        if abs(p) > 10 * a:
+            raise InputError(f"--position {p:g} m is more than 10 fastening spacings "
+                             f"({10 * a:g} m) from the fastening")
+    positions = [0.0, a / 2] + extra
+    res = static_lsr(track, positions)
+    labels = ["above a fastening", "mid-span"] + [f"D = {p:g} m" for p in positions[2:]]
+    rows = [{"load_position": lab, "position_m": positions[j],
+             "shares": res.shares(j, threshold=1e-4),
+             "fastenings_over_1_percent": res.sharing_count(j, 0.01),
+             "sum": float(res.total()[j])} for j, lab in enumerate(labels)]
+    return labels, res, rows
 
 
 def static_curve(track: Track | TrackModel, d_max: float | None = None,
