@@ -208,3 +208,82 @@ def test_jsonable():
                         np.int64(3))})
     assert out == {"1": [2.5, [1.0, None], None, "a", 3]}
     assert type(out["1"][4]) is int
+
+
+def test_predict_case_and_its_result():
+    from railseat.prediction import CasePrediction, predict_case
+
+    m = builtin_model("liu2021")
+    vals = option_factor_values(m)
+    res = predict_case(m, "liu2021", vals, dynamic_factor=1.5)
+    assert isinstance(res, CasePrediction) and res.history is None
+    ref = m.predict(**vals, axle_load=res.prediction.wheel_load * 2 / 9.81,
+                    dynamic_factor=1.5)
+    assert float(res.prediction.A) == float(ref.A)
+    out = res.summary(["w"])
+    assert out["warnings"] == ["w"] and out["axle_load_source"] == res.load_note
+    assert res.load_note.startswith("axle load 14.80 t: the model's vehicle a-type-1car")
+    text = res.report()
+    assert f"A = {float(res.prediction.A):.4f}" in text and "× dynamic factor 1.5" in text
+    assert text.splitlines()[0] == "  ".join(
+        f"{f.symbol} = {vals[f.name] / f.si_per_unit:g} {f.unit}" for f in m.factors)
+    given = predict_case(m, "liu2021", vals, axle_load="16 t")
+    assert given.axle_load_source == "--axle-load" and given.load_note is None
+    # with a consist: the history of its static wheel loads
+    train = predict_case(m, "liu2021", vals, consist="a-type-1car", speed=20.0)
+    ds = consist_history(float(train.prediction.A), float(train.prediction.B),
+                         vals["fastening_spacing"], "a-type-1car", 20.0)
+    np.testing.assert_array_equal(train.history.rail_seat_load.values,
+                                  ds.rail_seat_load.values)
+    assert train.summary()["max_rail_seat_load_history_N"] == float(ds.rail_seat_load.max())
+    import matplotlib.pyplot as plt
+
+    plt.close(train.figure())
+
+
+def test_export_result(tmp_path):
+    from railseat.errors import InputError as IE
+    from railseat.export import Export, export_result, history_table, open_checked
+
+    m = builtin_model("liu2021")
+    vals = option_factor_values(m)
+    p = m.predict(**vals)
+    path = from_model(m, p.A, p.B, vals, route="static", consist="a-type-1car",
+                      n_fastenings=2).save(tmp_path / "h.nc")
+    ds = open_checked(path)
+    assert ds.attrs["wheel_loads"] == STATIC_WHEEL_LOADS
+    res = export_result(path)
+    assert isinstance(res, Export) and res.psd is None
+    pd.testing.assert_frame_equal(res.to_frame(), history_table(res.history))
+    s = res.summary()
+    assert (s["quantity"], s["channels"], s["files"]) == ("rail_seat_load", 2, [])
+    with pytest.raises(IE, match="made without its spectra"):
+        res.save(psd=tmp_path / "p.csv")
+    full = export_result(path, with_spectra=True)
+    files = full.save(tmp_path / "x.csv", tmp_path / "p.csv", tmp_path / "b.nc")
+    assert [f.name for f in files] == ["x.csv", "p.csv", "b.nc"]
+    assert full.summary(files)["psd_resolution_Hz"] > 0
+    back = pd.read_csv(tmp_path / "p.csv", index_col=0)
+    np.testing.assert_allclose(back.iloc[:, 0], full.psd.iloc[:, 0])
+    text = tmp_path / "t.nc"
+    text.write_text("not netCDF")
+    with pytest.raises(IE, match="not a netCDF-4 file"):
+        open_checked(text)
+
+
+def test_model_sweep_result(tmp_path):
+    from railseat.sweep import SWEEP_FILES, Sweep, model_sweep, parse_range, sweep_model
+
+    m = builtin_model("liu2021")
+    r = [parse_range("fastening_stiffness=20 MN/m..50 MN/m", 3)]
+    res = model_sweep(m, "liu2021", r, dynamic_factor=1.2)
+    assert isinstance(res, Sweep) and res.failures == {}
+    assert res.title == "prediction model liu2021, axle load 14.8 t, dynamic factor 1.2"
+    ref = sweep_model(m, r, "14.8 t", 1.2, m.factor_values({}))
+    pd.testing.assert_frame_equal(res.to_frame(), ref)
+    files = res.save(tmp_path)
+    assert [f.name for f in files] == list(SWEEP_FILES)
+    back = pd.read_csv(tmp_path / "sweep.csv")
+    np.testing.assert_allclose(back["A"], ref["A"])
+    assert json.loads((tmp_path / "sweep.json").read_text())[0]["A"] == \
+        pytest.approx(ref["A"].iloc[0])

@@ -455,48 +455,23 @@ def predict_cmd(
     m = _model_or_exit(model)
     _check_model_use(m, model, track, consist)
     vals = _factor_values(m, fastening_stiffness, fastening_spacing, factor, track)
-    from railseat.prediction import default_axle_load
+    from railseat.prediction import predict_case
 
-    axle_load, load_source = default_axle_load(m, model, axle_load, dynamic_factor)
-    load_note = None if load_source in (None, "--axle-load") else load_source
-    p, caught = _domain_warnings(lambda: m.predict(**vals, axle_load=axle_load,
-                                                   dynamic_factor=dynamic_factor,
-                                                   extrapolate=extrapolate))
-    out = m.summary(vals, p)
-    out["warnings"] = caught
-    out["axle_load_source"] = load_source
+    res, caught = _domain_warnings(lambda: predict_case(
+        m, model, vals, axle_load=axle_load, dynamic_factor=dynamic_factor,
+        extrapolate=extrapolate, consist=consist,
+        speed=None if consist is None else _cli_speed(speed), track=track))
+    out = res.summary(caught)
     if plot is not None:
         from railseat import plots
 
-        history = None
-        if consist is not None:
-            from railseat.rsl import consist_history
-
-            v = _cli_speed(speed)
-            history = consist_history(float(p.A), float(p.B),
-                                      vals.get("fastening_spacing") or _track_spacing(track),
-                                      consist, v)
-            out["max_rail_seat_load_history_N"] = float(history.rail_seat_load.max())
-        title = f"prediction model {model}: " + ", ".join(
-            f"{f.symbol} = {vals[f.name] / f.si_per_unit:g} {f.unit}" for f in m.factors)
-        htitle = "" if history is None else \
-            f"{consist} at {v * 3.6:.0f} km/h, static wheel loads"
-        plots.save(plots.prediction_figure(p, title, history, htitle), plot)
+        plots.save(res.figure(), plot)
         out["plot"] = str(plot)
     if as_json:
         typer.echo(json.dumps(_jsonable(out), indent=2))
         return
-    console.print("  ".join(f"{f.symbol} = {vals[f.name] / f.si_per_unit:g} {f.unit}"
-                            for f in m.factors))
-    console.print(f"A = {float(p.A):.4f}, B = {float(p.B):.4f}; peak LSR "
-                  f"{100 * float(p.peak_lsr):.2f} % of the wheel load; "
-                  f"{out['fastenings_over_1_percent']} fastenings carry > 1 %")
-    console.print("LSR at x = −3…3: " + ", ".join(f"{100 * v:.2f} %"
-                                                   for v in out["lsr_at_fastenings"].values()))
-    if p.max_rail_seat_load is not None:
-        console.print(f"max rail seat load = {float(p.max_rail_seat_load) / 1e3:.2f} kN "
-                      f"(wheel load {p.wheel_load / 1e3:.2f} kN × dynamic factor "
-                      f"{dynamic_factor:g})" + (f"; {load_note}" if load_note else ""))
+    for line in res.report().splitlines():
+        console.print(line)
 
 
 @command(app, "rsl")
@@ -893,16 +868,8 @@ def export_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print a summary as JSON.")] = False,
 ) -> None:
     """Force histories and their spectra (PSD, one-third-octave bands) for a tunnel model."""
-    from railseat.export import history_table, select, spectra
-    from railseat.io import (
-        RESULT_TITLE,
-        RSL_TITLE,
-        atomic_write_text,
-        check_distinct_outputs,
-        open_result,
-    )
-    from railseat.result_checks import check_rsl_result, check_simulation_result
-    from railseat.simulation import write_netcdf
+    from railseat.export import export_result
+    from railseat.io import check_distinct_outputs
     from railseat.units import to_si
 
     if output is None and psd_out is None and bands_out is None:
@@ -918,38 +885,11 @@ def export_cmd(
         raise InputError("--segment is the Welch segment of the spectra: give --psd or "
                          "--bands too (the histories do not use it)")
     seg = None if segment is None else to_si(segment, "time", name="--segment")
-    ds = open_result(result, "result", kinds=(RESULT_TITLE, RSL_TITLE))
-    if ds.attrs.get("title") == RESULT_TITLE:
-        check_simulation_result(ds, str(result))
-    else:
-        check_rsl_result(ds, str(result))
-    da = select(ds, quantity, channel, zone_index,
-                [to_si(v, "length", name="--at") for v in at] if at else None)
-    written = []
-    if output is not None:
-        atomic_write_text(output, history_table(da).to_csv())
-        written.append(output)
-    summary = {"result": str(result), "quantity": da.name, "channels": int(da.shape[1]),
-               "samples": int(da.shape[0]), "duration_s": float(da.time[-1] - da.time[0]),
-               "max_N": float(da.max())}
-    if psd_out is not None or bands_out is not None:
-        p, b, sds = spectra(da, segment_s=seg)
-        summary["psd_resolution_Hz"] = float(p.index[1] - p.index[0])
-        for path, table, var in ((psd_out, p, ["psd"]), (bands_out, b,
-                                                         ["band_rms", "band_level"])):
-            if path is None:
-                continue
-            if path.suffix.lower() == ".csv":
-                atomic_write_text(path, table.to_csv())
-            else:
-                write_netcdf(sds[var], path)
-            written.append(path)
-    summary["files"] = [str(w) for w in written]
-    if as_json:
-        typer.echo(json.dumps(_jsonable(summary), indent=2))
-        return
-    for k, v in summary.items():
-        console.print(f"{k}: {v}")
+    res = export_result(result, quantity, channel, zone_index,
+                        [to_si(v, "length", name="--at") for v in at] if at else None,
+                        with_spectra=psd_out is not None or bands_out is not None,
+                        segment_s=seg)
+    _print_summary(res.summary(res.save(output, psd_out, bands_out)), as_json)
 
 
 @command(app, "build-model")
@@ -1072,7 +1012,7 @@ def sweep_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print the table as JSON.")] = False,
 ) -> None:
     """Peak LSR, A, B and maximum rail seat load against one or two factors."""
-    from railseat.sweep import parse_range, save_sweep, sweep_model, sweep_simulations
+    from railseat.sweep import model_sweep, parse_range, simulation_sweep
 
     rs_ = [parse_range(r, points) for r in ranges]
     if outdir.exists() and not outdir.is_dir():
@@ -1083,11 +1023,8 @@ def sweep_cmd(
             raise InputError("--model sweeps a prediction model: --run-file, --set, "
                              "--workers, --dask-local and --scheduler do not apply")
         m = _model_or_exit(model)
-        fixed = _factor_values(m, None, None, None, None)
-        df, caught = _domain_warnings(lambda: sweep_model(m, rs_, axle_load, dynamic_factor,
-                                                          fixed, extrapolate=extrapolate))
-        title = f"prediction model {model}, axle load {axle_load}, dynamic factor " \
-                f"{dynamic_factor:g}"
+        res, _ = _domain_warnings(lambda: model_sweep(m, model, rs_, axle_load, dynamic_factor,
+                                                      extrapolate=extrapolate))
     else:
         from railseat.simulation import load_run
 
@@ -1098,23 +1035,22 @@ def sweep_cmd(
         base = load_run(run_file, settings or ())
         check_output_dir(outdir)
         with _Progress("sweep runs") as prog:
-            df = sweep_simulations(base, rs_, outdir / "runs", progress=prog,
+            res = simulation_sweep(base, rs_, outdir / "runs", progress=prog,
                                    **_executor_options(workers, dask_local, scheduler))
-        title = f"simulated: {base.vehicle} at {base.speed * 3.6:.0f} km/h on {base.track}"
     check_output_dir(outdir)  # made once the inputs were accepted
-    files = save_sweep(df, rs_, title, outdir)
+    files = res.save(outdir)
+    df = res.table
     if as_json:
         typer.echo(json.dumps(_jsonable({"table": json.loads(df.to_json(orient="records")),
                                          "files": [str(f) for f in files]}), indent=2))
     else:
-        console.print(_df_table(df.set_index(df.columns[0]), f"sweep — {title}"))
+        console.print(_df_table(df.set_index(df.columns[0]), f"sweep — {res.title}"))
         for f in files:
             console.print(f"wrote {f}")
-    if df.attrs.get("failures"):
+    if res.failures:
         from railseat.study.runner import StudyRunsFailed
 
-        raise StudyRunsFailed("sweep (the table marks the missing points)",
-                              df.attrs["failures"])
+        raise StudyRunsFailed("sweep (the table marks the missing points)", res.failures)
 
 
 @command(app, "design-load")

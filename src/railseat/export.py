@@ -17,6 +17,8 @@ the numbers alone).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import pandas as pd
 import xarray as xr
@@ -24,8 +26,8 @@ import xarray as xr
 from railseat.errors import InputError
 from railseat.spectra import psd, third_octave_bands
 
-__all__ = ["QUANTITIES", "WHEEL_LOADS_COLUMN", "history_table", "select", "spectra",
-           "with_wheel_loads"]
+__all__ = ["QUANTITIES", "WHEEL_LOADS_COLUMN", "Export", "export_result", "history_table",
+           "open_checked", "select", "spectra", "with_wheel_loads"]
 
 #: The text column of a CSV table from a rail seat load history that says which wheel loads
 #: it was computed with.
@@ -180,3 +182,85 @@ def spectra(da: xr.DataArray, segment_s: float | None = None, f_min: float = 1.0
     if statement is not None:
         ds.attrs["wheel_loads"] = str(statement)
     return p, b, ds
+
+
+def open_checked(path, what: str = "result") -> xr.Dataset:
+    """A simulation result or a rail seat load history from ``path``, refused where it is
+    not one of the two or its samples are not sound
+    (:mod:`railseat.result_checks`)."""
+    from railseat.io import RESULT_TITLE, RSL_TITLE, open_result
+    from railseat.result_checks import check_rsl_result, check_simulation_result
+
+    ds = open_result(path, what, kinds=(RESULT_TITLE, RSL_TITLE))
+    if ds.attrs.get("title") == RESULT_TITLE:
+        check_simulation_result(ds, str(path))
+    else:
+        check_rsl_result(ds, str(path))
+    return ds
+
+
+@dataclass(frozen=True, eq=False)
+class Export:
+    """The histories chosen from a result (:func:`export_result`) and, where asked for,
+    their spectra: ``history`` (time × channel), ``psd`` and ``bands`` tables and the
+    ``spectra_dataset`` (netCDF-ready), ``source`` the result's path."""
+
+    history: xr.DataArray
+    source: str
+    psd: pd.DataFrame | None = None
+    bands: pd.DataFrame | None = None
+    spectra_dataset: xr.Dataset | None = None
+
+    def to_frame(self) -> pd.DataFrame:
+        """The histories as a table (:func:`history_table`)."""
+        return history_table(self.history)
+
+    def summary(self, files=()) -> dict:
+        """The export's figures as plain data, with the ``files`` written."""
+        da = self.history
+        out = {"result": self.source, "quantity": da.name, "channels": int(da.shape[1]),
+               "samples": int(da.shape[0]), "duration_s": float(da.time[-1] - da.time[0]),
+               "max_N": float(da.max())}
+        if self.psd is not None:
+            out["psd_resolution_Hz"] = float(self.psd.index[1] - self.psd.index[0])
+        out["files"] = [str(f) for f in files]
+        return out
+
+    def save(self, output=None, psd=None, bands=None) -> list:
+        """Write, atomically, the histories (``output``, CSV), the PSD (``psd``) and the
+        band levels (``bands``), each as ``.csv`` or netCDF by its suffix; returns the
+        files written."""
+        from pathlib import Path
+
+        from railseat.io import atomic_write_text, write_netcdf
+
+        written = []
+        if output is not None:
+            atomic_write_text(output, self.to_frame().to_csv())
+            written.append(output)
+        for path, table, var in ((psd, self.psd, ["psd"]),
+                                 (bands, self.bands, ["band_rms", "band_level"])):
+            if path is None:
+                continue
+            if table is None:
+                raise InputError(f"{path}: the export was made without its spectra")
+            if Path(path).suffix.lower() == ".csv":
+                atomic_write_text(path, table.to_csv())
+            else:
+                write_netcdf(self.spectra_dataset[var], path)
+            written.append(path)
+        return written
+
+
+def export_result(path, quantity: str | None = None, channels=None, zone_index=None,
+                  at=None, with_spectra: bool = False, segment_s: float | None = None
+                  ) -> Export:
+    """The histories of a simulation result or a rail seat load history at ``path``
+    (:func:`open_checked`, chosen by :func:`select`: ``quantity``, ``channels``,
+    ``zone_index``, ``at`` [m]) and, ``with_spectra``, their PSD and band levels
+    (:func:`spectra`, Welch segments of ``segment_s``)."""
+    da = select(open_checked(path), quantity, channels, zone_index, at)
+    if not with_spectra:
+        return Export(da, str(path))
+    p, b, sds = spectra(da, segment_s=segment_s)
+    return Export(da, str(path), p, b, sds)

@@ -31,8 +31,9 @@ from railseat.study.design import Factor, OrthogonalDesign, orthogonal_design
 from railseat.study.regression import ResponseSurface, gather_values, warn_outside_domain
 from railseat.vehicle import GRAVITY
 
-__all__ = ["ModelDomainError", "Prediction", "PredictionModel", "builtin_model", "check_model_use",
-           "default_axle_load", "option_factor_values"]
+__all__ = ["CasePrediction", "ModelDomainError", "Prediction", "PredictionModel",
+           "builtin_model", "check_model_use", "default_axle_load", "option_factor_values",
+           "predict_case"]
 
 
 class ModelDomainError(InputError):
@@ -421,3 +422,89 @@ def default_axle_load(model: PredictionModel, name: str, axle_load=None,
         raise InputError(f"--dynamic-factor {dynamic_factor:g} multiplies a wheel load: "
                          f"model {name!r} does not name its vehicle, so give --axle-load")
     return None, None
+
+
+@dataclass(frozen=True, eq=False)
+class CasePrediction:
+    """A prediction of a model for one case (:func:`predict_case`): the factor ``values``
+    [SI], the :class:`Prediction`, where the axle load came from and, with a consist, the
+    rail seat load ``history`` of one fastening under its static wheel loads."""
+
+    model: PredictionModel
+    name: str
+    values: dict
+    prediction: Prediction
+    axle_load_source: str | None
+    history: object = None
+    consist: str | None = None
+    speed: float | None = None
+
+    @property
+    def load_note(self) -> str | None:
+        """The axle load's statement where the model's vehicle gave it."""
+        src = self.axle_load_source
+        return None if src in (None, "--axle-load") else src
+
+    def summary(self, warnings: list[str] | None = None) -> dict:
+        """The prediction as plain data (:meth:`PredictionModel.summary`), with the
+        ``warnings`` heard, the axle load's source and the history's largest load."""
+        out = self.model.summary(self.values, self.prediction)
+        out["warnings"] = list(warnings or [])
+        out["axle_load_source"] = self.axle_load_source
+        if self.history is not None:
+            out["max_rail_seat_load_history_N"] = float(self.history.rail_seat_load.max())
+        return out
+
+    def factor_text(self, sep: str = "  ") -> str:
+        """The factor values in the model's units (``k_f = 40 MN/m  a = 0.6 m``)."""
+        return sep.join(f"{f.symbol} = {self.values[f.name] / f.si_per_unit:g} {f.unit}"
+                        for f in self.model.factors)
+
+    def figure(self):
+        """γ(x) and, with a consist, the history beside it
+        (:func:`railseat.plots.prediction_figure`)."""
+        from railseat import plots
+
+        title = f"prediction model {self.name}: " + self.factor_text(", ")
+        htitle = "" if self.history is None else \
+            f"{self.consist} at {self.speed * 3.6:.0f} km/h, static wheel loads"
+        return plots.prediction_figure(self.prediction, title, self.history, htitle)
+
+    def report(self) -> str:
+        """The prediction in words: the factors, A and B, the peak LSR, the LSR at the
+        fastenings and the maximum rail seat load."""
+        p, out = self.prediction, self.summary()
+        lines = [self.factor_text(),
+                 f"A = {float(p.A):.4f}, B = {float(p.B):.4f}; peak LSR "
+                 f"{100 * float(p.peak_lsr):.2f} % of the wheel load; "
+                 f"{out['fastenings_over_1_percent']} fastenings carry > 1 %",
+                 "LSR at x = −3…3: " + ", ".join(f"{100 * v:.2f} %"
+                                                 for v in out["lsr_at_fastenings"].values())]
+        if p.max_rail_seat_load is not None:
+            lines.append(f"max rail seat load = {float(p.max_rail_seat_load) / 1e3:.2f} kN "
+                         f"(wheel load {p.wheel_load / 1e3:.2f} kN × dynamic factor "
+                         f"{p.dynamic_factor:g})"
+                         + (f"; {self.load_note}" if self.load_note else ""))
+        return "\n".join(lines) + "\n"
+
+
+def predict_case(model: PredictionModel, name: str, values: dict, *, axle_load=None,
+                 dynamic_factor: float = 1.0, extrapolate: bool = False,
+                 consist: str | None = None, speed: float | None = None,
+                 track: str | None = None) -> CasePrediction:
+    """Predict with ``model`` (called ``name``) at its factor ``values`` [SI]: the axle load
+    given, else its vehicle's (:func:`default_axle_load`); with a ``consist`` also the rail
+    seat load history of one fastening under its static wheel loads at ``speed`` [m/s]
+    (:func:`railseat.rsl.consist_history`; the spacing from the values, else the
+    ``track`` set's)."""
+    axle_load, source = default_axle_load(model, name, axle_load, dynamic_factor)
+    p = model.predict(**values, axle_load=axle_load, dynamic_factor=dynamic_factor,
+                      extrapolate=extrapolate)
+    history = None
+    if consist is not None:
+        from railseat.params import load_track
+        from railseat.rsl import consist_history
+
+        spacing = values.get("fastening_spacing") or load_track(track).fastening.spacing
+        history = consist_history(float(p.A), float(p.B), spacing, consist, speed)
+    return CasePrediction(model, name, values, p, source, history, consist, speed)

@@ -21,7 +21,8 @@ from railseat.errors import InputError
 from railseat.study import parameters as P
 from railseat.units import QUANTITIES, UNITS, quantity, to_si
 
-__all__ = ["SweepRange", "parse_range", "save_sweep", "sweep_model", "sweep_simulations"]
+__all__ = ["Sweep", "SweepRange", "model_sweep", "parse_range", "save_sweep", "simulation_sweep",
+           "sweep_model", "sweep_simulations"]
 
 @dataclass(frozen=True)
 class SweepRange:
@@ -224,3 +225,43 @@ def save_sweep(df: pd.DataFrame, ranges, title: str, outdir: str | Path) -> list
     atomic_write_text(js, df.to_json(orient="records", indent=1))
     plots.save(sweep_figure(df, ranges, title), png)
     return [csv, js, png]
+
+
+@dataclass(frozen=True, eq=False)
+class Sweep:
+    """A sweep's ``table`` (one row a point: :func:`sweep_model` or
+    :func:`sweep_simulations`), its ``ranges`` and the ``title`` saying what was swept."""
+
+    table: pd.DataFrame
+    ranges: tuple
+    title: str
+
+    @property
+    def failures(self) -> dict:
+        """Label → reason of each failed point (simulated sweeps)."""
+        return dict(self.table.attrs.get("failures") or {})
+
+    def to_frame(self) -> pd.DataFrame:
+        return self.table
+
+    def save(self, directory: str | Path) -> list[Path]:
+        """``sweep.csv``, ``sweep.json`` and ``sweep.png`` (:func:`save_sweep`)."""
+        return save_sweep(self.table, self.ranges, self.title, directory)
+
+
+def model_sweep(model, name: str, ranges, axle_load="14.8 t", dynamic_factor: float = 1.0,
+                extrapolate: bool = False) -> Sweep:
+    """:func:`sweep_model` of ``model`` (called ``name``), the factors not swept at their
+    values on the model's own track (:meth:`~railseat.prediction.PredictionModel.
+    factor_values`)."""
+    fixed = model.factor_values({}, None)
+    df = sweep_model(model, ranges, axle_load, dynamic_factor, fixed, extrapolate=extrapolate)
+    return Sweep(df, tuple(ranges), f"prediction model {name}, axle load {axle_load}, "
+                                    f"dynamic factor {dynamic_factor:g}")
+
+
+def simulation_sweep(base, ranges, outdir: str | Path, **runner) -> Sweep:
+    """:func:`sweep_simulations` of the base run (its runs in ``outdir``)."""
+    df = sweep_simulations(base, ranges, outdir, **runner)
+    return Sweep(df, tuple(ranges), f"simulated: {base.vehicle} at {base.speed * 3.6:.0f} "
+                                    f"km/h on {base.track}")
