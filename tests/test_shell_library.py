@@ -287,3 +287,18 @@ def test_model_sweep_result(tmp_path):
     np.testing.assert_allclose(back["A"], ref["A"])
     assert json.loads((tmp_path / "sweep.json").read_text())[0]["A"] == \
         pytest.approx(ref["A"].iloc[0])
+
+
+def test_lsr_of_result(tmp_path):
+    from railseat.lsr.extract import extract_lsr, lsr_of_result
+    from railseat.simulation import RunConfig, simulate, write_netcdf
+
+    ds = simulate(RunConfig(n_measured=2, irregularity=(), margin=4.0))
+    path = write_netcdf(ds, tmp_path / "run.nc")
+    curve = lsr_of_result(path, method="single", x_max=2.0)
+    ref = extract_lsr(ds, method="single", x_max=2.0)
+    assert curve.summary() == pytest.approx(ref.summary(), nan_ok=True)
+    out = curve.save(tmp_path / "lsr.csv")
+    pd.testing.assert_frame_equal(pd.read_csv(out), curve.to_frame(), check_dtype=False)
+    with pytest.raises(InputError, match="--x-max 30 must be in 0.5…20 fastening spacings"):
+        lsr_of_result(path, x_max=30)

@@ -551,13 +551,6 @@ def _print_summary(summary: dict, as_json: bool) -> None:
 _FIGURE_SUFFIXES = (".png", ".pdf", ".svg")
 
 
-def _track_spacing(track: str) -> float:
-    """Fastening spacing [m] of a track set."""
-    from railseat.params import load_track
-
-    return load_track(track).fastening.spacing
-
-
 TrackArg = Annotated[str, typer.Argument(
     help="Track parameter set: a TOML file or a built-in name (`railseat list tracks` "
     "lists them).")]
@@ -774,23 +767,17 @@ def lsr_cmd(
                                                 "curve, bands and fit.")] = None,
 ) -> None:
     """LSR curve of a simulation by the moving loading method, fitted by eq. (1)."""
-    from railseat.io import atomic_write_text, open_result
-    from railseat.lsr.extract import extract_lsr
-    from railseat.result_checks import check_simulation_result
+    from railseat.lsr.extract import lsr_of_result
 
     if output is not None:
         check_output(output, (".csv",), "--output")
     if plot is not None:
         check_output(plot, _FIGURE_SUFFIXES, "--plot")
-    if not 0.5 <= x_max <= 20:
-        raise InputError(f"--x-max {x_max:g} must be in 0.5…20 fastening spacings")
-    ds = open_result(result)
-    check_simulation_result(ds, str(result))
-    curve = extract_lsr(ds, method=method, normalise=normalise, x_max=x_max)
+    curve = lsr_of_result(result, method, normalise, x_max)
     for w in curve.warnings:
         _warn(w)
     if output is not None:
-        atomic_write_text(output, curve.to_dataframe().to_csv(index=False))
+        curve.save(output)
     if plot is not None:
         from railseat import plots
 

@@ -33,7 +33,7 @@ from scipy.sparse.linalg import lsqr
 
 from railseat.lsr.fit import LSRFit, fit_lsr
 
-__all__ = ["LSRCurve", "extract_lsr", "METHODS"]
+__all__ = ["LSRCurve", "extract_lsr", "lsr_of_result", "METHODS"]
 
 METHODS = ("single", "bogie-half", "deconvolve")
 
@@ -120,6 +120,16 @@ class LSRCurve:
         if self.fit is not None:
             df["lsr_fit"] = self.fit(self.grid)
         return df
+
+    def to_frame(self):
+        """:meth:`to_dataframe` (the name the other results use)."""
+        return self.to_dataframe()
+
+    def save(self, path):
+        """Write :meth:`to_dataframe` as CSV, atomically; returns the path."""
+        from railseat.io import atomic_write_text
+
+        return atomic_write_text(path, self.to_dataframe().to_csv(index=False))
 
     def plot(self, ax=None):
         """Figure of the pooled points, the 5–95 % band and the fit."""
@@ -423,3 +433,19 @@ def _deconvolve(F, D, load, a, fid, grid, x_max, normalise):
                     info={"lsqr_iterations": int(sol[2]),
                           "residual_rms_N": float(np.sqrt(np.mean(resid**2))),
                           "grid_extent": ext})
+
+
+def lsr_of_result(path, method: str = "bogie-half", normalise: str = "static",
+                  x_max: float = 3.0) -> LSRCurve:
+    """:func:`extract_lsr` of the simulation result at ``path``, opened and checked
+    (:func:`railseat.result_checks.check_simulation_result`); ``x_max`` must be 0.5…20
+    fastening spacings."""
+    from railseat.errors import InputError
+    from railseat.io import open_result
+    from railseat.result_checks import check_simulation_result
+
+    if not 0.5 <= x_max <= 20:
+        raise InputError(f"--x-max {x_max:g} must be in 0.5…20 fastening spacings")
+    ds = open_result(path)
+    check_simulation_result(ds, str(path))
+    return extract_lsr(ds, method=method, normalise=normalise, x_max=x_max)
