@@ -258,7 +258,8 @@ TASKS = {
         ("static_worst_position", "railseat.lsr.static"),
         ("support_stiffness", "railseat.support"), ("critical_speed", "railseat.support")],
     "Studies and the prediction model": [
-        ("sensitivity_study", "railseat.studies"), ("design_study", "railseat.studies"),
+        ("sensitivity_study", "railseat.studies"), ("SensitivityStudy", "railseat.studies"),
+        ("design_study", "railseat.studies"), ("DesignStudy", "railseat.studies"),
         ("build_model", "railseat.model_builder"), ("run_study", "railseat.study.runner"),
         ("PredictionModel", "railseat.prediction"), ("builtin_model", "railseat.prediction")],
     "Rail seat loads, design values, exports": [
@@ -285,11 +286,12 @@ API = {
                 ["railseat.studies", "railseat.model_builder", "railseat.study.design",
                  "railseat.study.regression", "railseat.study.sensitivity",
                  "railseat.study.runner", "railseat.study.parameters", "railseat.prediction",
-                 "railseat.atlas"]),
+                 "railseat.atlas", "railseat.studies_report", "railseat.atlas_report"]),
     "design": ("Rail seat loads, design values, exports",
                ["railseat.rsl", "railseat.design_load", "railseat.extremes", "railseat.sweep",
                 "railseat.export", "railseat.spectra"]),
     "case-study": ("The paper's case study", ["railseat.cases.liu2021",
+                                              "railseat.cases.liu2021_data",
                                               "railseat.cases.liu2021_report"]),
     "internals": ("Internals (for contributors)", ["railseat.solver", "railseat.kernel"]),
 }

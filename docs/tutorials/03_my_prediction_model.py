@@ -20,18 +20,20 @@ base = rs.RunConfig(n_measured=2, irregularity=(), margin=4.0)
 # %%
 sens = sensitivity_study(base, "study/sensitivity", workers=2,
                          parameters=("fastening_stiffness", "fastening_spacing", "speed"))
-print(sens["sensitivity"].table.sort_values("rank")[["A", "B", "S_A", "S_B", "rank"]])
+print(sens.to_frame()[["A", "B", "S_A", "S_B", "rank"]])  # ranked, eq. (3)
 
 # %% [markdown]
 # Spacing and stiffness rank first, as in the paper (§4.2). They become the design factors.
+# `sens` is a `SensitivityStudy`: `.to_frame()` its main table, `.report()` the study in
+# Markdown, `.save(folder)` its tables and figures (written into `study/sensitivity` already).
 
 # %%
 factors = (Factor("fastening_stiffness", "MN/m", 20.0, 50.0, symbol="k_f"),
            Factor("fastening_spacing", "m", 0.50, 0.65, symbol="a"))
 des = design_study(base, "study/design", factors=factors, workers=2)
-print(des["table"][["z1", "z2", "A", "B"]])
-print(des["surfaces"]["A"].equation())
-print(des["surfaces"]["B"].equation())
+print(des.to_frame()[["z1", "z2", "A", "B"]])  # our Table 5
+print(des.surfaces["A"].equation())
+print(des.surfaces["B"].equation())
 
 # %% [markdown]
 # (Without an irregularity the two centre runs are identical, so the pure-error estimate is
@@ -42,7 +44,7 @@ print(des["surfaces"]["B"].equation())
 # with its unit. A point outside the design domain gives a warning.
 
 # %%
-model = des["model"]
+model = des.model
 p = model.predict(fastening_stiffness="30 MN/m", fastening_spacing="0.6 m", axle_load="14.8 t")
 print(f"A = {float(p.A):.3f}, B = {float(p.B):.3f}, max rail seat load "
       f"{float(p.max_rail_seat_load) / 1e3:.1f} kN")
