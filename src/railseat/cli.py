@@ -811,7 +811,7 @@ def reproduce_verification(
 
     v = _cli_speed(speed)
     check_output_dir(outdir)
-    res = liu2021.verification(outdir, speed_kmh=v * 3.6, irregularity=irregularity)
+    res = liu2021.verification(outdir, speed=v, irregularity=irregularity)
     if as_json:
         typer.echo(json.dumps(_jsonable(res.to_dict()), indent=2))
         return

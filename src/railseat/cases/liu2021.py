@@ -200,12 +200,12 @@ class Verification(ByKey):
         return verification_text(self)
 
 
-def verification(outdir: str | Path | None = None, speed_kmh: float = 100.0,
-                 irregularity: bool = False, progress=None) -> dict:
+def verification(outdir: str | Path | None = None, speed: float = 100 / 3.6,
+                 irregularity: bool = False, progress=None) -> Verification:
     """The verification of §2.3 (Fig. 4): moving against static loading method.
 
     The ``bian2014-model-test`` track (k_f 28.5 MN/m, a 0.63 m) with one A-type car at
-    ``speed_kmh``; the moving-method curve (bogie-half, normalised by the static wheel load)
+    ``speed`` [m/s] (default 100 km/h); the moving-method curve (bogie-half, normalised by the static wheel load)
     is evaluated at the fastenings for a load above a fastening (x = n) and at mid-span
     (x = n − ½) and compared with the static loading method on the same track.
 
@@ -218,7 +218,7 @@ def verification(outdir: str | Path | None = None, speed_kmh: float = 100.0,
     from railseat.params import load_track
     from railseat.simulation import RunConfig, simulate_arrays
 
-    cfg = RunConfig(track="bian2014-model-test", speed=speed_kmh / 3.6, n_measured=12,
+    cfg = RunConfig(track="bian2014-model-test", speed=speed, n_measured=12,
                     **({} if irregularity else {"irregularity": ()}))
     ds = simulate_arrays(cfg, progress=progress)  # the arrays: no xarray needed (≈ 0.4 s)
     curve = extract_lsr(ds, method="bogie-half")
