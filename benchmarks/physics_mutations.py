@@ -158,6 +158,56 @@ MUTATIONS = {
     "window_absorbing_layer": (
         "src/railseat/simulation.py", "ABSORBING_RATE = 1500.0", "ABSORBING_RATE = 0.0",
         "no absorbing layer at the window's ends"),
+    # the survivors of issue #30 (each killed by a test of its own quantity,
+    # tests/test_survivors.py and the tests named)
+    "german_av": (
+        "src/railseat/irregularity.py",
+        'GERMAN = {"low": 4.032e-7, "high": 10.80e-7}',
+        'GERMAN = {"low": 2 * 4.032e-7, "high": 2 * 10.80e-7}',
+        "German spectrum's A_v doubled"),
+    "lsr_dynamic_normalisation": (
+        "src/railseat/lsr/extract.py",
+        'load = Pd if normalise == "dynamic" else np.broadcast_to(P0, Pd.shape)',
+        "load = np.broadcast_to(P0, Pd.shape)",
+        'normalise="dynamic" dividing by the static wheel loads'),
+    "arema_diameter": (
+        "src/railseat/design_load.py",
+        "code_factors(cfg.speed, 2 * consist.cars[0].wheel_radius, cond, t,",
+        "code_factors(cfg.speed, consist.cars[0].wheel_radius, cond, t,",
+        "design-load: AREMA given the wheel radius for its diameter"),
+    "arema_diameter_table": (
+        "src/railseat/design_load.py",
+        "code_factors(v, 2 * consist.cars[0].wheel_radius, c, t)",
+        "code_factors(v, consist.cars[0].wheel_radius, c, t)",
+        "dynamic-factors: AREMA given the wheel radius for its diameter"),
+    "rsl_speed_kmh": (
+        "src/railseat/cli.py",
+        'v = _cli_speed(speed if speed is not None else "80 km/h")\n'
+        '        consist = consist or "a-type-6car"',
+        'v = 1.609344 * _cli_speed(speed if speed is not None else "80 km/h")\n'
+        '        consist = consist or "a-type-6car"',
+        "rsl (simulated wheel loads) reading km/h as mph"),
+    "rsl_speed_kmh_static": (
+        "src/railseat/cli.py",
+        'v = _cli_speed(speed if speed is not None else "80 km/h")\n'
+        '        step = to_si(',
+        'v = 1.609344 * _cli_speed(speed if speed is not None else "80 km/h")\n'
+        '        step = to_si(',
+        "rsl --static-wheel-loads reading km/h as mph"),
+    "predict_dynamic_factor": (
+        "src/railseat/cli.py",
+        "axle_load=axle_load,\n                                                   "
+        "dynamic_factor=dynamic_factor,",
+        "axle_load=axle_load,\n                                                   "
+        "dynamic_factor=1.0,",
+        "predict ignoring a valid --dynamic-factor"),
+    "sato_default_roughness": (
+        "src/railseat/simulation.py",
+        'IrregularityComponent(spectrum="sato", A=4.15e-8, wavelength_min=0.1, '
+        'wavelength_max=1.0),\n)',
+        'IrregularityComponent(spectrum="sato", A=3 * 4.15e-8, wavelength_min=0.1, '
+        'wavelength_max=1.0),\n)',
+        "default Sato roughness × 3"),
     "window_shift_map": (
         "src/railseat/solver.py",
         "    step = bays * track_model.elements_per_bay * POSITION_GRID",

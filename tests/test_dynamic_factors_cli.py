@@ -30,6 +30,8 @@ def test_dynamic_factors_table_and_files(tmp_path):
         assert x["Eisenmann"] == pytest.approx(1 + t * n * eta)
         assert x["German (Schramm)"] == pytest.approx(1 + v**2 / 30000)
         assert x["Chinese quasi-static (1 + α + β)"] == pytest.approx(1 + 0.6 * v / 100)
+        # Talbot: V in mph over the wheel diameter in inches (840 mm, the A-type car's)
+        assert x["AREMA (Talbot)"] == pytest.approx(1 + 33 * (v / 1.609344) / (100 * 840 / 25.4))
         # σ_Q = n·η·Q: the implied factor and the implied n are one statement
         assert x["implied_wheel_factor"] == pytest.approx(1 + t * x["implied_eisenmann_n"] * eta)
         assert 1.0 < x["implied_wheel_factor"] < 2.0
