@@ -2,11 +2,27 @@
 
 import json
 
+import numpy as np
+import pytest
 from typer.testing import CliRunner
 
 from railseat.cli import app
 
 runner = CliRunner()
+
+
+def paper_eq7(kf_mn: float, a: float) -> tuple[float, float, float, float]:
+    """A, B of Liu et al. 2021 eq. (7a), (7b) (coded factors z₁ = (k_f − 35)/Δ₁,
+    z₂ = (a − 0.575)/Δ₂, Table 4: Δ = 15/γ MN/m and 0.075/γ m, γ = 1.078 the star arm),
+    and the bound of their difference from any regression that rounds to the printed
+    coefficients: each is printed to 3 decimals (±0.0005), so |ΔA| ≤ 0.0005·Σ|term|."""
+    gamma = 1.0781  # the paper's 1.078 (printed to 3 decimals)
+    z1, z2 = (kf_mn - 35.0) / (15.0 / gamma), (a - 0.575) / (0.075 / gamma)
+    terms = np.array([1.0, z1, z2, z1 * z2, z1 * z1, z2 * z2])
+    A = terms @ [3.544, 0.072, 0.124, -0.074, 0.023, 0.018]
+    B = terms @ [0.339, 0.038, 0.061, -0.044, 0.036, 0.049]
+    bound = 0.0005 * np.abs(terms).sum()
+    return float(A), float(B), float(bound), float(bound)
 
 
 def test_reproduce_from_table_json(tmp_path):
@@ -87,15 +103,46 @@ def test_a_long_zone_runs_on_the_window_but_too_many_stored_steps_are_refused(tm
     assert long.model.n_dof == small.model.n_dof  # the same window of track
 
 
+RIGID_TRACK = """name = "chn60-on-rigid-base"
+description = "the Shijiazhuang rail and fastenings on a rigid base"
+rail = "chn60"
+base = "rigid"
+[fastening]
+stiffness = "40.73 MN/m"
+damping = "9.9 kN*s/m"
+spacing = "0.6 m"
+"""
+
+
 def test_lsr_command(tmp_path):
+    """`lsr` on a quasi-static run (10 km/h, smooth rail, Euler–Bernoulli rail on rigid
+    supports) gives the static bogie-half curve: its peak is the reaction of the fastening
+    under the leading wheel with the trailing wheel 2.5 m behind, 0.36201 of one wheel's
+    load, by the flexibility method of tests/_greens.py (a Green's function, no code shared
+    with railseat.track). Quasi-static: dynamic terms ∝ v² are ≈ 1e-4 of it at 10 km/h
+    (measured 3e-5), so 5e-4 absolute."""
+    from _greens import discrete_support_reactions
+
+    from railseat.params import load_track
+
+    track = tmp_path / "rigid.toml"
+    track.write_text(RIGID_TRACK, encoding="utf-8")
+    run = tmp_path / "run.toml"
+    run.write_text(f'track = "{track.as_posix()}"\nspeed = "10 km/h"\nirregularity = []\n'
+                   'rail_model = "euler"\nn_measured = 4\nmargin = 4.0\n', encoding="utf-8")
     out = tmp_path / "r.nc"
-    r = runner.invoke(app, ["simulate", "-o", str(out)])
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(out)])
     assert r.exit_code == 0, r.output
     csv, png = tmp_path / "curve.csv", tmp_path / "curve.png"
     r = runner.invoke(app, ["lsr", str(out), "--json", "-o", str(csv), "--plot", str(png)])
     assert r.exit_code == 0, r.output
     s = json.loads(r.stdout)
-    assert s["fastenings_over_1_percent"] == 5 and 0.3 < s["peak_lsr_mean_curve"] < 0.45
+    tr = load_track(track)
+    xi, R = discrete_support_reactions(tr.rail.bending_stiffness, tr.fastening.stiffness,
+                                       0.6, [0.0, -2.5], [1.0, 1.0])
+    assert R[xi == 0][0] == pytest.approx(0.36201, abs=1e-5)
+    assert s["peak_lsr_mean_curve"] == pytest.approx(R[xi == 0][0], abs=5e-4)
+    assert s["fastenings_over_1_percent"] == 5
     assert s["fit_r_squared"] > 0.9
     assert csv.stat().st_size > 0 and png.stat().st_size > 0
     r = runner.invoke(app, ["lsr", str(tmp_path / "none.nc")])
@@ -109,7 +156,12 @@ def test_predict_json_units_and_warning():
     out = json.loads(r.stdout)
     assert out["factors"]["fastening_stiffness"]["value"] == 40.0  # 40e6 N/m → 40 MN/m
     assert out["warnings"] == []
-    assert 0.3 < out["peak_lsr"] < 0.45 and out["max_rail_seat_load_N"] > 20e3
+    # the model is the paper's regression (refitted on its Table 5): its peak γ(0) = e^A %
+    # is the printed eq. (7a)'s to the rounding of the printed coefficients
+    A, _, dA, _ = paper_eq7(40.0, 0.6)
+    assert np.log(100 * out["peak_lsr"]) == pytest.approx(A, abs=dA)
+    assert out["max_rail_seat_load_N"] == pytest.approx(out["peak_lsr"] * 14.8e3 * 9.81 / 2,
+                                                        rel=1e-12)
     # outside the model's domain: refused, unless asked for
     r = runner.invoke(app, ["predict", "liu2021", "--fastening-stiffness", "80 MN/m", "--json"])
     assert r.exit_code == 2
@@ -126,15 +178,53 @@ def test_predict_json_units_and_warning():
 
 
 def test_rsl_csv(tmp_path):
+    """The CSV history is RSL_i(t) = Σ_j P_j(t)·γ((x_j(t) − x_i)/a), γ = e^{A − Bx²} %
+    (Liu et al. 2021 eq. 1), with the wheel–rail forces of the car simulated at 80 km/h
+    (seed 0, its statement) on the model's track: recomputed here from a run of the same
+    case by `simulate` (its measured fastenings are the history's), the CSV is a stretch
+    of that series to rounding; A, B are the paper's eq. (7) at 40.73 MN/m, 0.6 m."""
+    import pandas as pd
+
+    from railseat.simulation import RunConfig, simulate
+
     out = tmp_path / "rsl.csv"
     r = runner.invoke(app, ["rsl", "liu2021", "--consist", "a-type-1car", "--speed", "80 km/h",
                             "-o", str(out), "--n-fastenings", "2", "--json"])
     assert r.exit_code == 0, r.output
     s = json.loads(r.stdout)
     assert s["wheels"] == 4 and out.read_text().startswith("time_s,fastening_0_N")
+    A, B, dA, dB = paper_eq7(40.73, 0.6)
+    assert s["A"] == pytest.approx(A, abs=dA) and s["B"] == pytest.approx(B, abs=dB)
+    df = pd.read_csv(out)
+    assert (df["wheel_loads"] == s["wheel_loads"]).all() and "seed 0" in s["wheel_loads"]
+    sim = simulate(RunConfig(vehicle="a-type-1car", speed="80 km/h", seed=0, n_measured=2))
+    a = float(sim.attrs["fastening_spacing"])
+    xf = sim.fastening_x.values[sim.in_zone.values]
+    P, xw = sim.wheel_rail_force.values, sim.wheel_position.values
+    n = len(df)
+    np.testing.assert_allclose(np.diff(df["time_s"]), float(sim.attrs["dt"]), rtol=1e-9)
+    k0 = None  # where the history starts in the run: found on fastening 0
+    for i in (0, 1):
+        full = (P * np.exp(s["A"] - s["B"] * ((xw - xf[i]) / a) ** 2) / 100).sum(axis=1)
+        col = df[f"fastening_{i}_N"].to_numpy()
+        err = [np.max(np.abs(full[k:k + n] - col)) for k in range(full.size - n + 1)]
+        k0 = int(np.argmin(err)) if k0 is None else k0
+        assert err[k0] < 1e-9 * col.max(), (i, k0, min(err))
+    # the stretch is the passage: the front wheel 3a before fastening 0 at its start
+    assert xw[k0, 0] == pytest.approx(xf[0] - 3 * a, abs=22.2 * float(sim.attrs["dt"]))
 
 
 def test_design_command_small_study(tmp_path):
+    """`design` on a smooth track: the ten runs are the paper's quadratic orthogonal design
+    (Table 4: four corners, four star points, two centre runs; star arm
+    γ = √((√((m_c + 2p + m₀)·m_c) − m_c)/2) = 1.0781 for p = 2 factors, m_c = 4 corners,
+    m₀ = 2 centre runs, the paper's 1.078; levels k_f = 35 + 15·z₁/γ MN/m,
+    a = 0.575 + 0.075·z₂/γ m); the centre run's A, B those of the same run simulated and
+    extracted on its own; the regressions the least-squares fits of eq. (5)'s terms to the
+    table (numpy's lstsq here)."""
+    from railseat.lsr.extract import extract_lsr
+    from railseat.simulation import RunConfig, simulate
+
     study = tmp_path / "study.toml"
     study.write_text('method = "bogie-half"\n[base]\nn_measured = 1\nmargin = 4.0\n'
                      'irregularity = []\ndt = 5e-4\n', encoding="utf-8")
@@ -143,13 +233,51 @@ def test_design_command_small_study(tmp_path):
     assert r.exit_code == 0, r.output
     out = json.loads(r.stdout)
     assert len(out["table"]) == 10 and (tmp_path / "d" / "prediction_model.json").exists()
+    g = np.sqrt((np.sqrt((4 + 2 * 2 + 2) * 4) - 4) / 2)
+    assert g == pytest.approx(1.078, abs=5e-4)
+    rows = out["table"]
+    z = np.array([[x["z1"], x["z2"]] for x in rows])
+    expect = {(1, 1), (1, -1), (-1, 1), (-1, -1), (g, 0), (-g, 0), (0, g), (0, -g), (0, 0)}
+    assert {tuple(np.round(p, 9)) for p in z} == {tuple(np.round(p, 9)) for p in expect}
+    assert np.count_nonzero(np.all(z == 0, axis=1)) == 2
+    kf = np.array([x["fastening_stiffness [MN/m]"] for x in rows])
+    a = np.array([x["fastening_spacing [m]"] for x in rows])
+    np.testing.assert_allclose(kf, 35 + 15 * z[:, 0] / g, rtol=1e-9)
+    np.testing.assert_allclose(a, 0.575 + 0.075 * z[:, 1] / g, rtol=1e-9)
+    centre = next(x for x in rows if x["z1"] == 0 and x["z2"] == 0)
+    ds = simulate(RunConfig(n_measured=1, margin=4.0, irregularity=(), dt=5e-4,
+                            track_overrides={"fastening": {"stiffness": "35 MN/m",
+                                                           "spacing": "0.575 m"}}))
+    fit = extract_lsr(ds, method="bogie-half").fit
+    assert centre["A"] == pytest.approx(fit.A, abs=1e-9)
+    assert centre["B"] == pytest.approx(fit.B, abs=1e-9)
+    X = np.column_stack([np.ones(10), z[:, 0], z[:, 1], z[:, 0] * z[:, 1], z[:, 0] ** 2,
+                         z[:, 1] ** 2])
+    for resp in ("A", "B"):
+        beta = np.linalg.lstsq(X, [x[resp] for x in rows], rcond=None)[0]
+        coef = out["regressions"][resp]["coefficients"]
+        got = [coef[t]["coef"] for t in ("1", "z1", "z2", "z1*z2", "z1^2", "z2^2")]
+        np.testing.assert_allclose(got, beta, rtol=1e-8, atol=1e-10)
 
 
 def test_public_api_reexports():
+    """Every name of railseat.__all__ is the object of the module that defines it (the lazy
+    table cannot point at a namesake elsewhere), and __all__ holds exactly the lazy names
+    and the two defined in railseat itself; an unknown name is an AttributeError."""
+    import importlib
+
     import railseat
 
-    for name in railseat.__all__:
-        assert getattr(railseat, name) is not None, name
+    lazy = railseat._LAZY
+    assert sorted(railseat.__all__) == sorted({*lazy, "__version__", "show_versions"})
+    assert len(railseat.__all__) == len(set(railseat.__all__))
+    for name, module in lazy.items():
+        obj = getattr(railseat, name)
+        assert obj is getattr(importlib.import_module(module), name), name
+        assert obj.__module__ == module, (name, obj.__module__)
+        assert obj.__doc__, name
+    with pytest.raises(AttributeError, match="no attribute 'simulat'"):
+        railseat.simulat  # noqa: B018
 
 
 def test_version_info_and_dir():
