@@ -159,13 +159,32 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
+#: The first line of a child Python that a test interrupts: a shell that ignores SIGINT
+#: (``trap "" INT``, ``nohup``, some CI runners) hands that to its children, and a Python
+#: started with SIGINT ignored installs no KeyboardInterrupt handler: the test's Ctrl-C
+#: would then do nothing and a test could pass without testing it.
+CATCH_CTRL_C = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)"
+
+
+def _catches_sigint(pid: int) -> bool:
+    """Whether process ``pid`` has a handler for SIGINT and does not ignore it (its
+    SigCgt/SigIgn masks in /proc/PID/status)."""
+    masks = {}
+    for line in (Path("/proc") / str(pid) / "status").read_text().splitlines():
+        key, _, value = line.partition(":")
+        if key in ("SigIgn", "SigCgt"):
+            masks[key] = int(value, 16)
+    bit = 1 << (signal.SIGINT - 1)
+    return bool(masks["SigCgt"] & bit) and not masks["SigIgn"] & bit
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGINT])
 def test_killed_runner_leaves_no_worker_behind(tmp_path, sig):
     # SIGKILL: the workers notice the runner is gone; SIGINT (Ctrl-C) to the runner alone:
     # it terminates its workers before it exits
     script = tmp_path / "run.py"
-    script.write_text(textwrap.dedent(f"""
+    script.write_text(CATCH_CTRL_C + textwrap.dedent(f"""
         from railseat.simulation import RunConfig
         from railseat.study.runner import RunSpec, run_study
         if __name__ == "__main__":
@@ -182,8 +201,13 @@ def test_killed_runner_leaves_no_worker_behind(tmp_path, sig):
             time.sleep(0.1)
         assert workers, "the runner did not start its workers"
         time.sleep(1.0)
+        assert _catches_sigint(proc.pid), "the runner would not see the Ctrl-C"
+        assert proc.poll() is None, "the runner ended before it could be stopped"
         os.kill(proc.pid, sig)
         proc.wait(timeout=30)
+        # it was stopped by the signal, not at the end of its study (an ignored Ctrl-C
+        # would let it finish: the workers would then end without testing anything)
+        assert proc.returncode == -sig, proc.returncode
         deadline = time.time() + 15
         while time.time() < deadline and any(_alive(w) for w in workers):
             time.sleep(0.2)
@@ -213,7 +237,8 @@ def test_reproduce_interrupted_by_ctrl_c_resumes(tmp_path):
     a missing join of the studies' threads leaves is a race (seen in one of two runs
     without it): this test catches it often, not always."""
     out = tmp_path / "out"
-    cmd = [sys.executable, "-c", "from railseat.cli import main; main()", "reproduce",
+    cmd = [sys.executable, "-c", f"{CATCH_CTRL_C}; from railseat.cli import main; main()",
+           "reproduce",
            "liu2021", "--quick", "-o", str(out), "--workers", "2"]
     manifest = out / "design" / "manifest.json"
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -224,6 +249,7 @@ def test_reproduce_interrupted_by_ctrl_c_resumes(tmp_path):
             time.sleep(0.05)
         assert proc.poll() is None, "reproduce ended before it could be interrupted"
         workers = _children(proc.pid)
+        assert _catches_sigint(proc.pid), "the command would not see the Ctrl-C"
         os.kill(proc.pid, signal.SIGINT)
         _, err = proc.communicate(timeout=60)
     finally:
@@ -291,11 +317,25 @@ def _sigint_disposition() -> bool:
 def test_workers_ignore_ctrl_c_and_the_runner_stops_them():
     """A terminal's Ctrl-C signals the whole process group: a worker that died of it broke
     the pool before the runner saw its KeyboardInterrupt ("unexpected BrokenProcessPool");
-    workers ignore SIGINT, and the runner terminates them itself."""
+    workers ignore SIGINT, and the runner terminates them itself.
+
+    The pools are started while this process catches SIGINT (a spawned worker inherits an
+    ignored SIGINT, so under a shell that ignores it every worker would ignore it whatever
+    railseat does); a plain spawn pool started so does not ignore it: the check can fail."""
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor
+
     from railseat.study.runner import executor
 
-    with executor("local", 1) as ex:
-        assert ex.submit(_sigint_disposition).result(timeout=120) is True
+    old = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        plain = ProcessPoolExecutor(max_workers=1, mp_context=mp.get_context("spawn"))
+        with plain:
+            assert plain.submit(_sigint_disposition).result(timeout=120) is False
+        with executor("local", 1) as ex:
+            assert ex.submit(_sigint_disposition).result(timeout=120) is True
+    finally:
+        signal.signal(signal.SIGINT, old)
 
 
 def test_own_temporaries_are_removed_once_the_writers_stopped(tmp_path):

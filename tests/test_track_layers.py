@@ -223,6 +223,22 @@ def _receptance(K, C, M, dof, freqs):
     return np.abs(np.asarray(out))
 
 
+def test_ballasted_receptance_matches_independent_assembly_at_a_few_frequencies():
+    """The quick subset's share of the test below: the point receptance at 12 frequencies
+    (24 dense complex solves, ≈ 0.3 s) of railseat's assembled model against the one
+    written here."""
+    track = load_track("zhai-ballasted-main-line")
+    n_bays, epb = 30, 4
+    model = build_track(track, n_bays=n_bays, elements_per_bay=epb, rail_model="euler")
+    K, C, M = _dense_ballasted_model(track, n_bays, epb)
+    freqs = np.geomspace(20, 1500, 12)
+    ours = _receptance(model.K.toarray(), model.C.toarray(), model.M.toarray(),
+                       model.fastening_rail_dof[n_bays // 2], freqs)
+    ref = _receptance(K, C, M, 2 * epb * (n_bays // 2), freqs)
+    np.testing.assert_allclose(ours, ref, rtol=1e-6)
+
+
+@pytest.mark.slow  # 800 dense complex solves: 6 s alone, ≈ 100 s on 2 busy cores
 def test_ballasted_receptance_matches_independent_assembly():
     """Point receptance above the central sleeper, 20–1500 Hz: railseat's assembled model
     against one written here, and its two peaks against a lumped chain of masses."""
