@@ -82,21 +82,50 @@ def test_time_step_halving_at_80_kmh_with_irregularities():
         < 0.01 * fine.fastening_force.max()
 
 
+def _zone_peaks_and_fit(cfg):
+    ds = simulate(cfg)
+    F = ds.fastening_force.where(ds.in_zone, drop=True)
+    return F.max("time").values, extract_lsr(ds, method="bogie-half").fit
+
+
 def test_rail_mesh_convergence_of_the_dynamic_response():
     # the moving wheel loads the rail between nodes and excites it up to the pinned-pinned
-    # frequency: the default mesh (a/4) against a refined one (a/8), with irregularities
+    # frequency: the default mesh (a/4) against a refined one (a/16), with irregularities
     base = RunConfig(n_measured=4, seed=3)
-    out = {}
-    for epb in (4, 8):
-        ds = simulate(base.replace(elements_per_bay=epb))
-        F = ds.fastening_force.where(ds.in_zone, drop=True)
-        out[epb] = (F.max("time").values, extract_lsr(ds, method="bogie-half").fit)
-    peak4, fit4 = out[4]
-    peak8, fit8 = out[8]
+    peak4, fit4 = _zone_peaks_and_fit(base.replace(elements_per_bay=4))
+    peak16, fit16 = _zone_peaks_and_fit(base.replace(elements_per_bay=16))
     # each fastening's peak (which carries the short-wave contact dynamics) within 1 %, the
-    # LSR coefficients to 1e-3 (measured: 0.7 % and < 1e-4; a/16 moves the peaks < 0.5 %)
-    assert np.allclose(peak4, peak8, rtol=0.01)
-    assert abs(fit4.A - fit8.A) < 1e-3 and abs(fit4.B - fit8.B) < 1e-3
+    # LSR coefficients to 1e-3 (measured: 0.63 % and < 3e-5)
+    assert np.allclose(peak4, peak16, rtol=0.01)
+    assert abs(fit4.A - fit16.A) < 1e-3 and abs(fit4.B - fit16.B) < 1e-3
+
+
+#: Sato's A over the range Zhai quotes (4.15e-8 … 5.0e-7, shared/reference/formulas.md §4.5):
+#: the default mesh's largest peak error against a/32 (8 fastenings, seeds 0–3, FRA class 6
+#: or 4 beneath) was 0.77–1.00 % at 4.15e-8, 0.86–1.09 % at 1e-7, 1.01–1.23 % at 2e-7 and
+#: 0.95–1.46 % at 5e-7 (a/8: 0.50–0.86 %, a/16: 0.22–0.48 % at every A).
+MESH_NOT_CONVERGED_AT = ("the default mesh (a/4) is not converged to 1 % of the peak "
+                         "fastening force at Sato A = 5e-7: 1.27 % against a/32 here "
+                         "(0.95–1.46 % over seeds 0–3); reported, the default is unchanged")
+
+
+@pytest.mark.slow  # a/32: 1–2 s a run alone, ≈ 6–9 s on busy cores
+@pytest.mark.parametrize("A", [4.15e-8, 1e-7, pytest.param(
+    5e-7, marks=pytest.mark.xfail(strict=True, reason=MESH_NOT_CONVERGED_AT))])
+def test_rail_mesh_convergence_over_the_sato_roughness_range(A):
+    """The default rail mesh against a/32 (whose peaks a/16 reproduces to 0.5 %) over the
+    short-wave roughness the Sato spectrum is quoted for: each fastening's peak within 1 %,
+    the LSR coefficients to 1e-3. Rougher rail excites more of the high frequencies a
+    coarse mesh misses; at the top of the range the default mesh is not converged to 1 %
+    (strict xfail: a finer default, or a tighter mesh rule, makes it pass and must remove
+    the mark)."""
+    irr = (IrregularityComponent(spectrum="fra", track_class=6),
+           IrregularityComponent(spectrum="sato", A=A, wavelength_min=0.1, wavelength_max=1.0))
+    base = RunConfig(n_measured=8, seed=3, irregularity=irr)
+    peak4, fit4 = _zone_peaks_and_fit(base.replace(elements_per_bay=4))
+    peak32, fit32 = _zone_peaks_and_fit(base.replace(elements_per_bay=32))
+    assert abs(fit4.A - fit32.A) < 1e-3 and abs(fit4.B - fit32.B) < 1e-3
+    assert np.max(np.abs(peak4 / peak32 - 1)) < 0.01
 
 
 def test_kernel_agrees_with_reference_integration():
