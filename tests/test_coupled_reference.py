@@ -109,7 +109,7 @@ def test_fastening_forces_agree_with_the_modal_reference(case):
 def test_modal_track_statics_against_the_flexibility_method():
     """The reference's track alone: the rail on rigid supports as 400 sine modes on 60 m,
     a unit load over the middle fastening: its fastening reactions are the flexibility
-    method's (tests/_greens.py: Green's function of the infinite beam; formulas.md §2.11:
+    method's (tests/_greens.py: Green's function of the infinite beam; REFERENCES.md §2.11:
     0.3784, 0.2507, 0.0874), to the truncation of the series and the simply supported ends
     (1e-4)."""
     from _greens import discrete_support_reactions

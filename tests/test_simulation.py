@@ -100,7 +100,7 @@ def test_rail_mesh_convergence_of_the_dynamic_response():
     assert abs(fit4.A - fit16.A) < 1e-3 and abs(fit4.B - fit16.B) < 1e-3
 
 
-#: Sato's A over the range Zhai quotes (4.15e-8 … 5.0e-7, shared/reference/formulas.md §4.5):
+#: Sato's A over the range Zhai quotes (4.15e-8 … 5.0e-7, REFERENCES.md §4.5):
 #: the default mesh's largest peak error against a/32 (8 fastenings, seeds 0–3, FRA class 6
 #: or 4 beneath) was 0.77–1.00 % at 4.15e-8, 0.86–1.09 % at 1e-7, 1.01–1.23 % at 2e-7 and
 #: 0.95–1.46 % at 5e-7 (a/8: 0.50–0.86 %, a/16: 0.22–0.48 % at every A).

@@ -19,7 +19,7 @@ runner = CliRunner()
 
 # --- German high-speed vertical spectrum -------------------------------------------------
 
-#: shared/reference/formulas.md §4.2 [V] (four public codes; Zhai's book): A_v [m²·rad/m],
+#: REFERENCES.md §4.2 [V] (four public codes; Zhai's book): A_v [m²·rad/m],
 #: Ω_c, Ω_r [rad/m]
 GERMAN_AV = {"low": 4.032e-7, "high": 10.80e-7}
 GERMAN_WC, GERMAN_WR = 0.8246, 0.0206
@@ -103,7 +103,7 @@ def test_dynamic_normalisation_divides_by_the_simulated_wheel_rail_force(rough_c
 
 def test_arema_factor_of_design_load_takes_the_wheel_diameter(tmp_path, monkeypatch):
     """design-load's AREMA (Talbot) factor φ = 1 + 33V/(100D), V in mph, D the wheel
-    **diameter** in inches (shared/reference/dynamic-factors.md §5): the A-type car's
+    **diameter** in inches (REFERENCES.md §3.2): the A-type car's
     wheel is 840 mm (GB 50157; the vehicle file's radius 0.42 m), at 100 km/h
     (62.137 mph, 33.071 in) φ = 1.62004. With the radius in place of the diameter it would
     be 2.240. The factors design_load computes are taken as it computes them, and the
@@ -187,7 +187,7 @@ def test_predict_dynamic_factor_multiplies_the_rail_seat_load():
 
 def test_default_irregularity_carries_sato_roughness_of_23_um():
     """The default irregularity is FRA class 6 (1.524–304.8 m) + Sato A = 4.15e-8 over
-    0.1–1 m (Zhai's value; shared/reference/formulas.md §4.5 [D]: RMS
+    0.1–1 m (Zhai's value; REFERENCES.md §4.5 [D]: RMS
     √(A/2·(1/Ω_l² − 1/Ω_u²)) = 22.8 µm). The two bands do not overlap, so the part of a
     run's periodic sample at wavelengths below 1.2 m (its FFT, Parseval) is Sato's alone:
     its mean square is the closed form to the rounding of the FFT."""

@@ -5,23 +5,23 @@ window) by a model built another way, the one of Zhai's vehicle–track coupled 
 
 - **Rail** and **trackbed**: Euler–Bernoulli beams of length L, simply supported, by modal
   superposition on sine modes φ_k(x) = sin(kπx/L) (Zhai, Wang & Cai 2009 §3.2; the rail of
-  shared/reference/formulas.md §5.3): for a beam of bending stiffness EI and mass per length
+  tests/REFERENCES.md §5.3): for a beam of bending stiffness EI and mass per length
   m the modal mass is mL/2 and the modal stiffness EI(kπ/L)⁴·L/2, the modes orthogonal.
 - **Fastenings** (k_f, c_f) between the rail and the trackbed at x_i = i·a, and **subsoil**
-  springs (k_s, c_s) under the trackbed at the same points (formulas.md §5.4): a spring k
+  springs (k_s, c_s) under the trackbed at the same points (REFERENCES.md §5.3): a spring k
   between w_r(x_i) = Σ_k φ_k(x_i) q_k and w_t(x_i) adds k·[Φ_r −Φ_t]ᵀ[Φ_r −Φ_t] to the
   modal stiffness (Φ the mode values at the x_i), a damper likewise. The trackbed's own
   damping is Rayleigh, C = αM + βK of its bending, with ζ at two frequencies f₁, f₂:
   α = 2ζω₁ω₂/(ω₁ + ω₂), β = 2ζ/(ω₁ + ω₂) (Chopra, *Dynamics of Structures*, §11.4).
   Without a trackbed (``track.base == "rigid"``) the fastenings hold the rail to the ground.
-- **Vehicle**: the vertical 10-DOF car of Zhai (formulas.md §5.1) on one rail: carbody
+- **Vehicle**: the vertical 10-DOF car of Zhai (REFERENCES.md §5.1) on one rail: carbody
   bounce and pitch, two bogies' bounce and pitch, four wheels; the masses and inertias
   halved, one primary spring-damper (k₁, c₁) per wheel, one secondary (k₂, c₂) per bogie
-  side, the wheel carrying half the wheelset and one axle box (formulas.md §6.3). Written
+  side, the wheel carrying half the wheelset and one axle box (REFERENCES.md §6.3). Written
   here as springs between points: a point at distance s ahead of a body's centre moves by
   Z + s·β.
 - **Contact**: Hertz, P = (δ/G)^{3/2} for δ > 0, else 0, δ = Z_w − w_r(x_w) − η(x_w),
-  G = 4.57·R^{−0.149}·10⁻⁸ m/N^{2/3} for a conical tread of radius R (formulas.md §5.2).
+  G = 4.57·R^{−0.149}·10⁻⁸ m/N^{2/3} for a conical tread of radius R (REFERENCES.md §5.2).
   Displacements are positive downwards, gravity loads the vehicle only, and the run starts
   from static equilibrium (the wheel loads of the car's statics, the track's static
   deflection under them, the contact's static compression).
@@ -59,7 +59,7 @@ G_ACC = 9.81
 
 def hertz_flexibility(radius: float) -> float:
     """Hertz contact constant G = 4.57·R^−0.149·10⁻⁸ [m/N^(2/3)] of a conical tread of radius
-    R [m] (formulas.md §5.2; Zhai 2009): δ = G·P^(2/3)."""
+    R [m] (REFERENCES.md §5.2; Zhai 2009): δ = G·P^(2/3)."""
     return 4.57 * radius ** -0.149 * 1e-8
 
 
