@@ -29,11 +29,13 @@ window) by a model built another way, the one of Zhai's vehicle–track coupled 
   travel by ½(1 − cos(π s/ramp)) (s = v·t the distance travelled), as railseat ramps it.
 
 The equations M ÿ + C ẏ + K y = F(t, y) are integrated as a first-order system by
-:func:`scipy.integrate.solve_ivp` (an implicit Runge–Kutta, Radau IIA of order 5, with the
-exact Jacobian): its error is set by tolerances, not by a time step, and it shares no code
-with railseat's solver. What is left out against railseat's model — the rail's shear and
-rotary inertia (railseat's ``rail_model="euler"`` drops them too), the free rail ends
-(simply supported here) — is stated where it is compared.
+:func:`scipy.integrate.solve_ivp` (default LSODA, which switches to its BDF when the system
+is stiff; Radau or BDF with the exact Jacobian given here agree with it to 0.04 % of the
+wheel load on the tested case and take 3–20× as long): its error is set by tolerances, not
+by a time step, and it shares no code with railseat's solver. What is left out against
+railseat's model — the rail's shear and rotary inertia (railseat's ``rail_model="euler"``
+drops them too), the free rail ends (simply supported here) — is stated where it is
+compared (tests/test_coupled_reference.py).
 
 References
 ----------
@@ -170,8 +172,8 @@ class CoupledReference:
 def coupled_reference(track, vehicle, *, speed: float, x_front0: float, length: float,
                       t_eval, fastening_x, irregularity=None, ramp: float = 0.0,
                       n_rail: int | None = None, n_bed: int | None = None,
-                      f_cut: float = 4000.0, rtol: float = 1e-6,
-                      atol_m: float = 1e-11, method: str = "Radau") -> CoupledReference:
+                      f_cut: float = 3500.0, rtol: float = 1e-6,
+                      atol_m: float = 1e-11, method: str = "LSODA") -> CoupledReference:
     """A car (:func:`half_car`) running at ``speed`` [m/s] over the track from the front wheel
     at ``x_front0`` [m] at t = 0, on a modal track of ``length`` [m].
 
