@@ -30,8 +30,8 @@ window) by a model built another way, the one of Zhai's vehicle–track coupled 
 
 The equations M ÿ + C ẏ + K y = F(t, y) are integrated as a first-order system by
 :func:`scipy.integrate.solve_ivp` (default LSODA, which switches to its BDF when the system
-is stiff; Radau or BDF with the exact Jacobian given here agree with it to 0.04 % of the
-wheel load on the tested case and take 3–20× as long): its error is set by tolerances, not
+is stiff; BDF with the exact Jacobian given here agrees with it to 0.04 % of the wheel
+load on the tested case and takes 9–20× as long): its error is set by tolerances, not
 by a time step, and it shares no code with railseat's solver. What is left out against
 railseat's model — the rail's shear and rotary inertia (railseat's ``rail_model="euler"``
 drops them too), the free rail ends (simply supported here) — is stated where it is
