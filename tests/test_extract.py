@@ -163,13 +163,44 @@ def test_nan_and_lost_contact_samples_are_not_silent(quasi_static_car):
     assert extract_lsr(far, normalise="static").warnings == []
 
 
+def _static_bogie_half_fit(track):
+    """Eq. (1) fitted (scipy's curve_fit) to the static bogie-half curve of ``track``: the
+    fastening's reaction with the leading wheel at D ≤ 0 and the trailing one at D − 2.5 m,
+    mirrored, |x| ≤ 3, from the modal statics of railseat.reference.coupled (a Timoshenko
+    rail as 1600 sine modes on 60 m, the trackbed beam on its subsoil springs; no code
+    shared with railseat.track or railseat.lsr)."""
+    from scipy.optimize import curve_fit
+
+    from railseat.reference.coupled import static_influence_lines
+
+    a, L, x_f = track.fastening.spacing, 60.0, 30.0
+    x = np.linspace(-3.0, 0.0, 121)
+    D = x_f + x * a
+    g = static_influence_lines(track, [x_f], np.concatenate([D, D - 2.5]), length=L,
+                               n_rail=1600)[:, 0]
+    R = g[:x.size] + g[x.size:]
+    xx, yy = np.concatenate([x, -x]), np.concatenate([R, R])
+    keep = yy > 0
+    (A, B), _ = curve_fit(lambda x, A, B: np.exp(A - B * x * x) / 100, xx[keep], yy[keep],
+                          p0=(3.6, 0.4))
+    return A, B
+
+
 def test_with_irregularities_bands_and_fit():
+    """The default run (80 km/h, FRA class 6 + Sato), dynamic normalisation: the bands hold
+    the mean, and eq. (1)'s fit is the static curve's (modal statics, see
+    _static_bogie_half_fit: A = 3.603, B = 0.404 for the Shijiazhuang track): divided by the
+    wheel–rail force the LSR is the shape of the static curve but for the rail's inertia,
+    O((v/v_cr)²) < 1e-3 at 80 km/h (v_cr of this track ≈ 800 m/s); measured 0.0015 in A
+    and 0.0007 in B on three seeds, so 0.01 (1 % of γ(0)) and 0.005."""
     ds = simulate(RunConfig(n_measured=8))
     c = extract_lsr(ds, method="bogie-half", normalise="dynamic")
     ok = np.isfinite(c.p05) & np.isfinite(c.p95)
     assert np.all(c.p05[ok] <= c.mean[ok] + 1e-12) and np.all(c.mean[ok] <= c.p95[ok] + 1e-12)
     assert np.unique(c.fastening).size == 8
-    assert c.fit.r_squared > 0.9 and 3.3 < c.fit.A < 3.9
+    A, B = _static_bogie_half_fit(load_track())
+    assert c.fit.r_squared > 0.9
+    assert c.fit.A == pytest.approx(A, abs=0.01) and c.fit.B == pytest.approx(B, abs=0.005)
 
 
 def test_verification_fig4(tmp_path):

@@ -53,7 +53,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 __all__ = ["CoupledReference", "coupled_reference", "hertz_flexibility", "half_car", "sine_modes",
-           "rayleigh_coefficients", "track_modal_matrices"]
+           "rayleigh_coefficients", "static_influence_lines", "static_reactions",
+           "track_modal_matrices"]
 
 #: Gravity [m/s²].
 G_ACC = 9.81
@@ -150,6 +151,45 @@ def track_modal_matrices(track, L: float, n_rail: int, n_bed: int) -> dict:
     C += f.damping * B.T @ B
     return {"M": M, "C": C, "K": K, "fastening_x": xf, "fastening_map": B,
             "n_rail": n_rail, "n_bed": n_bed}
+
+
+def static_reactions(track, load_x, loads, fastening_x, *, length: float, n_rail: int,
+                     n_bed: int | None = None, shear: bool = True) -> np.ndarray:
+    """Static fastening reactions [N] (compression +) at ``fastening_x`` under point loads
+    ``loads`` [N] at ``load_x`` [m] on the modal track of :func:`track_modal_matrices`.
+
+    ``shear``: a Timoshenko rail in statics, the bending and shear flexibility of each sine
+    mode in series, K_k = EI(kπ/L)⁴/(1 + EI(kπ/L)²/κGA)·L/2 (w = w_k sin(kπx/L) under
+    q = q_k sin(kπx/L): EI w⁗ = q − (EI/κGA)·q″); else Euler–Bernoulli. The shear part
+    of the series converges as 1/n (the bending part as 1/n³)."""
+    g = _reaction_influence(track, fastening_x, length, n_rail, n_bed, shear)
+    return (sine_modes(length, n_rail, load_x) * np.asarray(loads, float)[:, None]).sum(0) @ g
+
+
+def static_influence_lines(track, fastening_x, load_x, *, length: float, n_rail: int,
+                           n_bed: int | None = None, shear: bool = True) -> np.ndarray:
+    """R_i(x) [N per N]: the static reaction of each fastening at ``fastening_x`` under a
+    unit load at each ``load_x`` (shape (len(load_x), len(fastening_x))), by Maxwell's
+    reciprocity: one solve per fastening (the model as in :func:`static_reactions`)."""
+    g = _reaction_influence(track, fastening_x, length, n_rail, n_bed, shear)
+    return sine_modes(length, n_rail, load_x) @ g
+
+
+def _reaction_influence(track, fastening_x, length, n_rail, n_bed, shear):
+    """K⁻¹·k_f·B_iᵀ for each fastening i, rail rows (n_rail, n_x): a unit load at x gives
+    the reaction φ(x)·this (K symmetric)."""
+    n_bed = int(round(length / track.fastening.spacing)) if n_bed is None else n_bed
+    tr = track_modal_matrices(track, length, n_rail, n_bed)
+    K = tr["K"].copy()
+    if shear:
+        rail = track.rail
+        k = np.arange(1, n_rail + 1) * np.pi / length
+        Kb = rail.bending_stiffness * k ** 4 * length / 2
+        idx = np.arange(n_rail)
+        K[idx, idx] += Kb / (1 + rail.bending_stiffness * k ** 2 / rail.shear_stiffness) - Kb
+    rows = np.rint(np.atleast_1d(np.asarray(fastening_x, float)) / track.fastening.spacing)
+    B = tr["fastening_map"][rows.astype(int)]
+    return np.linalg.solve(K, track.fastening.stiffness * B.T)[:n_rail]
 
 
 @dataclass(frozen=True)
