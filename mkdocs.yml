@@ -25,6 +25,7 @@ nav:
   - LSR atlas (track × vehicle): atlas.md
   - Theory: theory.md
   - Validation: validation.md
+  - For contributors: contributing.md
   - Reference:
       - Run-file keys: reference/run-file.md
       - Study-file keys: reference/study-file.md

@@ -32,7 +32,9 @@ def test_the_references_import_numpy_scipy_and_each_other_only():
     allowed = re.compile(r"(__future__|numpy|scipy|railseat\.reference|railseat\.errors|"
                          r"railseat\.units)(\.|$)")
     for path in sorted(PACKAGE.glob("*.py")):
-        bad = sorted(m for m in _imports(path) if not allowed.match(m))
+        # the standard library is allowed too (dataclasses, math: no model in it)
+        bad = sorted(m for m in _imports(path) if not allowed.match(m)
+                     and m.split(".")[0] not in sys.stdlib_module_names)
         assert not bad, f"{path.name} imports {bad}: a reference must not use the model"
 
 

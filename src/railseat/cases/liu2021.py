@@ -205,9 +205,10 @@ def verification(outdir: str | Path | None = None, speed: float = 100 / 3.6,
     """The verification of §2.3 (Fig. 4): moving against static loading method.
 
     The ``bian2014-model-test`` track (k_f 28.5 MN/m, a 0.63 m) with one A-type car at
-    ``speed`` [m/s] (default 100 km/h); the moving-method curve (bogie-half, normalised by the static wheel load)
-    is evaluated at the fastenings for a load above a fastening (x = n) and at mid-span
-    (x = n − ½) and compared with the static loading method on the same track.
+    ``speed`` [m/s] (default 100 km/h); the moving-method curve (bogie-half, normalised by
+    the static wheel load) is evaluated at the fastenings for a load above a fastening
+    (x = n) and at mid-span (x = n − ½) and compared with the static loading method on the
+    same track.
 
     Returns a :class:`Verification`: the per-fastening table, the maximum relative and
     absolute differences (over fastenings carrying > 1 %), and the sharing counts; writes a

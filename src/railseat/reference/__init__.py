@@ -29,6 +29,10 @@ reference drives the time integration, and the documentation's validation page s
 - :mod:`railseat.reference.vehicle` — the car's natural frequencies and damped
   eigenvalues with the wheels held, by the symmetric/antisymmetric decomposition of the
   half car assembled from the published masses and suspension.
+- :mod:`railseat.reference.coupled` — a car coupled to the track at speed: the rail and
+  trackbed as sine-mode series of simply supported beams with the fastening and subsoil
+  springs, the 10-DOF car, Hertz contact, solved by ``scipy.integrate.solve_ivp``
+  (tests/test_coupled_reference.py).
 
 Example: the static rail seat loads of a track on a rigid base against the flexibility
 solution:
@@ -48,7 +52,7 @@ print(np.max(np.abs(R[c - 8:c + 9] - R_ref[k - 8:k + 9])))  # 3e-8 of the load
 ```
 """
 
-from railseat.reference import beam, integrator, layers, static, vehicle  # noqa: F401
+from railseat.reference import beam, coupled, integrator, layers, static, vehicle  # noqa: F401
 from railseat.reference.beam import (
     double_beam_critical_speed,
     double_beam_steady_state,
@@ -56,6 +60,7 @@ from railseat.reference.beam import (
     pinned_pinned_frequency,
     winkler_critical_speed,
 )
+from railseat.reference.coupled import CoupledReference, coupled_reference
 from railseat.reference.integrator import (
     hht_algorithmic_damping,
     hht_amplification,
@@ -92,4 +97,6 @@ __all__ = [
     "hht_principal_eigenvalue", "trapezoidal_phase",
     # vehicle: the car's modes
     "damped_eigenvalues", "half_car_damped_eigenvalues", "half_car_natural_frequencies",
+    # coupled: a car on the track at speed, by the track's modes and scipy's ODE solver
+    "CoupledReference", "coupled_reference",
 ]
