@@ -100,32 +100,58 @@ def test_rail_mesh_convergence_of_the_dynamic_response():
     assert abs(fit4.A - fit16.A) < 1e-3 and abs(fit4.B - fit16.B) < 1e-3
 
 
-#: Sato's A over the range Zhai quotes (4.15e-8 … 5.0e-7, REFERENCES.md §4.5):
-#: the default mesh's largest peak error against a/32 (8 fastenings, seeds 0–3, FRA class 6
-#: or 4 beneath) was 0.77–1.00 % at 4.15e-8, 0.86–1.09 % at 1e-7, 1.01–1.23 % at 2e-7 and
-#: 0.95–1.46 % at 5e-7 (a/8: 0.50–0.86 %, a/16: 0.22–0.48 % at every A).
-MESH_NOT_CONVERGED_AT = ("the default mesh (a/4) is not converged to 1 % of the peak "
-                         "fastening force at Sato A = 5e-7: 1.27 % against a/32 here "
-                         "(0.95–1.46 % over seeds 0–3); reported, the default is unchanged")
-
-
 @pytest.mark.slow  # a/32: 1–2 s a run alone, ≈ 6–9 s on busy cores
-@pytest.mark.parametrize("A", [4.15e-8, 1e-7, pytest.param(
-    5e-7, marks=pytest.mark.xfail(strict=True, reason=MESH_NOT_CONVERGED_AT))])
+@pytest.mark.parametrize("A", [4.15e-8, 1e-7, 5e-7, 2e-6])
 def test_rail_mesh_convergence_over_the_sato_roughness_range(A):
     """The default rail mesh against a/32 (whose peaks a/16 reproduces to 0.5 %) over the
-    short-wave roughness the Sato spectrum is quoted for: each fastening's peak within 1 %,
-    the LSR coefficients to 1e-3. Rougher rail excites more of the high frequencies a
-    coarse mesh misses; at the top of the range the default mesh is not converged to 1 %
-    (strict xfail: a finer default, or a tighter mesh rule, makes it pass and must remove
-    the mark)."""
+    short-wave roughness a Sato component may have (Zhai's published 4.15e-8 … 5e-7,
+    REFERENCES.md §4.5, and up to 4× its top): each fastening's peak within 1 %, the LSR
+    coefficients to 1e-3. Rougher rail excites more of the high frequencies a coarse mesh
+    misses: a/4 is converged only near the default roughness (it was 1.27 % off at 5e-7
+    here, up to 2.33 % at 2e-6 over seeds 0–3), so the default mesh is a/8 above
+    COARSE_MESH_MAX_SATO_A (railseat.simulation; the study behind it is stated there)."""
+    from railseat.simulation import COARSE_MESH_MAX_SATO_A
+
     irr = (IrregularityComponent(spectrum="fra", track_class=6),
            IrregularityComponent(spectrum="sato", A=A, wavelength_min=0.1, wavelength_max=1.0))
     base = RunConfig(n_measured=8, seed=3, irregularity=irr)
-    peak4, fit4 = _zone_peaks_and_fit(base.replace(elements_per_bay=4))
+    assert base.rail_elements_per_bay == (4 if A <= COARSE_MESH_MAX_SATO_A else 8)
+    peak, fit = _zone_peaks_and_fit(base)
     peak32, fit32 = _zone_peaks_and_fit(base.replace(elements_per_bay=32))
-    assert abs(fit4.A - fit32.A) < 1e-3 and abs(fit4.B - fit32.B) < 1e-3
-    assert np.max(np.abs(peak4 / peak32 - 1)) < 0.01
+    assert abs(fit.A - fit32.A) < 1e-3 and abs(fit.B - fit32.B) < 1e-3
+    assert np.max(np.abs(peak / peak32 - 1)) < 0.01
+
+
+def test_the_default_rail_mesh_follows_the_roughness():
+    """a/4 at the default roughness and on a smooth rail, a/8 above COARSE_MESH_MAX_SATO_A
+    (Sato components summed), a given elements_per_bay as given; the model built with it."""
+    from railseat.simulation import COARSE_MESH_MAX_SATO_A
+
+    def sato(A):
+        return IrregularityComponent(spectrum="sato", A=A, wavelength_min=0.1,
+                                     wavelength_max=1.0)
+
+    assert RunConfig().rail_elements_per_bay == 4
+    assert RunConfig(irregularity=()).rail_elements_per_bay == 4
+    just = COARSE_MESH_MAX_SATO_A
+    assert RunConfig(irregularity=(sato(just),)).rail_elements_per_bay == 4
+    assert RunConfig(irregularity=(sato(just / 2), sato(just))).rail_elements_per_bay == 8
+    rough = RunConfig(irregularity=(sato(3e-7),), n_measured=1)
+    assert rough.rail_elements_per_bay == 8
+    assert prepare_run(rough).model.elements_per_bay == 8
+    assert rough.replace(elements_per_bay=16).track_model.elements_per_bay == 16
+
+
+def test_a_sato_roughness_beyond_the_verified_mesh_is_refused(tmp_path):
+    from typer.testing import CliRunner
+
+    from railseat.cli import app
+
+    run = tmp_path / "run.toml"
+    run.write_text('irregularity = [{spectrum = "sato", A = 5e-6}]\n', encoding="utf-8")
+    r = CliRunner().invoke(app, ["simulate", str(run), "-o", str(tmp_path / "x.nc")])
+    assert r.exit_code == 2 and "irregularity.0.A = 5e-06" in r.output
+    assert "less than or equal to 2e-06" in r.output or "0.000002" in r.output
 
 
 def test_kernel_agrees_with_reference_integration(kernel_mode):

@@ -156,8 +156,9 @@ class IrregularityComponent(StrictModel):
         "ballastless, Sato short waves, a fitted 7-parameter form, or a measured 'csv' profile")
     track_class: int | None = Field(None, ge=1, le=6, description="FRA class 1–6 [-]")
     level: Literal["low", "high"] | None = Field(None, description="German spectrum level")
-    A: float | None = Field(None, ge=1e-10, le=1e-5, description="Sato coefficient "
-                            "[m²·(rad/m)²]; published values 4.15e-8 … 5e-7")
+    A: float | None = Field(None, ge=1e-10, le=2e-6, description="Sato coefficient "
+                            "[m²·(rad/m)²]; published values 4.15e-8 … 5e-7 (up to 4× that: "
+                            "beyond, the rail mesh is not verified)")
     coefficients: tuple[float, float, float, float, float, float, float] | None = Field(
         None, description="fitted7 coefficients A…G (mm², 1/m)")
     file: str | None = Field(None, description="CSV file with columns x [m], z [m] (csv); "

@@ -163,6 +163,19 @@ def _q_tuple(quantity: str, name: str):
     return BeforeValidator(convert)
 
 
+#: The default rail mesh: COARSE_MESH_ELEMENTS_PER_BAY elements a bay where the run's Sato
+#: roughness A (summed over its Sato components) is at most COARSE_MESH_MAX_SATO_A
+#: [m²·(rad/m)²], else FINE_MESH_ELEMENTS_PER_BAY. Chosen by the convergence study in
+#: tests/test_simulation.py (each measured fastening's peak force against a/32, FRA class 6
+#: beneath, seeds 0–3): a/4 within 0.77–1.00 % at A = 4.15e-8 (the default), 0.86–1.09 %
+#: at 1e-7, 1.01–1.23 % at 2e-7, up to 1.65 % at 1e-6 and 2.33 % at 2e-6; a/8 within 0.88 %
+#: at every A up to 2e-6 (the most a Sato component may have: 4× the top of the published
+#: range). Rougher rail excites more of the high frequencies a coarse mesh misses.
+COARSE_MESH_ELEMENTS_PER_BAY = 4
+FINE_MESH_ELEMENTS_PER_BAY = 8
+COARSE_MESH_MAX_SATO_A = 5e-8
+
+
 class RunConfig(StrictModel):
     """One simulation run. A bare number is SI; a string may carry its unit
     (``speed = "80 km/h"``). Every field has the paper's reference-case default."""
@@ -214,7 +227,11 @@ class RunConfig(StrictModel):
         10.0, ge=3, description="track beyond the vehicle at each end [m]: where the vehicle "
         "starts; with the moving window, the least track it models beyond the end wheels "
         "(it sizes itself from the track and speed, usually further)")
-    elements_per_bay: int = Field(4, ge=1, le=32, description="rail elements per bay")
+    elements_per_bay: int | None = Field(
+        None, ge=1, le=32, description="rail elements per bay; default (None): "
+        f"{COARSE_MESH_ELEMENTS_PER_BAY}, or {FINE_MESH_ELEMENTS_PER_BAY} where the Sato "
+        f"roughness A exceeds {COARSE_MESH_MAX_SATO_A:g} (the mesh converged to 1 % of each "
+        "fastening's peak force over Sato's range)")
     moving_window: bool = Field(True, description="model only the track around the vehicle "
                                 "(sized from the track's static reach and the speed, at "
                                 "least margin beyond each end wheel) and move it along with "
@@ -369,8 +386,22 @@ class RunConfig(StrictModel):
 
     @property
     def track_model(self) -> TrackModelOptions:
-        """The track and how it is discretised (its layers come from the track set)."""
-        return TrackModelOptions(**{k: getattr(self, k) for k in RUN_PARTS["track_model"]})
+        """The track and how it is discretised (its layers come from the track set; the
+        rail mesh resolved, :attr:`rail_elements_per_bay`)."""
+        return TrackModelOptions(**{k: getattr(self, k) for k in RUN_PARTS["track_model"]
+                                    if k != "elements_per_bay"},
+                                 elements_per_bay=self.rail_elements_per_bay)
+
+    @property
+    def rail_elements_per_bay(self) -> int:
+        """The rail elements per bay used: ``elements_per_bay``, or the default mesh for the
+        run's short-wave roughness (:data:`COARSE_MESH_MAX_SATO_A`; a measured profile's
+        roughness is not known here: the coarse mesh)."""
+        if self.elements_per_bay is not None:
+            return self.elements_per_bay
+        A = sum(c.A for c in self.irregularity if c.spectrum == "sato")
+        return (FINE_MESH_ELEMENTS_PER_BAY if A > COARSE_MESH_MAX_SATO_A
+                else COARSE_MESH_ELEMENTS_PER_BAY)
 
     @property
     def solver(self) -> SolverOptions:
