@@ -32,9 +32,12 @@ import tempfile
 import time
 from pathlib import Path
 
-#: what the ``railseat`` console script runs: ``cli.entry_point`` (from 0.12: the command,
-#: then the process ends without the interpreter's teardown), else ``cli.main``
-CLI = "import railseat.cli as c; getattr(c, 'entry_point', c.main)()"
+#: what the ``railseat`` console script runs: ``console.entry_point`` (from 0.16: a plain
+#: ``simulate`` without the command line's machinery), else ``cli.entry_point`` (from 0.12:
+#: the command, then the process ends without the interpreter's teardown), else ``cli.main``
+CLI = ("try:\n    import railseat.console as c\nexcept ImportError:\n"
+       "    import railseat.cli as c\ngetattr(c, 'entry_point', None) or c.main\n"
+       "(getattr(c, 'entry_point', None) or c.main)()")
 
 
 def _env(src: str | None, cache: str | None = None) -> dict:

@@ -95,7 +95,7 @@ def _handled(fn):
 
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
-        from railseat.errors import exit_code
+        from railseat.errors import failure
 
         try:
             return fn(*args, **kwargs)
@@ -108,13 +108,7 @@ def _handled(fn):
         except Exception as exc:
             if os.environ.get("RAILSEAT_DEBUG"):
                 raise
-            code = exit_code(exc)
-            msg = str(exc) or type(exc).__name__
-            from railseat.errors import RailseatError
-
-            if not isinstance(exc, RailseatError | ValueError | OSError | LookupError):
-                msg = (f"unexpected {type(exc).__name__}: {msg} (a bug in railseat: please "
-                       "report it with RAILSEAT_DEBUG=1 output)")
+            code, msg = failure(exc)
             _error(msg)
             raise typer.Exit(code) from None
 
@@ -633,30 +627,11 @@ def classical_cmd(
 
 
 def _simulation_progress(label: str):
-    """A progress bar for one simulation: a context giving the callback."""
-    import contextlib
+    """A progress bar for one simulation: a context giving the callback
+    (:func:`railseat.console.simulation_progress`)."""
+    from railseat.console import simulation_progress
 
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-    @contextlib.contextmanager
-    def ctx():
-        if not err_console.is_terminal:  # plain lines for a log, every 10 %
-            state = {"next": 0.0}
-
-            def line(f):
-                if f >= state["next"]:
-                    typer.echo(f"{label}: {100 * f:.0f} %", err=True)
-                    state["next"] = f + 0.1
-
-            yield line
-            return
-        with Progress(TextColumn("{task.description}"), BarColumn(),
-                      TextColumn("{task.percentage:>5.1f} %"), TimeRemainingColumn(),
-                      console=err_console, transient=True) as bar:
-            task = bar.add_task(label, total=1.0)
-            yield lambda f: bar.update(task, completed=f)
-
-    return ctx()
+    return simulation_progress(label)
 
 
 def _run_with_progress(cfg, label: str, arrays: bool = False):
@@ -678,31 +653,12 @@ def simulate_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print a summary as JSON.")] = False,
 ) -> None:
     """Vertical vehicle–track coupled simulation (moving loading method) → netCDF."""
-    import time
+    from railseat.console import render_simulate, simulation_progress
+    from railseat.simulation import simulate_file
 
-    from railseat.simulation import load_run, result_summary, write_netcdf
-
-    check_output(output, (".nc",), "--output")
-    cfg = load_run(run_file, settings or ())
-    t0 = time.perf_counter()
-    # numpy arrays written as netCDF without xarray (its import is ≈ 0.4 s of this command)
-    ds = _run_with_progress(cfg, "simulating", arrays=True)
-    wall = time.perf_counter() - t0
-    write_netcdf(ds, output)
-    summary = {"output": str(output), **result_summary(ds), "wall_time_s": wall}
-    for w in summary["warnings"]:
-        _warn(w)
-    if as_json:
-        typer.echo(json.dumps(_jsonable(summary), indent=2))
-        return
-    t = Table(title=f"railseat simulate → {output}")
-    t.add_column("quantity")
-    t.add_column("value", justify="right")
-    for k, v in summary.items():
-        if k == "warnings":
-            continue
-        t.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
-    console.print(t)
+    with simulation_progress("simulating") as progress:
+        summary = simulate_file(run_file, output, settings or (), progress=progress)
+    render_simulate(summary, output, as_json)
 
 
 @command(app, "bench")
@@ -1354,17 +1310,6 @@ def main() -> None:
     app()
 
 
-def _exit_status(code) -> int:
-    """The process exit status of ``SystemExit(code)``, as Python's own exit gives it: None
-    is 0, an int itself, anything else is printed to stderr and gives 1."""
-    if code is None:
-        return 0
-    if isinstance(code, int):
-        return code
-    print(code, file=sys.stderr)
-    return 1
-
-
 def entry_point() -> None:  # the console script `railseat`
     """The ``railseat`` command: :func:`main`, then the process ends with the command's exit
     status, skipping the interpreter's teardown.
@@ -1378,27 +1323,14 @@ def entry_point() -> None:  # the console script `railseat`
     folders) and the standard streams are flushed; then :func:`os._exit` ends the process.
     While another non-daemon thread is alive the ordinary exit is taken (it waits for the
     thread); an exception other than SystemExit propagates as usual."""
-    import atexit
-    import threading
+    from railseat.console import finish
 
     try:
         main()
         code = 0
     except SystemExit as e:
         code = e.code
-    status = _exit_status(code)
-    # a study's background threads record what is left after Ctrl-C (their manifests):
-    # killed by the exit mid-write, they would leave a temporary file behind
-    runner = sys.modules.get("railseat.study.runner")
-    if runner is not None:
-        runner.wait_for_background_studies(10.0)
-    main_thread = threading.main_thread()
-    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not main_thread):
-        sys.exit(status)
-    from railseat._exit import end_process
-
-    atexit._run_exitfuncs()
-    end_process(status)
+    finish(code)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -10,7 +10,7 @@ mapped to exit 2 by the CLI as well.
 from __future__ import annotations
 
 __all__ = ["EXIT_INPUT", "EXIT_RUNTIME", "InputError", "RailseatError", "RuntimeFailure",
-           "exit_code"]
+           "exit_code", "failure"]
 
 EXIT_RUNTIME = 1
 EXIT_INPUT = 2
@@ -41,3 +41,14 @@ def exit_code(exc: BaseException) -> int:
     if isinstance(exc, ValueError | OSError | LookupError):
         return EXIT_INPUT
     return EXIT_RUNTIME
+
+
+def failure(exc: BaseException) -> tuple[int, str]:
+    """(exit status, one-line message) of an exception reaching the command line: its own
+    message for railseat's errors and the standard library's input errors, else a line that
+    names it as a bug to report."""
+    msg = str(exc) or type(exc).__name__
+    if not isinstance(exc, RailseatError | ValueError | OSError | LookupError):
+        msg = (f"unexpected {type(exc).__name__}: {msg} (a bug in railseat: please report "
+               "it with RAILSEAT_DEBUG=1 output)")
+    return exit_code(exc), msg

@@ -46,6 +46,7 @@ from railseat.io import (
     RESULT_TITLE,
     ArrayDataset,
     BandedArray,
+    check_output,
     write_netcdf,
 )
 from railseat.irregularity import (
@@ -74,6 +75,7 @@ if TYPE_CHECKING:
 __all__ = ["DEFAULT_IRREGULARITY", "ArrayDataset", "OutputOptions", "PreparedRun", "RUN_PARTS",
            "RunConfig", "Scenario", "SolverOptions", "TrackModelOptions", "load_run",
            "apply_settings", "parse_setting", "prepare_run", "simulate", "simulate_arrays",
+           "simulate_file",
            "vehicle_of", "warm_up",
            "write_netcdf"]
 
@@ -827,6 +829,25 @@ def simulate(config: RunConfig | None = None, progress: Callable[[float], None] 
         frequency of the track model.
     """
     return simulate_arrays(config, progress).to_xarray()
+
+
+def simulate_file(run_file: str | Path | None = None, output: str | Path = "run.nc",
+                  settings: Sequence[str] = (),
+                  progress: Callable[[float], None] | None = None) -> dict:
+    """``railseat simulate``: the run file ``run_file`` (None: the reference case) with
+    ``settings`` (KEY=VALUE, :func:`apply_settings`) simulated, its result written to
+    ``output`` (netCDF, atomically; the path checked before any work), and its summary:
+    :func:`result_summary` with the output's path and the run's wall time [s]."""
+    import time
+
+    check_output(output, (".nc",), "--output")
+    cfg = load_run(run_file, settings)
+    t0 = time.perf_counter()
+    # numpy arrays written as netCDF without xarray (its import is ≈ 0.4 s of the command)
+    ds = simulate_arrays(cfg, progress)
+    wall = time.perf_counter() - t0
+    write_netcdf(ds, output)
+    return {"output": str(output), **result_summary(ds), "wall_time_s": wall}
 
 
 def simulate_arrays(config: RunConfig | None = None,
