@@ -1,9 +1,9 @@
 """Ending a finished process without the interpreter's teardown: the ``railseat`` command
-(:func:`railseat.cli.entry_point`) and a study pool's workers
-(:func:`railseat.study.runner._worker_init`). The teardown frees every module's objects
-(numpy's, h5py's, pydantic's, matplotlib's …), which a process whose work is written and
-whose exit handlers have run does not need: ≈ 0.1 s of a one-car ``railseat simulate``,
-≈ 0.4 s of a 2-worker pool's shutdown here."""
+(:func:`railseat.console.entry_point`, :func:`railseat.cli.entry_point`) and a study
+pool's workers (:func:`railseat.study.runner._worker_init`). The teardown frees every
+module's objects (numpy's, h5py's, pydantic's, matplotlib's …), which a process whose work
+is written and whose exit handlers have run does not need: ≈ 0.1 s of a one-car
+``railseat simulate``, ≈ 0.4 s of a 2-worker pool's shutdown here."""
 
 import os
 import sys
