@@ -749,9 +749,9 @@ def test_the_railseat_command_skips_only_the_teardown(tmp_path):
 @pytest.mark.parametrize("code, status, message", [
     (None, 0, ""), (0, 0, ""), (3, 3, ""), ("stopped here", 1, "stopped here")])
 def test_exit_status_is_pythons(code, status, message, capsys):
-    """console._exit_status (the railseat command's end) gives SystemExit(code) the status
+    """_shell._exit_status (the railseat command's end) gives SystemExit(code) the status
     Python's own exit gives it."""
-    from railseat.console import _exit_status
+    from railseat._shell import _exit_status
 
     assert _exit_status(code) == status
     assert capsys.readouterr().err.strip() == message

@@ -102,8 +102,9 @@ def _handled(fn):
         except (typer.Exit, typer.Abort, SystemExit):
             raise
         except KeyboardInterrupt:
-            _error("interrupted: finished work is kept, nothing half-written is left; "
-                   "run the same command again to resume")
+            from railseat._shell import INTERRUPTED
+
+            _error(INTERRUPTED)
             raise typer.Exit(130) from None
         except Exception as exc:
             if os.environ.get("RAILSEAT_DEBUG"):
@@ -628,8 +629,8 @@ def classical_cmd(
 
 def _simulation_progress(label: str):
     """A progress bar for one simulation: a context giving the callback
-    (:func:`railseat.console.simulation_progress`)."""
-    from railseat.console import simulation_progress
+    (:func:`railseat._shell.simulation_progress`)."""
+    from railseat._shell import simulation_progress
 
     return simulation_progress(label)
 
@@ -653,7 +654,7 @@ def simulate_cmd(
     as_json: Annotated[bool, typer.Option("--json", help="Print a summary as JSON.")] = False,
 ) -> None:
     """Vertical vehicle–track coupled simulation (moving loading method) → netCDF."""
-    from railseat.console import render_simulate, simulation_progress
+    from railseat._shell import render_simulate, simulation_progress
     from railseat.simulation import simulate_file
 
     with simulation_progress("simulating") as progress:
@@ -1323,7 +1324,7 @@ def entry_point() -> None:  # the console script `railseat`
     folders) and the standard streams are flushed; then :func:`os._exit` ends the process.
     While another non-daemon thread is alive the ordinary exit is taken (it waits for the
     thread); an exception other than SystemExit propagates as usual."""
-    from railseat.console import finish
+    from railseat._shell import finish
 
     try:
         main()

@@ -16,16 +16,12 @@ else (``--help``, another command, an option this parser does not know) goes to
 
 from __future__ import annotations
 
-import contextlib
-import json
 import os
 import sys
 
-__all__ = ["entry_point", "finish", "parse_simulate", "render_simulate", "simulation_progress"]
+from railseat._shell import INTERRUPTED, finish, render_simulate, simulation_progress
 
-#: The message of an interrupted command (Ctrl-C), as the full command line prints it.
-INTERRUPTED = ("interrupted: finished work is kept, nothing half-written is left; run the "
-               "same command again to resume")
+__all__ = ["entry_point", "parse_simulate"]
 
 
 def parse_simulate(argv: list[str]) -> dict | None:
@@ -61,60 +57,6 @@ def parse_simulate(argv: list[str]) -> dict | None:
     return out
 
 
-@contextlib.contextmanager
-def simulation_progress(label: str):
-    """A progress bar for one simulation, a context giving the callback (fraction done):
-    rich's bar on a terminal; off one (a log), a plain line every 10 %."""
-    if not sys.stderr.isatty():
-        state = {"next": 0.0}
-
-        def line(f):
-            if f >= state["next"]:
-                print(f"{label}: {100 * f:.0f} %", file=sys.stderr)
-                state["next"] = f + 0.1
-
-        yield line
-        return
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
-    with Progress(TextColumn("{task.description}"), BarColumn(),
-                  TextColumn("{task.percentage:>5.1f} %"), TimeRemainingColumn(),
-                  console=_console(stderr=True), transient=True) as bar:
-        task = bar.add_task(label, total=1.0)
-        yield lambda f: bar.update(task, completed=f)
-
-
-def _console(stderr: bool = False):
-    """A rich console as the command line prints with: markup off (file names with brackets
-    print as they are), not cut to 80 columns off a terminal."""
-    from rich.console import Console
-
-    stream = sys.stderr if stderr else sys.stdout
-    return Console(stderr=stderr, markup=False, highlight=False,
-                   width=None if stream.isatty() else 250)
-
-
-def render_simulate(summary: dict, output, as_json: bool) -> None:
-    """Print ``railseat simulate``'s summary: its warnings on stderr, then JSON or a table."""
-    for w in summary["warnings"]:
-        print(f"warning: {w}", file=sys.stderr)
-    if as_json:
-        from railseat.io import jsonable
-
-        print(json.dumps(jsonable(summary), indent=2))
-        return
-    from rich.table import Table
-
-    t = Table(title=f"railseat simulate → {output}")
-    t.add_column("quantity")
-    t.add_column("value", justify="right")
-    for k, v in summary.items():
-        if k == "warnings":
-            continue
-        t.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
-    _console().print(t)
-
-
 def _lean_simulate(args: dict) -> int:
     """Run a parsed plain ``simulate``; its exit status."""
     from pathlib import Path
@@ -141,39 +83,6 @@ def _lean_simulate(args: dict) -> int:
         code, msg = failure(exc)
         print(f"error: {msg}", file=sys.stderr)
         return code
-
-
-def finish(code) -> None:
-    """End the command with exit status ``code`` (an int, None or a message, as
-    :class:`SystemExit` carries), skipping the interpreter's teardown where nothing is left
-    to wait for (see :func:`railseat.cli.entry_point`)."""
-    import atexit
-    import threading
-
-    status = _exit_status(code)
-    # a study's background threads record what is left after Ctrl-C (their manifests):
-    # killed by the exit mid-write, they would leave a temporary file behind
-    runner = sys.modules.get("railseat.study.runner")
-    if runner is not None:
-        runner.wait_for_background_studies(10.0)
-    main_thread = threading.main_thread()
-    if any(t.is_alive() and not t.daemon for t in threading.enumerate() if t is not main_thread):
-        sys.exit(status)
-    from railseat._exit import end_process
-
-    atexit._run_exitfuncs()
-    end_process(status)
-
-
-def _exit_status(code) -> int:
-    """The process status of a SystemExit's code (None 0, an int itself, a message 1 after
-    printing it, as Python's own exit does)."""
-    if code is None:
-        return 0
-    if isinstance(code, int):
-        return code
-    print(code, file=sys.stderr)
-    return 1
 
 
 def entry_point() -> None:  # the console script `railseat`
