@@ -4,4 +4,4 @@ A plain string rather than the installed package's metadata: reading that import
 importlib.metadata at every start (about 0.04 s), and an editable install's metadata keeps
 the version of the day it was installed."""
 
-__version__ = "0.15.0"
+__version__ = "0.16.0"
