@@ -140,7 +140,8 @@ RUN_NOT_RESULT = {
 #: Another valid value for keys a number × 1.1 cannot perturb.
 RUN_ALTERNATIVES = {
     "vehicle": "b-type-metro", "track": "zhai-ballasted-main-line", "axle_load": "16 t",
-    "dt": "0.4 ms", "vehicle_overrides": {"primary_stiffness": "1 MN/m"},
+    "dt": "0.4 ms", "elements_per_bay": 8,
+    "vehicle_overrides": {"primary_stiffness": "1 MN/m"},
     "track_overrides": {"fastening": {"stiffness": "30 MN/m"}},
     "irregularity": [{"spectrum": "fra", "track_class": 5}],
     "moving_loads": ["80 kN"], "moving_load_offsets": [0.0, -2.5],

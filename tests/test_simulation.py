@@ -139,7 +139,7 @@ def test_the_default_rail_mesh_follows_the_roughness():
     rough = RunConfig(irregularity=(sato(3e-7),), n_measured=1)
     assert rough.rail_elements_per_bay == 8
     assert prepare_run(rough).model.elements_per_bay == 8
-    assert rough.replace(elements_per_bay=16).track_model.elements_per_bay == 16
+    assert rough.replace(elements_per_bay=16).track_model.rail_elements_per_bay == 16
 
 
 def test_a_sato_roughness_beyond_the_verified_mesh_is_refused(tmp_path):

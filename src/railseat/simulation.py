@@ -390,9 +390,8 @@ class RunConfig(StrictModel):
     def track_model(self) -> TrackModelOptions:
         """The track and how it is discretised (its layers come from the track set; the
         rail mesh resolved, :attr:`rail_elements_per_bay`)."""
-        return TrackModelOptions(**{k: getattr(self, k) for k in RUN_PARTS["track_model"]
-                                    if k != "elements_per_bay"},
-                                 elements_per_bay=self.rail_elements_per_bay)
+        return TrackModelOptions(**{k: getattr(self, k) for k in RUN_PARTS["track_model"]},
+                                 rail_elements_per_bay=self.rail_elements_per_bay)
 
     @property
     def rail_elements_per_bay(self) -> int:
@@ -425,7 +424,7 @@ class RunConfig(StrictModel):
         data: dict = {}
         for part in (scenario, track_model, solver, outputs):
             if part is not None:
-                data.update({k: v for k, v in vars(part).items() if k != "time_step"})
+                data.update({k: v for k, v in vars(part).items() if k not in RESOLVED})
         return validate(cls, data, "run configuration")
 
     @property
@@ -460,14 +459,16 @@ class Scenario:
 
 @dataclass(frozen=True)
 class TrackModelOptions:
-    """The track set and its discretisation (part of a :class:`RunConfig`)."""
+    """The track set and its discretisation (part of a :class:`RunConfig`);
+    ``rail_elements_per_bay`` is resolved (:attr:`RunConfig.rail_elements_per_bay`)."""
 
     track: str
     track_overrides: dict
-    elements_per_bay: int
+    elements_per_bay: int | None
     rail_model: str
     margin: float
     moving_window: bool
+    rail_elements_per_bay: int
 
 
 @dataclass(frozen=True)
@@ -491,7 +492,10 @@ class OutputOptions:
 
 #: Which part of a run each run-file key belongs to (the fields of the part classes;
 #: ``SolverOptions.time_step`` is derived, not a key).
-RUN_PARTS = {name: tuple(f.name for f in fields(cls) if f.name != "time_step")
+#: The run file's keys of each part (the parts' resolved values, time_step and
+#: rail_elements_per_bay, are not keys).
+RESOLVED = ("time_step", "rail_elements_per_bay")
+RUN_PARTS = {name: tuple(f.name for f in fields(cls) if f.name not in RESOLVED)
              for name, cls in (("scenario", Scenario), ("track_model", TrackModelOptions),
                                ("solver", SolverOptions), ("outputs", OutputOptions))}
 
@@ -730,9 +734,10 @@ def prepare_run(cfg: RunConfig) -> PreparedRun:
     n_bays = math.ceil(length / a)
     n_model, window = n_bays, None
     if tm.moving_window:
-        extent = window_extent(track, sc.speed, tm.margin, tm.elements_per_bay, tm.rail_model)
+        extent = window_extent(track, sc.speed, tm.margin, tm.rail_elements_per_bay,
+                               tm.rail_model)
         n_model, window = _moving_window(track, span, tm.margin, extent)
-    model = track_model(track, n_model, tm.elements_per_bay, tm.rail_model,
+    model = track_model(track, n_model, tm.rail_elements_per_bay, tm.rail_model,
                         None if window is None else window.absorbing_layer)
     per = out.output_every
     n_steps = int(math.ceil(travel / sc.speed / so.time_step / per)) * per
