@@ -4,11 +4,12 @@ wall time, peak memory and file size for 10, 100 and 1 000 stored fastenings.
     python benchmarks/bench_output_growth.py
     python benchmarks/bench_output_growth.py --against 9637ffe --rounds 3
 
-Each measurement is a fresh process (``python -m railseat.cli simulate --set
-n_measured=N``, the tree's ``src`` first on ``sys.path``) timed from outside, its peak
-resident memory from the operating system (``ru_maxrss`` of the child). With ``--against``
-the other commit is checked out into a temporary git worktree and measured in turn with
-this tree, round by round (ABAB…). Printed: the median of the rounds.
+Each measurement is a fresh process (what the ``railseat`` console script runs,
+``simulate`` of a run file ``n_measured = N``, the tree's ``src`` first on ``sys.path``)
+timed from outside, its peak resident memory from the operating system (``ru_maxrss`` of
+the child). With ``--against`` the other commit is checked out into a temporary git
+worktree and measured in turn with this tree, round by round (ABAB…). Printed: the median
+of the rounds.
 Targets (the issue "Studies at the speed of the hardware"): at 1 000 stored fastenings,
 ≤ 1.5 s, ≤ 200 MB, ≤ 100 MB of file, the same numbers as before.
 """
@@ -27,6 +28,9 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
 SIZES = (10, 100, 1000)
+#: what the console script runs (railseat.console from 0.16, else railseat.cli)
+CLI = ("try:\n    import railseat.console as c\nexcept ImportError:\n"
+       "    import railseat.cli as c\n(getattr(c, 'entry_point', None) or c.main)()")
 
 
 def measure(tree: Path, n: int, out: Path) -> tuple[float, float, float]:
@@ -34,9 +38,10 @@ def measure(tree: Path, n: int, out: Path) -> tuple[float, float, float]:
     env = dict(os.environ, PYTHONPATH=str(tree / "src"))
     before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "railseat.cli", "simulate", "--set",
-                    f"n_measured={n}", "-o", str(out), "--json"], env=env, check=True,
-                   capture_output=True)
+    run = out.with_suffix(".toml")  # a run file: older releases have no --set
+    run.write_text(f"n_measured = {n}\n", encoding="utf-8")
+    subprocess.run([sys.executable, "-c", CLI, "simulate", str(run), "-o", str(out),
+                    "--json"], env=env, check=True, capture_output=True)
     wall = time.perf_counter() - t0
     peak = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss  # kB, the largest child
     size = out.stat().st_size / 1e6

@@ -36,8 +36,7 @@ from pathlib import Path
 #: ``simulate`` without the command line's machinery), else ``cli.entry_point`` (from 0.12:
 #: the command, then the process ends without the interpreter's teardown), else ``cli.main``
 CLI = ("try:\n    import railseat.console as c\nexcept ImportError:\n"
-       "    import railseat.cli as c\ngetattr(c, 'entry_point', None) or c.main\n"
-       "(getattr(c, 'entry_point', None) or c.main)()")
+       "    import railseat.cli as c\n(getattr(c, 'entry_point', None) or c.main)()")
 
 
 def _env(src: str | None, cache: str | None = None) -> dict:

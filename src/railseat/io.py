@@ -543,7 +543,7 @@ def _write_arrays(ds: ArrayDataset, path: Path) -> None:
             scales[d] = v
         for name, (dims, data, attrs) in (*ds.data_vars.items(), *ds.coords.items()):
             band = data if isinstance(data, BandedArray) and \
-                data.data.shape[1] < data.n_columns else None
+                data.data.shape[1] < BAND_STORAGE_MAX_FRACTION * data.n_columns else None
             data = np.asarray(data) if band is None else None
             attrs = dict(attrs)
             kw: dict = {}
@@ -605,6 +605,11 @@ def _write_arrays(ds: ArrayDataset, path: Path) -> None:
             props, dtype=h5py.string_dtype(encoding="ascii", length=len(props)))
 
 
+#: A :class:`BandedArray` narrower than this fraction of its columns is stored in chunks
+#: (below); a wider one as the full array, contiguous, as any other: its chunks would cost
+#: more than its zeros (100 fastenings stored by a one-car run, a band of 97: 16.2 MB
+#: chunked against 14.1 MB whole).
+BAND_STORAGE_MAX_FRACTION = 0.5
 #: Chunk of a :class:`BandedArray` variable in the file: rows (stored steps) × columns
 #: (stored fastenings). Uncompressed: measured on a one-car run storing 1 000 fastenings
 #: (a band of 97), 512 × 16 writes a history in 0.28 s and 55 MB (the band itself is
