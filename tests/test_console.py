@@ -108,3 +108,18 @@ def test_the_installed_command_is_the_lean_entry_point():
 
     (ep,) = [e for e in entry_points(group="console_scripts") if e.name == "railseat"]
     assert ep.value == "railseat.console:entry_point"
+
+
+def test_off_a_terminal_progress_is_a_line_at_most_every_10_percent_and_one_at_the_end(
+        capsys, monkeypatch):
+    """A log gets a plain line when the run is ≥ 10 % further than the last one, and one at
+    100 % (a run whose last chunk started at 96 % said so only up to 96 % before)."""
+    from railseat._shell import simulation_progress
+
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False, raising=False)
+    with simulation_progress("simulating") as step:
+        for f in (0.05, 0.67, 0.7, 0.78, 0.96, 1.0, 1.0):
+            step(f)
+    lines = capsys.readouterr().err.splitlines()
+    assert lines == ["simulating: 5 %", "simulating: 67 %", "simulating: 78 %",
+                     "simulating: 96 %", "simulating: 100 %"]

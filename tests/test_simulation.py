@@ -142,16 +142,39 @@ def test_the_default_rail_mesh_follows_the_roughness():
     assert rough.replace(elements_per_bay=16).track_model.rail_elements_per_bay == 16
 
 
-def test_a_sato_roughness_beyond_the_verified_mesh_is_refused(tmp_path):
+@pytest.mark.parametrize("components, message", [
+    ('{spectrum = "sato", A = 5e-6}', "Sato A × scale = 5e-06 m²·(rad/m)² is beyond 2e-06"),
+    ('{spectrum = "sato", A = 4e-8, scale = 100}', "Sato A × scale = 4e-06"),
+    ('{spectrum = "sato", A = 1.5e-6}, {spectrum = "sato", A = 1.5e-6}',
+     "the Sato components' A × scale add up to 3e-06"),
+])
+def test_a_sato_roughness_beyond_the_verified_mesh_is_refused(tmp_path, components, message):
+    """A Sato roughness (A × scale, summed over the components) beyond 2e-6, where the rail
+    mesh is not verified, is refused through the command with its value, unit and why."""
     from typer.testing import CliRunner
 
     from railseat.cli import app
 
     run = tmp_path / "run.toml"
-    run.write_text('irregularity = [{spectrum = "sato", A = 5e-6}]\n', encoding="utf-8")
+    run.write_text(f"irregularity = [{components}]\n", encoding="utf-8")
     r = CliRunner().invoke(app, ["simulate", str(run), "-o", str(tmp_path / "x.nc")])
-    assert r.exit_code == 2 and "irregularity.0.A = 5e-06" in r.output
-    assert "less than or equal to 2e-06" in r.output or "0.000002" in r.output
+    assert r.exit_code == 2 and message in r.output, r.output
+    assert "rail mesh is not verified" in r.output and not (tmp_path / "x.nc").exists()
+
+
+def test_the_mesh_rule_reads_the_roughness_a_component_puts_on_the_rail():
+    """A scaled Sato component is the roughness A × scale (its PSD × scale): 4e-8 × 10
+    takes the fine mesh as 4e-7 does; the mesh used is in the result's attributes."""
+    from railseat.simulation import simulate_arrays
+
+    def run(**sato):
+        return RunConfig(n_measured=1, irregularity=(IrregularityComponent(
+            spectrum="sato", wavelength_min=0.1, wavelength_max=1.0, **sato),))
+
+    assert run(A=4e-8, scale=10).rail_elements_per_bay == run(A=4e-7).rail_elements_per_bay \
+        == 8
+    assert run(A=4e-8).rail_elements_per_bay == 4
+    assert simulate_arrays(run(A=4e-8, scale=10)).attrs["rail_elements_per_bay"] == 8
 
 
 def test_kernel_agrees_with_reference_integration(kernel_mode):

@@ -8,10 +8,13 @@ stiffness, with w_i = Σ G(x_i − s)P − Σ_j G(x_i − x_j) k_j w_j); it shar
 railseat.track or the kernel.
 """
 
+import re
+
 import numpy as np
 import pytest
 
-from railseat.params import ParameterError, load_track
+from railseat.errors import InputError
+from railseat.params import load_track
 from railseat.solver import CoupledSystem, MovingWindow
 from railseat.track import build_track, with_fastening_pads
 from railseat.vehicle import MovingLoads
@@ -138,12 +141,25 @@ def test_a_moving_window_of_a_track_that_does_not_repeat_is_refused(scattered):
                               x_wheel0=[3.0], window=w)
 
 
-@pytest.mark.parametrize("k, msg", [(-1.0, "stiffness"), (np.nan, "stiffness"),
-                                    (0.0, "positive")])
+@pytest.mark.parametrize("k, msg", [
+    (-1.0, "fastening stiffness = -1 N/m"), (np.nan, "fastening stiffness"),
+    (0.0, "fastening stiffness = 0 N/m"),
+    (25.0, "outside the plausible range 1–1000 MN/m; did you mean 25 MN/m"),
+    ("abc", "cannot read a number and a unit from 'abc'"),
+    ([40e6, 40e6], "one value, or one for each of the model's 61 fastenings; got 2"),
+])
 def test_bad_pad_values_are_refused_by_name(scattered, k, msg):
+    """Pads are checked like a parameter file's values: unit, plausible range, count."""
     _, model, _, _ = scattered
-    with pytest.raises(ParameterError, match=msg):
+    with pytest.raises(InputError, match=re.escape(msg)):
         with_fastening_pads(model, k)
+
+
+def test_pads_take_units():
+    model = build_track(load_track("shijiazhuang-line1-monolithic"), n_bays=10)
+    pads = with_fastening_pads(model, "25 MN/m", damping=["30 kN*s/m"] * 11)
+    np.testing.assert_array_equal(pads.fastening_stiffness, 25e6)
+    np.testing.assert_array_equal(pads.fastening_damping, 30e3)
 
 
 def test_uniform_pads_leave_the_model_to_the_bit():

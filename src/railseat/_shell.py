@@ -18,14 +18,16 @@ INTERRUPTED = ("interrupted: finished work is kept, nothing half-written is left
 @contextlib.contextmanager
 def simulation_progress(label: str):
     """A progress bar for one simulation, a context giving the callback (fraction done):
-    rich's bar on a terminal; off one (a log), a plain line every 10 %."""
+    rich's bar on a terminal; off one (a log), a plain line at most every 10 % (the
+    callback comes between chunks of steps) and one at 100 %."""
     if not sys.stderr.isatty():
         state = {"next": 0.0}
 
         def line(f):
-            if f >= state["next"]:
+            end = f >= 1.0 and state["next"] <= 1.1  # the last line once, 100 %
+            if f >= state["next"] or end:
                 print(f"{label}: {100 * f:.0f} %", file=sys.stderr)
-                state["next"] = f + 0.1
+                state["next"] = 1.2 if f >= 1.0 else f + 0.1
 
         yield line
         return

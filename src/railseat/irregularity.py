@@ -144,6 +144,12 @@ _SPECTRUM_KEYS = {"track_class": ("fra",), "level": ("german",), "A": ("sato",),
                   "coefficients": ("fitted7",), "file": ("csv",), "sign": ("csv",)}
 
 
+#: The most Sato roughness A × scale a run may have [m²·(rad/m)²]: 4× the top of the
+#: published range 4.15e-8 … 5e-7 (REFERENCES.md §4.5), where the rail mesh is verified
+#: (railseat.simulation.COARSE_MESH_MAX_SATO_A and the study behind it).
+SATO_A_VERIFIED_MAX = 2e-6
+
+
 class IrregularityComponent(StrictModel):
     """One component of the irregularity, as written in a run file.
 
@@ -156,9 +162,10 @@ class IrregularityComponent(StrictModel):
         "ballastless, Sato short waves, a fitted 7-parameter form, or a measured 'csv' profile")
     track_class: int | None = Field(None, ge=1, le=6, description="FRA class 1–6 [-]")
     level: Literal["low", "high"] | None = Field(None, description="German spectrum level")
-    A: float | None = Field(None, ge=1e-10, le=2e-6, description="Sato coefficient "
-                            "[m²·(rad/m)²]; published values 4.15e-8 … 5e-7 (up to 4× that: "
-                            "beyond, the rail mesh is not verified)")
+    A: float | None = Field(None, ge=1e-10, description="Sato coefficient "
+                            "[m²·(rad/m)²]; published values 4.15e-8 … 5e-7; A × scale at most "
+                            f"{SATO_A_VERIFIED_MAX:g} (4× the published top: beyond, the rail "
+                            "mesh is not verified)")
     coefficients: tuple[float, float, float, float, float, float, float] | None = Field(
         None, description="fitted7 coefficients A…G (mm², 1/m)")
     file: str | None = Field(None, description="CSV file with columns x [m], z [m] (csv); "
@@ -188,6 +195,11 @@ class IrregularityComponent(StrictModel):
         if self.spectrum == "csv" and self.sign is None:
             raise ValueError("irregularity spectrum 'csv' needs 'sign': 'dip' if a positive "
                              "z lowers the rail surface, 'height' if it raises it")
+        if self.spectrum == "sato" and self.sato_A > SATO_A_VERIFIED_MAX:
+            raise ValueError(
+                f"irregularity: Sato A × scale = {self.sato_A:.3g} m²·(rad/m)² is beyond "
+                f"{SATO_A_VERIFIED_MAX:.3g} (4× the top of the published 4.15e-8 … 5e-7), "
+                "where railseat's rail mesh is not verified")
         lo, hi = self.band()
         if self.spectrum != "csv" and not lo < hi:
             raise ValueError(f"wavelength_min {lo} m must be < wavelength_max {hi} m")
@@ -200,6 +212,12 @@ class IrregularityComponent(StrictModel):
                     f"band {p_lo:g}–{p_hi:g} m (a value in mm written as m?); railseat "
                     "does not extrapolate a spectrum that far")
         return self
+
+    @property
+    def sato_A(self) -> float:
+        """The Sato roughness this component puts on the rail, A × scale [m²·(rad/m)²]
+        (0 for another spectrum)."""
+        return self.A * self.scale if self.spectrum == "sato" else 0.0
 
     def band(self) -> tuple[float, float]:
         """(shortest, longest) wavelength [m], with the spectrum's defaults."""

@@ -50,6 +50,7 @@ from railseat.io import (
     write_netcdf,
 )
 from railseat.irregularity import (
+    SATO_A_VERIFIED_MAX,
     IrregularityComponent,
     Profile,
     generate_profile,
@@ -298,6 +299,12 @@ class RunConfig(StrictModel):
                 f"fastening: use dt ≤ {a / (MIN_STEPS_PER_SPACING * self.speed) * 1e3:.3g} ms,"
                 " or leave dt out (the default: 11 mm of travel a step)")
         lam = self.shortest_wavelength
+        total_A = sum(c.sato_A for c in self.irregularity)
+        if total_A > SATO_A_VERIFIED_MAX:
+            raise ValueError(
+                f"irregularity: the Sato components' A × scale add up to {total_A:.3g} "
+                f"m²·(rad/m)², beyond {SATO_A_VERIFIED_MAX:.3g} (4× the top of the published "
+                "4.15e-8 … 5e-7), where railseat's rail mesh is not verified")
         if self.dt is not None and lam is not None:
             _check_resolution(
                 lam / (self.speed * self.dt), MIN_STEPS_PER_WAVELENGTH,
@@ -344,15 +351,17 @@ class RunConfig(StrictModel):
                 raise ValueError(
                     f"speed = {kmh:.4g} km/h ({self.speed:.4g} m/s) is above the maximum "
                     f"operating speed of {car.name!r}, {vmax * 3.6:.4g} km/h{src}.{slip} "
-                    "Set allow_overspeed = true (--allow-overspeed on the command "
-                    "line) to run above it")
+                    "Set allow_overspeed = true (--set allow_overspeed=true; "
+                    "--allow-overspeed on design-load, dynamic-factors and rsl) to run "
+                    "above it")
         vcr = _critical_speed(self.track_set().content_key)
         if self.speed >= vcr:
             raise ValueError(
                 f"speed = {kmh:.4g} km/h is at or above this track's critical speed "
                 f"{vcr * 3.6:.4g} km/h (railseat.support.critical_speed): near it a moving "
                 "load's response has no steady bound and the moving window does not hold; set "
-                "allow_overspeed = true (--allow-overspeed) to run it anyway")
+                "allow_overspeed = true (--set allow_overspeed=true; --allow-overspeed on "
+                "design-load, dynamic-factors and rsl) to run it anyway")
 
     @property
     def shortest_wavelength(self) -> float | None:
@@ -400,7 +409,7 @@ class RunConfig(StrictModel):
         roughness is not known here: the coarse mesh)."""
         if self.elements_per_bay is not None:
             return self.elements_per_bay
-        A = sum(c.A for c in self.irregularity if c.spectrum == "sato")
+        A = sum(c.sato_A for c in self.irregularity)  # A × scale, summed
         return (FINE_MESH_ELEMENTS_PER_BAY if A > COARSE_MESH_MAX_SATO_A
                 else COARSE_MESH_ELEMENTS_PER_BAY)
 
@@ -934,6 +943,7 @@ def simulate_arrays(config: RunConfig | None = None,
             "railseat_version": __version__,
             "scheme": f"HHT-alpha (alpha={cfg.alpha}), banded Cholesky, implicit Hertz",
             "dt": cfg.time_step, "speed": cfg.speed, "fastening_spacing": a,
+            "rail_elements_per_bay": model.elements_per_bay,
             "n_dof_track": model.n_dof, "n_dof_vehicle": nv, "n_steps": n_steps,
             "newton_iterations_per_step": float(system.stats[0] / max(done, 1)),
             **_window_attrs(system, model),

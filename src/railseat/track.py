@@ -48,6 +48,7 @@ import numpy as np
 from railseat import kernel
 from railseat._memo import remember
 from railseat.params import ParameterError, Track
+from railseat.units import quantity
 
 __all__ = [
     "RAIL_MODELS", "CooMatrix", "TrackModel", "build_track", "euler_element", "static_reach",
@@ -420,16 +421,29 @@ DERIVED_KEPT = 8
 
 def with_fastening_pads(model: TrackModel, stiffness, damping=None) -> TrackModel:
     """The model with its fastenings' stiffness [N/m] (and damping [N·s/m]) set rail seat
-    by rail seat: arrays of one value per fastening (or one value for all), replacing the
-    track's. The fastening elements of K and C are changed by the difference (the rest of
+    by rail seat: one value per fastening (or one value for all), each a number [SI] or a
+    text with its unit ("25 MN/m"), checked like a parameter file's value, replacing the
+    track's (``model.track`` stays the track's set: its fastening values are those the
+    pads had before). The fastening elements of K and C are changed by the difference (the rest of
     the model stays to the bit); the rail seat loads then use these values
     (:meth:`TrackModel.fastening_forces`, and the kernel's output). Such a track does not
     repeat itself bay by bay: a moving window of it is refused
     (:class:`railseat.solver.CoupledSystem`)."""
     n = model.fastening_x.size
-    k = np.broadcast_to(np.asarray(stiffness, float), (n,)).copy()
-    c = (model.fastening_damping.copy() if damping is None
-         else np.broadcast_to(np.asarray(damping, float), (n,)).copy())
+
+    def per_seat(value, name: str) -> np.ndarray:
+        # a value with its unit ("25 MN/m"), a number [SI], or one a fastening; each
+        # checked like a parameter file's (units.quantity: unit and plausible range)
+        values = [value] if isinstance(value, str) or np.ndim(value) == 0 else list(value)
+        if len(values) not in (1, n):
+            raise ParameterError(f"fastening {name}: one value, or one for each of the "
+                                 f"model's {n} fastenings; got {len(values)}")
+        x = np.array([quantity(f"fastening_{name}", v, label=f"fastening {name}")
+                      for v in values], dtype=float)
+        return np.broadcast_to(x, (n,)).copy()
+
+    k = per_seat(stiffness, "stiffness")
+    c = model.fastening_damping.copy() if damping is None else per_seat(damping, "damping")
     for name, x in (("stiffness", k), ("damping", c)):
         if not np.all(np.isfinite(x)) or np.any(x < 0) or (name == "stiffness"
                                                           and np.any(x <= 0)):
