@@ -48,10 +48,21 @@ def test_the_limit_is_the_vehicles_own_and_inclusive():
 
 
 def test_overspeed_runs_when_allowed(tmp_path):
+    """Allowed, the run goes on and its summary says it is above the car's maximum (GB
+    50157: the A-type car's 100 km/h); at the maximum itself, no such word."""
+    import json
+
     run = tmp_path / "run.toml"
     run.write_text('speed = "110 km/h"\nallow_overspeed = true\nn_measured = 2\n')
-    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "r.nc")])
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "r.nc"), "--json"])
     assert r.exit_code == 0, r.output
+    warned = json.loads(r.stdout[r.stdout.index("{"):])["warnings"]
+    assert warned == ["110 km/h is above the maximum operating speed of 'a-type-metro', "
+                      "100 km/h (run with allow_overspeed = true): a speed the car is not "
+                      "built for"]
+    run.write_text('speed = "100 km/h"\nn_measured = 2\nirregularity = []\n')
+    r = runner.invoke(app, ["simulate", str(run), "-o", str(tmp_path / "s.nc"), "--json"])
+    assert r.exit_code == 0 and json.loads(r.stdout[r.stdout.index("{"):])["warnings"] == []
 
 
 def test_design_load_refuses_overspeed_before_any_run(tmp_path):

@@ -804,7 +804,11 @@ def export_cmd(
         "--at", help="a fastening by its position, bare SI [m] or with unit ('150.6 m'): "
         "the nearest, within half a spacing; repeatable")] = None,
     psd_out: Annotated[Path | None, typer.Option("--psd", help="PSD [N²/Hz] as .csv or "
-                                                 ".nc")] = None,
+                                                 ".nc, of the whole stored record (a "
+                                                 "power density: a fastening's passage "
+                                                 "in a longer record, from a run storing "
+                                                 "more fastenings, has lower levels; "
+                                                 "compare records of equal length)")] = None,
     bands_out: Annotated[Path | None, typer.Option("--bands", help="one-third-octave band "
                                                    "levels as .csv or .nc")] = None,
     segment: Annotated[str | None, typer.Option(help="Welch segment length: bare SI [s] or "

@@ -944,6 +944,7 @@ def simulate_arrays(config: RunConfig | None = None,
             "scheme": f"HHT-alpha (alpha={cfg.alpha}), banded Cholesky, implicit Hertz",
             "dt": cfg.time_step, "speed": cfg.speed, "fastening_spacing": a,
             "rail_elements_per_bay": model.elements_per_bay,
+            **_speed_limit_attrs(cfg),
             "n_dof_track": model.n_dof, "n_dof_vehicle": nv, "n_steps": n_steps,
             "newton_iterations_per_step": float(system.stats[0] / max(done, 1)),
             **_window_attrs(system, model),
@@ -971,6 +972,16 @@ def _check_output_size(n_out: int, n_stored: int, nw: int, nv: int, cfg: RunConf
             f"({n_out} stored steps × {n_stored} fastenings a step; limit "
             f"{MAX_OUTPUT_BYTES / 2**30:g} GiB): store fewer steps (output_every ≥ {every}) "
             "or fewer fastenings (n_measured, measure_all = false)")
+
+
+def _speed_limit_attrs(cfg: RunConfig) -> dict:
+    """The lowest maximum operating speed of the run's cars [m/s], where one is stated
+    (the summary warns of a run above it, which ``allow_overspeed`` let through)."""
+    if cfg.vehicle == "moving-loads":
+        return {}
+    limit = cfg.consist().speed_limit()
+    return {} if limit is None else {"max_operating_speed": float(limit[0]),
+                                     "max_operating_speed_car": limit[1].name}
 
 
 def _window_attrs(system, model) -> dict:
@@ -1050,6 +1061,13 @@ def result_summary(ds: xr.Dataset | ArrayDataset) -> dict:
             f"{ds.attrs['lost_contact_first_time_s']:.4g} s"
             + ("; some of it while a wheel is over the measured fastenings" if lost_zone
                else ""))
+    vmax = ds.attrs.get("max_operating_speed")
+    if vmax is not None and float(ds.attrs["speed"]) > float(vmax) * (1 + 1e-9):
+        warnings.append(
+            f"{float(ds.attrs['speed']) * 3.6:.4g} km/h is above the maximum operating speed "
+            f"of {ds.attrs.get('max_operating_speed_car', 'a car')!r}, "
+            f"{float(vmax) * 3.6:.4g} km/h (run with allow_overspeed = true): a speed the "
+            "car is not built for")
     # elsewhere the lower estimate is the critical speed the run's validation refused at
     base = json.loads(ds.attrs["track_parameters"]).get("base")
     low = _critical_speed_lower(ds.attrs["track_parameters"]) \
