@@ -19,8 +19,9 @@ import json
 import statistics
 import subprocess
 import sys
-import tempfile
 from pathlib import Path
+
+import _trees
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -59,14 +60,7 @@ def main() -> None:
     ap.add_argument("--against", help="a commit to measure beside this tree")
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
-    trees = {"this tree": ROOT}
-    tmp = None
-    if args.against:
-        tmp = tempfile.mkdtemp(prefix="railseat-bench-")
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", tmp,
-                        args.against], check=True)
-        trees[args.against] = Path(tmp)
-    try:
+    with _trees.trees(args.against) as trees:
         for tree in trees.values():  # each tree's compiled kernel built before timing
             measure(tree, {"n_measured": 1, "irregularity": []})
         times = {(c, t): [] for c in CASES for t in trees}
@@ -83,10 +77,6 @@ def main() -> None:
             if len(med) == 2:
                 line += f"   {med[0] / med[1]:.3f}"
             print(line)
-    finally:
-        if tmp:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", tmp],
-                           check=False)
 
 
 if __name__ == "__main__":

@@ -26,11 +26,11 @@ import tempfile
 import time
 from pathlib import Path
 
+import _trees
+
 ROOT = Path(__file__).resolve().parent.parent
 SIZES = (10, 100, 1000)
-#: what the console script runs (railseat.console from 0.16, else railseat.cli)
-CLI = ("try:\n    import railseat.console as c\nexcept ImportError:\n"
-       "    import railseat.cli as c\n(getattr(c, 'entry_point', None) or c.main)()")
+CLI = _trees.CLI
 
 
 def measure(tree: Path, n: int, out: Path) -> tuple[float, float, float]:
@@ -55,15 +55,8 @@ def main() -> None:
     ap.add_argument("--against", help="a commit to measure beside this tree")
     ap.add_argument("--rounds", type=int, default=3)
     args = ap.parse_args()
-    trees = {"this tree": ROOT}
-    tmp = None
-    if args.against:
-        tmp = tempfile.mkdtemp(prefix="railseat-bench-")
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "-q", "--detach", tmp,
-                        args.against], check=True)
-        trees[args.against] = Path(tmp)
     work = Path(tempfile.mkdtemp(prefix="railseat-growth-"))
-    try:
+    with _trees.trees(args.against) as trees:
         for tree in trees.values():  # each tree's compiled kernel built before timing
             measure(tree, 1, work / "warm.nc")
         rows = {}
@@ -86,10 +79,6 @@ def main() -> None:
                 print(f"{n:18d} {name:>12s} "
                       + " ".join(f"{statistics.median(x[i] for x in r):8.2f}"
                                  for i in range(3)))
-    finally:
-        if tmp:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force", tmp],
-                           check=False)
 
 
 if __name__ == "__main__":

@@ -35,8 +35,7 @@ from pathlib import Path
 #: what the ``railseat`` console script runs: ``console.entry_point`` (from 0.16: a plain
 #: ``simulate`` without the command line's machinery), else ``cli.entry_point`` (from 0.12:
 #: the command, then the process ends without the interpreter's teardown), else ``cli.main``
-CLI = ("try:\n    import railseat.console as c\nexcept ImportError:\n"
-       "    import railseat.cli as c\n(getattr(c, 'entry_point', None) or c.main)()")
+from _trees import CLI  # noqa: E402
 
 
 def _env(src: str | None, cache: str | None = None) -> dict:
