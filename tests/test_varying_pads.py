@@ -169,3 +169,11 @@ def test_uniform_pads_leave_the_model_to_the_bit():
     np.testing.assert_array_equal(same.K.toarray(), model.K.toarray())
     np.testing.assert_array_equal(same.C.toarray(), model.C.toarray())
     assert same.uniform_pads
+
+
+def test_a_system_run_before_its_state_is_set_says_so(scattered):
+    _, model, _, _ = scattered
+    system = CoupledSystem.prepare(model, MovingLoads((1.0,)), dt=5e-4, speed=1.0,
+                                   x_wheel0=[3.0])
+    with pytest.raises(RuntimeError, match=r"set the initial state first \(set_state\)"):
+        system.run(1, 1, {}, 0)

@@ -8,11 +8,26 @@ import contextlib
 import json
 import sys
 
-__all__ = ["INTERRUPTED", "finish", "render_simulate", "simulation_progress"]
+__all__ = ["INTERRUPTED", "finish", "render_simulate", "say_kernel_builds", "simulation_progress"]
 
 #: The message of an interrupted command (Ctrl-C).
 INTERRUPTED = ("interrupted: finished work is kept, nothing half-written is left; run the "
                "same command again to resume")
+
+
+def say_kernel_builds() -> None:
+    """On a terminal, say why the first run on a machine pauses (the kernel's compilation,
+    logged by :mod:`railseat.kernel`); off one (a log, a pipe), nothing."""
+    if not sys.stderr.isatty():
+        return
+    import logging
+
+    log = logging.getLogger("railseat.kernel")
+    if not log.handlers:
+        handler = logging.StreamHandler(sys.stderr)
+        handler.setFormatter(logging.Formatter("%(message)s"))
+        log.addHandler(handler)
+        log.setLevel(logging.INFO)
 
 
 @contextlib.contextmanager

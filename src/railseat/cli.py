@@ -57,14 +57,9 @@ err_console = Console(stderr=True, markup=False, highlight=False,
                       width=None if sys.stderr.isatty() else 250)
 
 
-if sys.stderr.isatty():
-    # on a terminal, say why the first run on a machine pauses (the kernel's compilation)
-    import logging
+from railseat._shell import say_kernel_builds  # noqa: E402
 
-    _handler = logging.StreamHandler(sys.stderr)
-    _handler.setFormatter(logging.Formatter("%(message)s"))
-    logging.getLogger("railseat.kernel").addHandler(_handler)
-    logging.getLogger("railseat.kernel").setLevel(logging.INFO)
+say_kernel_builds()
 
 
 def _error(message: str) -> None:

@@ -19,7 +19,13 @@ from __future__ import annotations
 import os
 import sys
 
-from railseat._shell import INTERRUPTED, finish, render_simulate, simulation_progress
+from railseat._shell import (
+    INTERRUPTED,
+    finish,
+    render_simulate,
+    say_kernel_builds,
+    simulation_progress,
+)
 
 __all__ = ["entry_point", "parse_simulate"]
 
@@ -95,11 +101,5 @@ def entry_point() -> None:  # the console script `railseat`
 
         cli.entry_point()
         return
-    if sys.stderr.isatty():  # say why the first run on a machine pauses (the kernel's build)
-        import logging
-
-        handler = logging.StreamHandler(sys.stderr)
-        handler.setFormatter(logging.Formatter("%(message)s"))
-        logging.getLogger("railseat.kernel").addHandler(handler)
-        logging.getLogger("railseat.kernel").setLevel(logging.INFO)
+    say_kernel_builds()
     finish(_lean_simulate(args))

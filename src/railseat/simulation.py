@@ -299,7 +299,7 @@ class RunConfig(StrictModel):
                 f"fastening: use dt ≤ {a / (MIN_STEPS_PER_SPACING * self.speed) * 1e3:.3g} ms,"
                 " or leave dt out (the default: 11 mm of travel a step)")
         lam = self.shortest_wavelength
-        total_A = sum(c.sato_A for c in self.irregularity)
+        total_A = self.sato_roughness
         if total_A > SATO_A_VERIFIED_MAX:
             raise ValueError(
                 f"irregularity: the Sato components' A × scale add up to {total_A:.3g} "
@@ -409,9 +409,14 @@ class RunConfig(StrictModel):
         roughness is not known here: the coarse mesh)."""
         if self.elements_per_bay is not None:
             return self.elements_per_bay
-        A = sum(c.sato_A for c in self.irregularity)  # A × scale, summed
-        return (FINE_MESH_ELEMENTS_PER_BAY if A > COARSE_MESH_MAX_SATO_A
+        return (FINE_MESH_ELEMENTS_PER_BAY if self.sato_roughness > COARSE_MESH_MAX_SATO_A
                 else COARSE_MESH_ELEMENTS_PER_BAY)
+
+    @property
+    def sato_roughness(self) -> float:
+        """The Sato roughness the run's irregularity puts on the rail: A × scale summed over
+        its Sato components [m²·(rad/m)²] (0: none)."""
+        return sum(c.sato_A for c in self.irregularity)
 
     @property
     def solver(self) -> SolverOptions:

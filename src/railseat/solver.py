@@ -867,6 +867,8 @@ class CoupledSystem:
         ``first`` F and wr hold every stored fastening) from row i0; return the next
         row."""
         st, lay = self.state, self.layouts
+        if st is None:
+            raise RuntimeError("CoupledSystem.run: set the initial state first (set_state)")
         probes = structs.Probes(int(out_every), self.measured, lay.fast_rail, lay.fast_base,
                                 lay.fast_k, lay.fast_c)
         first = outputs.get("first")
